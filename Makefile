@@ -1,0 +1,26 @@
+# Two entry points: `make demo` (the paper's comparison on the shipped model) and
+# `make test`. Each creates .venv when missing and installs with constraints.txt.
+PYTHON ?= python3
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+OUT ?= out
+
+.PHONY: demo test benchmark clean
+
+$(STAMP): pyproject.toml constraints.txt
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -c constraints.txt -e '.[test]'
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(PY) examples/figure8_tracking.py --out $(OUT)
+
+test: $(STAMP)
+	$(PY) -m pytest -q tests
+
+benchmark: $(STAMP)
+	$(PY) benchmarks/planner_benchmark.py
+
+clean:
+	rm -rf $(OUT) .pytest_cache

@@ -1,0 +1,136 @@
+"""The paper's "nominal MPC" configuration, wired as a Drake diagram."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, SceneGraph
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
+
+from ..scenarios import Scenario
+from ..systems.attitude import GeometricAttitudeController
+from ..systems.disturbance import WindGroundEffectSource
+from ..systems.mpc import NominalMpc
+from ..systems.plant import QuadrotorPlant
+from ..systems.references import Figure8Reference, MovingPlatform, ReferenceSource
+from ..systems.tracking import TrackingController
+from ..systems.visualization import PlanVisualizer, QuadrotorGeometry
+
+
+@dataclass
+class BuiltDiagram:
+    """A built diagram and the handles a caller needs.
+
+    Fields:
+        diagram: the Diagram; its systems are named "plant", "disturbance",
+            "reference", "planner", "tracking", "attitude", "state_logger",
+            "reference_logger", "stats_logger" (and "geometry", "plan_visualizer"
+            with Meshcat).
+        scenario: the scenario it was built from.
+        state_logger, reference_logger, stats_logger: VectorLogSinks of the
+            plant state, the reference x_r(t) and the planner's solver_stats.
+    """
+
+    diagram: Diagram
+    scenario: Scenario
+    state_logger: VectorLogSink
+    reference_logger: VectorLogSink
+    stats_logger: VectorLogSink
+
+    def system(self, name: str):
+        return self.diagram.GetSubsystemByName(name)
+
+
+def add_reference(builder: DiagramBuilder, scenario: Scenario) -> ReferenceSource:
+    if scenario.is_landing:
+        ref = builder.AddSystem(MovingPlatform(scenario.reference, scenario.mpc))
+    else:
+        ref = builder.AddSystem(Figure8Reference(scenario.reference, scenario.mpc))
+    ref.set_name("reference")
+    return ref
+
+
+def add_plant_and_disturbance(builder: DiagramBuilder, scenario: Scenario, reference):
+    plant = builder.AddSystem(QuadrotorPlant(scenario.quadrotor))
+    plant.set_name("plant")
+    dist = builder.AddSystem(WindGroundEffectSource(scenario.quadrotor, scenario.wind,
+                                                    scenario.aero, scenario.ground_effect))
+    dist.set_name("disturbance")
+    builder.Connect(plant.get_output_port(), dist.GetInputPort("state"))
+    builder.Connect(dist.GetOutputPort("disturbance_force"), plant.GetInputPort("disturbance_force"))
+    if scenario.is_landing:
+        builder.Connect(reference.GetOutputPort("surface_state"), dist.GetInputPort("surface_state"))
+    return plant, dist
+
+
+def add_visualization(builder: DiagramBuilder, scenario: Scenario, meshcat: Meshcat,
+                      plant, planner, reference) -> None:
+    scene_graph = builder.AddSystem(SceneGraph())
+    scene_graph.set_name("scene_graph")
+    geometry = builder.AddSystem(QuadrotorGeometry(
+        scene_graph, scenario.quadrotor,
+        scenario.reference.radius if scenario.is_landing else None))
+    geometry.set_name("geometry")
+    builder.Connect(plant.get_output_port(), geometry.GetInputPort("state"))
+    if scenario.is_landing:
+        builder.Connect(reference.GetOutputPort("surface_state"),
+                        geometry.GetInputPort("surface_state"))
+    builder.Connect(geometry.get_output_port(), scene_graph.get_source_pose_port(geometry.source_id))
+    MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat,
+                                   MeshcatVisualizerParams(publish_period=0.04))
+    times = np.linspace(0.0, scenario.duration, 400)
+    points = scenario.reference.sample(times)[:, 0:3].T
+    vis = builder.AddSystem(PlanVisualizer(meshcat, scenario.mpc.horizon, scenario.mpc.period,
+                                           points))
+    vis.set_name("plan_visualizer")
+    builder.Connect(planner.GetOutputPort("plan"), vis.GetInputPort("plan"))
+
+
+def add_loggers(builder: DiagramBuilder, scenario: Scenario, plant, reference, planner):
+    state_logger = LogVectorOutput(plant.get_output_port(), builder, scenario.log_period)
+    state_logger.set_name("state_logger")
+    reference_logger = LogVectorOutput(reference.GetOutputPort("reference"), builder,
+                                       scenario.log_period)
+    reference_logger.set_name("reference_logger")
+    stats_logger = LogVectorOutput(planner.GetOutputPort("solver_stats"), builder,
+                                   scenario.mpc.period)
+    stats_logger.set_name("stats_logger")
+    return state_logger, reference_logger, stats_logger
+
+
+def build_nominal_mpc(scenario: Scenario, meshcat: Optional[Meshcat] = None) -> BuiltDiagram:
+    """Builds the nominal configuration: reference -> NominalMpc -> position PD ->
+    geometric attitude loop -> plant, with the wind and ground-effect source
+    acting on the plant. ``meshcat``: draw the vehicle, the reference and the plan."""
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"scenario must be a Scenario, got {type(scenario).__name__}")
+    builder = DiagramBuilder()
+    reference = add_reference(builder, scenario)
+    plant, dist = add_plant_and_disturbance(builder, scenario, reference)
+    planner = builder.AddSystem(NominalMpc(scenario.quadrotor, scenario.mpc))
+    planner.set_name("planner")
+    tracking = builder.AddSystem(TrackingController(scenario.quadrotor, scenario.tracking))
+    tracking.set_name("tracking")
+    attitude = builder.AddSystem(GeometricAttitudeController(scenario.quadrotor, scenario.attitude))
+    attitude.set_name("attitude")
+    builder.Connect(plant.get_output_port(), planner.GetInputPort("state"))
+    builder.Connect(reference.GetOutputPort("reference_horizon"),
+                    planner.GetInputPort("reference_horizon"))
+    builder.Connect(plant.get_output_port(), tracking.GetInputPort("state"))
+    builder.Connect(planner.GetOutputPort("desired_state"), tracking.GetInputPort("desired_state"))
+    builder.Connect(planner.GetOutputPort("desired_input"), tracking.GetInputPort("desired_input"))
+    builder.Connect(plant.get_output_port(), attitude.GetInputPort("state"))
+    builder.Connect(tracking.get_output_port(), attitude.GetInputPort("attitude_command"))
+    builder.Connect(attitude.get_output_port(), plant.GetInputPort("thrust_torque"))
+    builder.Connect(attitude.get_output_port(), dist.GetInputPort("thrust_torque"))
+    loggers = add_loggers(builder, scenario, plant, reference, planner)
+    if meshcat is not None:
+        add_visualization(builder, scenario, meshcat, plant, planner, reference)
+    diagram = builder.Build()
+    diagram.set_name(f"nominal_mpc:{scenario.name}")
+    return BuiltDiagram(diagram, scenario, *loggers)

@@ -1,0 +1,356 @@
+"""Parameters of the vehicle, the disturbances and the controllers.
+
+Every parameter set is a frozen dataclass whose docstring states the unit of
+each field. Values are validated in ``__post_init__`` so that a bad value is
+reported at construction time, naming the offending field and value.
+
+Defaults describe a ~1 kg quadrotor with 10-inch propellers (rotor radius
+0.12 m), the class of vehicle the paper's simulations use.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Tuple
+
+import numpy as np
+
+Vector3 = Tuple[float, float, float]
+
+
+def _check_finite(name: str, value) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return arr
+
+
+def _check_positive(name: str, value: float) -> None:
+    _check_finite(name, value)
+    if not value > 0:
+        raise ValueError(f"{name} must be positive, got {value!r}")
+
+
+def _check_nonnegative(name: str, value: float) -> None:
+    _check_finite(name, value)
+    if not value >= 0:
+        raise ValueError(f"{name} must be non-negative, got {value!r}")
+
+
+def _as_tuple(name: str, value, size: int) -> tuple:
+    arr = _check_finite(name, value).reshape(-1)
+    if arr.size != size:
+        raise ValueError(f"{name} must have {size} entries, got {value!r}")
+    return tuple(float(v) for v in arr)
+
+
+def check_vector(name: str, value, size: int) -> np.ndarray:
+    """Returns ``value`` as a float vector of ``size``; raises naming it otherwise."""
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (size,):
+        raise ValueError(
+            f"{name} must be a vector of size {size}, got shape {arr.shape}: {value!r}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return arr
+
+
+@dataclass(frozen=True)
+class QuadrotorParams:
+    """Rigid-body and actuator parameters of the quadrotor.
+
+    Fields:
+        mass: vehicle mass [kg].
+        inertia: body inertia about the centre of mass [kg m^2]; three diagonal
+            entries or a 3x3 symmetric positive-definite matrix (stored 3x3).
+        gravity: gravitational acceleration [m/s^2].
+        arm_length: distance from the centre to each rotor hub [m].
+        rotor_radius: propeller radius r used by the ground-effect model [m].
+        min_thrust: smallest collective thrust the rotors can produce [N].
+        max_thrust: largest collective thrust [N].
+        max_torque: largest body torque magnitude about x, y, z [N m].
+    """
+
+    mass: float = 1.0
+    inertia: tuple = (0.0082, 0.0082, 0.0149)
+    gravity: float = 9.81
+    arm_length: float = 0.17
+    rotor_radius: float = 0.12
+    min_thrust: float = 0.5
+    max_thrust: float = 25.0
+    max_torque: Vector3 = (1.0, 1.0, 0.2)
+
+    def __post_init__(self):
+        _check_positive("mass", self.mass)
+        _check_positive("gravity", self.gravity)
+        _check_positive("arm_length", self.arm_length)
+        _check_positive("rotor_radius", self.rotor_radius)
+        _check_nonnegative("min_thrust", self.min_thrust)
+        _check_positive("max_thrust", self.max_thrust)
+        if not self.max_thrust > self.min_thrust:
+            raise ValueError(
+                f"max_thrust ({self.max_thrust!r}) must exceed min_thrust ({self.min_thrust!r})")
+        if not self.max_thrust > self.mass * self.gravity:
+            raise ValueError(
+                f"max_thrust ({self.max_thrust!r} N) cannot hold the vehicle's weight "
+                f"({self.mass * self.gravity:.3f} N)")
+        torque = _as_tuple("max_torque", self.max_torque, 3)
+        if min(torque) <= 0:
+            raise ValueError(f"max_torque entries must be positive, got {self.max_torque!r}")
+        object.__setattr__(self, "max_torque", torque)
+        J = _check_finite("inertia", self.inertia)
+        if J.shape == (3,):
+            J = np.diag(J)
+        if J.shape != (3, 3):
+            raise ValueError(f"inertia must be 3 diagonal entries or a 3x3 matrix, got {self.inertia!r}")
+        if not np.allclose(J, J.T, rtol=0, atol=1e-12 * max(1.0, np.abs(J).max())):
+            raise ValueError(f"inertia must be symmetric, got {self.inertia!r}")
+        eig = np.linalg.eigvalsh(J)
+        if eig.min() <= 0:
+            raise ValueError(
+                f"inertia must be positive definite, got {self.inertia!r} "
+                f"(eigenvalues {eig.tolist()})")
+        object.__setattr__(self, "inertia", tuple(tuple(float(v) for v in row) for row in J))
+
+    @property
+    def inertia_matrix(self) -> np.ndarray:
+        """The 3x3 inertia matrix J [kg m^2]."""
+        return np.array(self.inertia)
+
+    @property
+    def hover_thrust(self) -> float:
+        """Collective thrust that balances gravity, m g [N]."""
+        return self.mass * self.gravity
+
+
+@dataclass(frozen=True)
+class AeroParams:
+    """Crosswind drag model coefficients.
+
+    The drag force on the vehicle for the air-relative velocity v_a = v - w is
+    ``-parasitic_drag * |v_a| v_a - rotor_drag * (I - b3 b3^T) v_a``
+    (a quadratic parasitic term plus the rotor-drag term linear in the
+    body-horizontal airspeed, as in RotorS and RotorPy).
+
+    Fields:
+        parasitic_drag: 0.5 rho C_D A of the airframe [kg/m]. Default 0.0083
+            (C_D A ~ 0.0136 m^2 at rho = 1.225 kg/m^3): 1.2 N at 12 m/s.
+        rotor_drag: rotor (induced) drag coefficient [kg/s]. Default 0.07:
+            0.84 N at 12 m/s of body-horizontal airspeed.
+
+    With the defaults a 12 m/s crosswind pushes the level 1 kg vehicle with
+    about 2.0 N, the 1-3 N order reported for this vehicle class.
+    """
+
+    parasitic_drag: float = 0.0083
+    rotor_drag: float = 0.07
+
+    def __post_init__(self):
+        _check_nonnegative("parasitic_drag", self.parasitic_drag)
+        _check_nonnegative("rotor_drag", self.rotor_drag)
+
+
+@dataclass(frozen=True)
+class GroundEffectParams:
+    """Cheeseman-Bennett ground-effect model.
+
+    Fields:
+        min_height: the rotor height above the surface is clipped from below at
+            this value [m], because T_IGE/T_OGE = 1/(1-(r/4h)^2) diverges at
+            h = r/4. Default 0.06 m (ratio 4/3 for r = 0.12 m).
+        surface_radius: horizontal radius of the surface under the vehicle [m];
+            ground effect acts only while the vehicle is above it. ``inf`` for
+            the ground plane.
+        enabled: turn the ground effect off entirely.
+    """
+
+    min_height: float = 0.06
+    surface_radius: float = math.inf
+    enabled: bool = True
+
+    def __post_init__(self):
+        _check_positive("min_height", self.min_height)
+        if not (self.surface_radius > 0):
+            raise ValueError(f"surface_radius must be positive, got {self.surface_radius!r}")
+
+
+WIND_KINDS = ("constant", "step", "gust", "sinusoid")
+
+
+@dataclass(frozen=True)
+class WindProfile:
+    """Inertial wind velocity w(t) as data.
+
+    ``w(t) = s(t) * direction / |direction|`` with the speed ``s(t)``:
+        constant: ``speed``.
+        step: ``speed_before`` before ``start_time``, ``speed`` after.
+        gust: ``speed_before`` plus a (1 - cos) gust that rises to ``speed``
+            and returns within ``duration`` starting at ``start_time``.
+        sinusoid: ``speed + amplitude * sin(2 pi frequency t)``.
+
+    Fields:
+        kind: one of "constant", "step", "gust", "sinusoid".
+        speed: main wind speed [m/s].
+        direction: wind direction (normalised internally) [-].
+        speed_before: speed before a step or outside a gust [m/s].
+        start_time: time of a step or start of a gust [s].
+        duration: gust duration [s].
+        amplitude: sinusoid amplitude [m/s].
+        frequency: sinusoid frequency [Hz].
+    """
+
+    kind: str = "constant"
+    speed: float = 0.0
+    direction: Vector3 = (0.0, 1.0, 0.0)
+    speed_before: float = 0.0
+    start_time: float = 0.0
+    duration: float = 1.0
+    amplitude: float = 0.0
+    frequency: float = 0.1
+
+    def __post_init__(self):
+        if self.kind not in WIND_KINDS:
+            raise ValueError(f"wind kind must be one of {WIND_KINDS}, got {self.kind!r}")
+        for name in ("speed", "speed_before", "start_time", "amplitude"):
+            _check_finite(name, getattr(self, name))
+        _check_positive("duration", self.duration)
+        _check_nonnegative("frequency", self.frequency)
+        d = _as_tuple("direction", self.direction, 3)
+        if np.linalg.norm(d) == 0:
+            raise ValueError(f"wind direction must be non-zero, got {self.direction!r}")
+        object.__setattr__(self, "direction", d)
+
+    @staticmethod
+    def calm() -> "WindProfile":
+        return WindProfile(kind="constant", speed=0.0)
+
+
+@dataclass(frozen=True)
+class AttitudeGains:
+    """Gains of the geometric SO(3) attitude controller (Lee et al. 2010).
+
+    Fields:
+        k_rotation: attitude error gain k_R per body axis [N m/rad].
+        k_rate: angular-velocity error gain k_Omega per body axis [N m s/rad].
+
+    Defaults give a ~20 rad/s, critically damped attitude loop for the default
+    inertia (k_R = J w^2, k_Omega = 2 zeta w J).
+    """
+
+    k_rotation: Vector3 = (3.3, 3.3, 1.5)
+    k_rate: Vector3 = (0.30, 0.30, 0.25)
+
+    def __post_init__(self):
+        for name in ("k_rotation", "k_rate"):
+            v = _as_tuple(name, getattr(self, name), 3)
+            if min(v) <= 0:
+                raise ValueError(f"{name} entries must be positive, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, v)
+
+
+@dataclass(frozen=True)
+class TrackingGains:
+    """Position PD feedback around the planner's desired trajectory.
+
+    Fields:
+        k_position: position gain per inertial axis [1/s^2].
+        k_velocity: velocity gain per inertial axis [1/s].
+        max_tilt: largest commanded tilt of the thrust axis [rad].
+
+    Defaults: 4 rad/s, damping 0.9 per axis.
+    """
+
+    k_position: Vector3 = (16.0, 16.0, 16.0)
+    k_velocity: Vector3 = (7.2, 7.2, 7.2)
+    max_tilt: float = math.radians(45.0)
+
+    def __post_init__(self):
+        for name in ("k_position", "k_velocity"):
+            v = _as_tuple(name, getattr(self, name), 3)
+            if min(v) < 0:
+                raise ValueError(f"{name} entries must be non-negative, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, v)
+        if not 0 < self.max_tilt < math.pi / 2:
+            raise ValueError(f"max_tilt must lie in (0, pi/2) rad, got {self.max_tilt!r}")
+
+
+@dataclass(frozen=True)
+class MpcParams:
+    """Settings of the model-predictive planner (Problem 2 of the paper).
+
+    Fields:
+        horizon: number of steps N [-].
+        time_step: planner discretization dt [s].
+        period: re-planning period T_mpc [s] (paper: 0.2 s, 5 Hz).
+        position_weight, velocity_weight, attitude_weight: diagonal of the
+            stage weight Q_m on p [1/m^2], v [s^2/m^2], eta [1/rad^2].
+        terminal_scale: Q_m at step N is ``terminal_scale * Q_m`` [-].
+        thrust_weight: weight on (f_u - m g)^2 [1/N^2]; the input cost
+            penalises the deviation from hover thrust so that it does not bias
+            the plan towards falling.
+        rate_weight: weight on the commanded Euler rates [s^2/rad^2].
+        max_tilt: bound on planned roll and pitch [rad].
+        max_euler_rate: bound on the planned Euler rates [rad/s].
+        max_iterations: Ipopt iteration cap.
+        tolerance: Ipopt ``tol``.
+        max_solve_time: a solve longer than this [s] is discarded and counted as
+            a failure (``inf``: never).
+        accept_tolerance: an iterate that stopped at the iteration cap is still
+            used when its dynamics defect is below this [-].
+        ipopt_options: extra (name, value) Ipopt options, applied after the
+            project's defaults (``drake_mlmpc.planning.DEFAULT_IPOPT_OPTIONS``).
+    """
+
+    horizon: int = 20
+    time_step: float = 0.1
+    period: float = 0.2
+    position_weight: Vector3 = (20.0, 20.0, 20.0)
+    velocity_weight: Vector3 = (1.0, 1.0, 1.0)
+    attitude_weight: Vector3 = (0.5, 0.5, 0.5)
+    terminal_scale: float = 5.0
+    thrust_weight: float = 0.05
+    rate_weight: float = 0.2
+    max_tilt: float = math.radians(40.0)
+    max_euler_rate: float = 3.0
+    max_iterations: int = 40
+    tolerance: float = 1e-4
+    max_solve_time: float = math.inf
+    accept_tolerance: float = 1e-3
+    ipopt_options: tuple = ()
+
+    def __post_init__(self):
+        for item in self.ipopt_options:
+            if not (isinstance(item, tuple) and len(item) == 2 and isinstance(item[0], str)):
+                raise ValueError(f"ipopt_options must be (name, value) pairs, got {item!r}")
+        if not (isinstance(self.horizon, (int, np.integer)) and self.horizon >= 1):
+            raise ValueError(f"horizon must be a positive integer, got {self.horizon!r}")
+        _check_positive("time_step", self.time_step)
+        _check_positive("period", self.period)
+        for name in ("position_weight", "velocity_weight", "attitude_weight"):
+            v = _as_tuple(name, getattr(self, name), 3)
+            if min(v) < 0:
+                raise ValueError(f"{name} entries must be non-negative, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, v)
+        _check_nonnegative("terminal_scale", self.terminal_scale)
+        _check_positive("thrust_weight", self.thrust_weight)
+        _check_positive("rate_weight", self.rate_weight)
+        if not 0 < self.max_tilt < math.pi / 2:
+            raise ValueError(f"max_tilt must lie in (0, pi/2) rad, got {self.max_tilt!r}")
+        _check_positive("max_euler_rate", self.max_euler_rate)
+        if not (isinstance(self.max_iterations, (int, np.integer)) and self.max_iterations >= 1):
+            raise ValueError(f"max_iterations must be a positive integer, got {self.max_iterations!r}")
+        _check_positive("tolerance", self.tolerance)
+        if not self.max_solve_time > 0:
+            raise ValueError(f"max_solve_time must be positive, got {self.max_solve_time!r}")
+        _check_positive("accept_tolerance", self.accept_tolerance)
+
+    @property
+    def stage_weight(self) -> np.ndarray:
+        """Diagonal Q_m over the reduced state [p, v, eta]."""
+        return np.diag(self.position_weight + self.velocity_weight + self.attitude_weight)
+
+    @property
+    def input_weight(self) -> np.ndarray:
+        """Diagonal R_m over u = [f_u, eta_u]."""
+        return np.diag([self.thrust_weight] + [self.rate_weight] * 3)

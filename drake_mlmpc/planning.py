@@ -1,0 +1,314 @@
+"""The planner's optimal control problem (Problem 2 of the paper) as a MathematicalProgram.
+
+:class:`MpcProblem` builds the program once: decision variables
+X = [x_0..x_N] (reduced states) and U = [u_0..u_{N-1}], a single whole-horizon
+dynamics constraint x_{k+1} = f_k(x_k, u_k) (eq. ch6_p_1) evaluated by the
+batched RK4 of :mod:`drake_mlmpc.dynamics` with an explicit gradient sparsity
+pattern, one quadratic tracking cost J (eq. ch6_8) and bounding boxes for
+U (eq. ch6_p_3) and the tilt. Each solve only updates the initial-state bounds
+and the cost's linear term (the reference), and warm-starts Ipopt.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+from pydrake.solvers import IpoptSolver, MathematicalProgram, SolverOptions
+
+from .dynamics import DisturbanceModel, hover_input, rk4_step
+from .params import MpcParams, QuadrotorParams
+
+NX, NU = 9, 4
+
+#: Ipopt options measured to be fastest on this problem (benchmarks/planner_benchmark.py):
+#: Drake's Ipopt has SPRAL and a limited-memory Hessian only. A long L-BFGS history
+#: and a scaled-down objective cut the iteration count; SPRAL's default scaling and
+#: node amalgamation cost more than they save on a KKT system of ~450 rows.
+DEFAULT_IPOPT_OPTIONS = (
+    ("print_level", 0),
+    ("limited_memory_max_history", 50),
+    ("mu_strategy", "adaptive"),
+    ("obj_scaling_factor", 0.03),
+    ("nlp_scaling_method", "none"),
+    ("spral_scaling", "none"),
+    ("spral_nemin", 4),
+)
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A planned trajectory in the reduced state: x_d(t_0 + k dt) and u_d on [t_k, t_{k+1}).
+
+    Fields:
+        start_time: t_0 [s].
+        time_step: dt [s].
+        states: (N+1, 9) planned states [p, v, eta].
+        inputs: (N, 4) planned inputs [f_u, eta_u], held over each step.
+    """
+
+    start_time: float
+    time_step: float
+    states: np.ndarray
+    inputs: np.ndarray
+
+    @property
+    def end_time(self) -> float:
+        return self.start_time + self.time_step * len(self.inputs)
+
+    @staticmethod
+    def hold(x: np.ndarray, params: QuadrotorParams, mpc: MpcParams, t: float = 0.0) -> "Plan":
+        """A plan that hovers at the position and attitude of ``x`` (9)."""
+        x = np.array(x[:9], dtype=float)
+        x[3:6] = 0.0
+        return Plan(t, mpc.time_step, np.tile(x, (mpc.horizon + 1, 1)),
+                    np.tile(hover_input(params), (mpc.horizon, 1)))
+
+    def _locate(self, t: float):
+        s = (t - self.start_time) / self.time_step
+        k = int(np.clip(np.floor(s), 0, len(self.inputs) - 1))
+        tau = float(np.clip(s - k, 0.0, 1.0))
+        return k, tau
+
+    def state_at(self, t: float) -> np.ndarray:
+        """x_d(t): cubic Hermite in position (with the planned velocities as slopes),
+        linear in velocity and attitude (exact for eta_dot = eta_u held); held
+        constant outside the plan."""
+        if t >= self.end_time:
+            return self.states[-1].copy()
+        k, s = self._locate(t)
+        x0, x1 = self.states[k], self.states[k + 1]
+        h = self.time_step
+        h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+        h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+        out = (1 - s) * x0 + s * x1
+        out[0:3] = h00 * x0[0:3] + h10 * h * x0[3:6] + h01 * x1[0:3] + h11 * h * x1[3:6]
+        return out
+
+    def input_at(self, t: float) -> np.ndarray:
+        """u_d(t), zero-order hold over each step (the planner's model)."""
+        k, _ = self._locate(t)
+        return self.inputs[k].copy()
+
+    def shifted(self, t: float, mpc: MpcParams) -> "tuple[np.ndarray, np.ndarray]":
+        """The plan re-sampled on the grid t + k dt: the warm start of the next solve."""
+        X = np.array([self.state_at(t + k * mpc.time_step) for k in range(mpc.horizon + 1)])
+        U = np.array([self.input_at(t + k * mpc.time_step) for k in range(mpc.horizon)])
+        return X, U
+
+
+@dataclass(frozen=True)
+class SolveInfo:
+    """What one solve did.
+
+    Fields:
+        success: the solution is used (Ipopt converged, or stopped at its
+            iteration cap with a dynamics defect below ``accept_tolerance``).
+        status: the solver's status text.
+        solve_time: wall-clock time of the solve [s].
+        defect: largest dynamics-constraint violation of the returned iterate [-].
+        cost: the cost J of the returned iterate.
+    """
+
+    success: bool
+    status: str
+    solve_time: float
+    defect: float
+    cost: float
+
+
+class MpcProblem:
+    """Problem 2 of the paper on the reduced model, built once, solved many times.
+
+    Args:
+        params: the vehicle.
+        mpc: horizon, weights, bounds and solver settings.
+        disturbance: optional force model f_d(x) with its Jacobian (see
+            :data:`~drake_mlmpc.dynamics.DisturbanceModel`); ``None`` is the
+            paper's nominal planner that ignores disturbances.
+    """
+
+    def __init__(self, params: QuadrotorParams, mpc: MpcParams,
+                 disturbance: Optional[DisturbanceModel] = None):
+        self._params, self._mpc = params, mpc
+        self.disturbance = disturbance
+        N = mpc.horizon
+        self._N = N
+        prog = MathematicalProgram()
+        self._X = prog.NewContinuousVariables(N + 1, NX, "x")
+        self._U = prog.NewContinuousVariables(N, NU, "u")
+        self._vars = np.concatenate([self._X.ravel(), self._U.ravel()])
+        nz = len(self._vars)
+        self._nz = nz
+        self._x_cols = np.arange((N + 1) * NX).reshape(N + 1, NX)
+        self._u_cols = (N + 1) * NX + np.arange(N * NU).reshape(N, NU)
+
+        # Dynamics defects d_k = x_{k+1} - f_k(x_k, u_k), one constraint over the horizon.
+        # Its gradient sparsity is the union of the nonzeros of the step Jacobians at a
+        # few random points (structural for the reduced model; a disturbance model
+        # adds its own dependencies), so Ipopt factorizes only what is there.
+        self._block_mask = self._step_jacobian_mask()
+        r_loc, c_loc = np.nonzero(self._block_mask)
+        rows, cols = [], []
+        for k in range(N):
+            block_cols = np.concatenate([self._x_cols[k], self._u_cols[k], self._x_cols[k + 1]])
+            rows.append(k * NX + r_loc)
+            cols.append(block_cols[c_loc])
+        self._jac_rows = np.concatenate(rows)
+        self._jac_cols = np.concatenate(cols)
+        self._mask_rows, self._mask_cols = r_loc, c_loc
+        self._dynamics = prog.AddConstraint(
+            self._eval_defects, np.zeros(N * NX), np.zeros(N * NX), self._vars,
+            description="dynamics")
+        self._dynamics.evaluator().SetGradientSparsityPattern(
+            list(zip(self._jac_rows.tolist(), self._jac_cols.tolist())))
+        self._cache_key = None
+        self._cache = None
+
+        # Tracking cost J: sum_k |x_k - r_k|^2_Q + |x_N - r_N|^2_{Q_N} + sum_k |u_k - u_hover|^2_R,
+        # one small quadratic cost per knot: Drake evaluates each cost's gradient with
+        # AutoDiff over its own variables, so one dense horizon-wide cost would cost O(nz^3).
+        Q = np.diag(mpc.stage_weight)
+        R = np.diag(mpc.input_weight)
+        self._state_weights = np.vstack([np.tile(Q, (N, 1)), mpc.terminal_scale * Q])
+        self._input_weight = R
+        self._u_ref = hover_input(params)
+        self._state_costs = [
+            prog.AddQuadraticCost(2.0 * np.diag(self._state_weights[k]), np.zeros(NX), 0.0,
+                                  self._X[k], is_convex=True)
+            for k in range(N + 1)]
+        self._input_costs = [
+            prog.AddQuadraticCost(2.0 * np.diag(R), -2.0 * R * self._u_ref,
+                                  float(self._u_ref @ (R * self._u_ref)), self._U[k], is_convex=True)
+            for k in range(N)]
+
+        # Initial state, input bounds, tilt bounds.
+        self._initial = prog.AddBoundingBoxConstraint(np.zeros(NX), np.zeros(NX), self._X[0])
+        u_lo = np.array([params.min_thrust] + [-mpc.max_euler_rate] * 3)
+        u_hi = np.array([params.max_thrust] + [mpc.max_euler_rate] * 3)
+        prog.AddBoundingBoxConstraint(np.tile(u_lo, N), np.tile(u_hi, N), self._U.ravel())
+        tilt = np.full(2 * N, mpc.max_tilt)
+        prog.AddBoundingBoxConstraint(-tilt, tilt, self._X[1:, 6:8].ravel())
+
+        self._prog = prog
+        self._solver = IpoptSolver()
+        options = SolverOptions()
+        sid = IpoptSolver.id()
+        for name, value in (("tol", mpc.tolerance), ("max_iter", int(mpc.max_iterations)),
+                            *DEFAULT_IPOPT_OPTIONS, *mpc.ipopt_options):
+            options.SetOption(sid, name, value)
+        if math.isfinite(mpc.max_solve_time):
+            options.SetOption(sid, "max_cpu_time", float(mpc.max_solve_time))
+        self._options = options
+
+    @property
+    def prog(self) -> MathematicalProgram:
+        return self._prog
+
+    @property
+    def solver_options(self) -> SolverOptions:
+        return self._options
+
+    # -- dynamics constraint -------------------------------------------------
+    def _step_jacobian_mask(self) -> np.ndarray:
+        """Nonzero pattern (9 x 22) of d d_k / d [x_k, u_k, x_{k+1}]."""
+        rng = np.random.default_rng(0)
+        x = rng.uniform(-0.5, 0.5, size=(4, NX))
+        x[:, 0:3] += rng.uniform(0.2, 2.0, size=(4, 3))
+        u = np.column_stack([rng.uniform(5.0, 15.0, 4), rng.uniform(-0.5, 0.5, (4, 3))])
+        _, A, B = rk4_step(x, u, self._mpc.time_step, self._params, self.disturbance)
+        mask = np.zeros((NX, 2 * NX + NU), dtype=bool)
+        mask[:, :NX] = np.any(A != 0, axis=0)
+        mask[:, NX:NX + NU] = np.any(B != 0, axis=0)
+        mask[:, NX + NU:] = np.eye(NX, dtype=bool)
+        return mask
+
+    def _rollout_defects(self, z: np.ndarray, jacobian: bool):
+        key = z.tobytes()
+        if self._cache_key == key and (self._cache[1] is not None or not jacobian):
+            return self._cache
+        N = self._N
+        X = z[: (N + 1) * NX].reshape(N + 1, NX)
+        U = z[(N + 1) * NX:].reshape(N, NU)
+        x_next, A, B = rk4_step(X[:-1], U, self._mpc.time_step, self._params, self.disturbance)
+        d = (X[1:] - x_next).ravel()
+        values = None
+        if jacobian:
+            blocks = np.concatenate([-A, -B, np.broadcast_to(np.eye(NX), (N, NX, NX))], axis=2)
+            values = blocks[:, self._mask_rows, self._mask_cols].ravel()
+        self._cache_key, self._cache = key, (d, values)
+        return d, values
+
+    def defects_and_jacobian(self, z: np.ndarray):
+        """Dynamics defects (9N) and their dense Jacobian (9N x nz) at the decision vector z."""
+        d, values = self._rollout_defects(np.asarray(z, dtype=float), True)
+        J = np.zeros((len(d), self._nz))
+        J[self._jac_rows, self._jac_cols] = values
+        return d, J
+
+    def _eval_defects(self, z):
+        if z.dtype != object:
+            return self._rollout_defects(z, False)[0].copy()
+        value = ExtractValue(z).ravel()
+        d, J = self.defects_and_jacobian(value)
+        grad = ExtractGradient(z)
+        if grad.shape != (self._nz, self._nz) or not _is_identity(grad):
+            J = J @ grad
+        return InitializeAutoDiff(d, J).ravel()
+
+    # -- solve ---------------------------------------------------------------
+    def solve(self, x0: np.ndarray, reference: np.ndarray,
+              guess_states: Optional[np.ndarray] = None,
+              guess_inputs: Optional[np.ndarray] = None):
+        """Solves from the reduced state ``x0`` (9) to track ``reference`` ((N+1), 9).
+
+        Returns (states (N+1, 9), inputs (N, 4), :class:`SolveInfo`). Never raises
+        for a failing solve: ``info.success`` is False instead.
+        """
+        N = self._N
+        start = time.perf_counter()
+        x0 = np.asarray(x0, dtype=float)
+        reference = np.asarray(reference, dtype=float).reshape(N + 1, NX)
+        if not (np.all(np.isfinite(x0)) and np.all(np.isfinite(reference))):
+            return None, None, SolveInfo(False, "non-finite input", time.perf_counter() - start,
+                                         math.inf, math.inf)
+        self._initial.evaluator().set_bounds(x0, x0)
+        for k, cost in enumerate(self._state_costs):
+            w, r = self._state_weights[k], reference[k]
+            cost.evaluator().UpdateCoefficients(2.0 * np.diag(w), -2.0 * w * r,
+                                                float(r @ (w * r)), is_convex=True)
+        if guess_states is None:
+            guess_states = np.tile(x0, (N + 1, 1))
+        if guess_inputs is None:
+            guess_inputs = np.tile(hover_input(self._params), (N, 1))
+        guess_states = np.array(guess_states, dtype=float)
+        guess_states[0] = x0
+        guess = np.concatenate([guess_states.ravel(), np.asarray(guess_inputs, dtype=float).ravel()])
+        try:
+            result = self._solver.Solve(self._prog, guess, self._options)
+        except Exception as err:  # a solver exception never escapes a simulation
+            return None, None, SolveInfo(False, f"exception: {err}", time.perf_counter() - start,
+                                         math.inf, math.inf)
+        z = result.GetSolution(self._vars)
+        states = z[: (N + 1) * NX].reshape(N + 1, NX)
+        inputs = z[(N + 1) * NX:].reshape(N, NU)
+        finite = bool(np.all(np.isfinite(z)))
+        defect = float(np.max(np.abs(self._eval_defects(z)))) if finite else math.inf
+        status = str(result.get_solution_result())
+        details = result.get_solver_details()
+        status_code = getattr(details, "status", None)
+        # Ipopt: 0 solved, 1 solved to acceptable level, -1 maximum iterations.
+        accepted = finite and (result.is_success() or
+                               (status_code in (1, -1) and defect <= self._mpc.accept_tolerance))
+        info = SolveInfo(bool(accepted), f"{status} (ipopt {status_code})",
+                         time.perf_counter() - start, defect, float(result.get_optimal_cost()))
+        return states, inputs, info
+
+
+def _is_identity(M: np.ndarray) -> bool:
+    n = M.shape[0]
+    return (np.count_nonzero(M) == n and np.all(np.diagonal(M) == 1.0))

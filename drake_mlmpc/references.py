@@ -1,0 +1,146 @@
+"""Reference trajectories as data: the paper's figure-8 and a moving landing platform.
+
+Each reference is a frozen dataclass with a pure, vectorised ``sample(times)``
+that returns reduced reference states x_r = [p_r, v_r, eta_r] of shape (K, 9),
+where eta_r is the attitude that realises the reference acceleration
+(differential flatness, zero yaw).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Tuple
+
+import numpy as np
+
+from .params import _as_tuple, _check_nonnegative, _check_positive
+
+Vector3 = Tuple[float, float, float]
+
+
+def flat_attitude(acceleration: np.ndarray, gravity: float, yaw: float = 0.0) -> np.ndarray:
+    """ZYX Euler angles whose thrust axis is parallel to a + g e3, for a batch of accelerations (K, 3)."""
+    a = np.atleast_2d(acceleration)
+    F = a + np.array([0.0, 0.0, gravity])
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    # Express the thrust direction in the yaw-rotated frame, then r3 = [sp cr, -sr, cp cr].
+    fx = cy * F[:, 0] + sy * F[:, 1]
+    fy = -sy * F[:, 0] + cy * F[:, 1]
+    n = np.linalg.norm(F, axis=1)
+    roll = np.arcsin(np.clip(-fy / n, -1.0, 1.0))
+    pitch = np.arctan2(fx, F[:, 2])
+    return np.column_stack([roll, pitch, np.full(len(a), yaw)])
+
+
+@dataclass(frozen=True)
+class Figure8:
+    """The paper's rotated figure-8 in the x-z plane (ground at z = 0).
+
+    p_r(t) = centre + [A_x sin(w t), 0, A_z sin(2 w t)], w = 2 pi / period.
+
+    Fields:
+        centre: centre of the figure [m]. Default height 0.72 m.
+        amplitude_x: half-width along x [m].
+        amplitude_z: half-height along z [m]. Default 0.6 m, so the lowest point
+            is 0.12 m above the ground: one rotor radius, where the
+            Cheeseman-Bennett ratio is 1/(1 - 1/16) (about 0.65 N extra thrust).
+        period: time for one figure-8 [s].
+    """
+
+    centre: Vector3 = (0.0, 0.0, 0.72)
+    amplitude_x: float = 1.5
+    amplitude_z: float = 0.6
+    period: float = 8.0
+    gravity: float = 9.81
+
+    def __post_init__(self):
+        object.__setattr__(self, "centre", _as_tuple("centre", self.centre, 3))
+        _check_nonnegative("amplitude_x", self.amplitude_x)
+        _check_nonnegative("amplitude_z", self.amplitude_z)
+        _check_positive("period", self.period)
+        _check_positive("gravity", self.gravity)
+
+    @property
+    def lowest_height(self) -> float:
+        return self.centre[2] - self.amplitude_z
+
+    def sample(self, times) -> np.ndarray:
+        t = np.atleast_1d(np.asarray(times, dtype=float))
+        w = 2.0 * math.pi / self.period
+        c = np.asarray(self.centre)
+        p = np.tile(c, (len(t), 1))
+        p[:, 0] += self.amplitude_x * np.sin(w * t)
+        p[:, 2] += self.amplitude_z * np.sin(2 * w * t)
+        v = np.zeros_like(p)
+        v[:, 0] = self.amplitude_x * w * np.cos(w * t)
+        v[:, 2] = 2 * w * self.amplitude_z * np.cos(2 * w * t)
+        a = np.zeros_like(p)
+        a[:, 0] = -self.amplitude_x * w**2 * np.sin(w * t)
+        a[:, 2] = -4 * w**2 * self.amplitude_z * np.sin(2 * w * t)
+        return np.hstack([p, v, flat_attitude(a, self.gravity)])
+
+
+@dataclass(frozen=True)
+class PlatformMotion:
+    """A landing platform moving with constant velocity plus a vertical heave.
+
+    s(t) = start + velocity t + [0, 0, heave_amplitude sin(2 pi heave_frequency t)].
+    The landing reference hovers ``start_height`` above it and descends at
+    ``descent_rate`` to ``final_height``.
+
+    Fields:
+        start: platform position at t = 0 [m].
+        velocity: platform velocity [m/s].
+        heave_amplitude: vertical oscillation amplitude [m].
+        heave_frequency: vertical oscillation frequency [Hz].
+        radius: platform radius [m] (ground effect acts only above it).
+        start_height: initial height of the reference above the platform [m].
+        descent_rate: descent speed of the reference [m/s].
+        final_height: height above the platform where the descent ends [m].
+    """
+
+    start: Vector3 = (0.0, 0.0, 0.0)
+    velocity: Vector3 = (0.3, 0.0, 0.0)
+    heave_amplitude: float = 0.0
+    heave_frequency: float = 0.2
+    radius: float = 0.6
+    start_height: float = 1.0
+    descent_rate: float = 0.2
+    final_height: float = 0.05
+    gravity: float = 9.81
+
+    def __post_init__(self):
+        object.__setattr__(self, "start", _as_tuple("start", self.start, 3))
+        object.__setattr__(self, "velocity", _as_tuple("velocity", self.velocity, 3))
+        _check_nonnegative("heave_amplitude", self.heave_amplitude)
+        _check_nonnegative("heave_frequency", self.heave_frequency)
+        _check_positive("radius", self.radius)
+        _check_nonnegative("final_height", self.final_height)
+        _check_nonnegative("descent_rate", self.descent_rate)
+        if self.start_height < self.final_height:
+            raise ValueError(f"start_height ({self.start_height!r}) must be at least "
+                             f"final_height ({self.final_height!r})")
+
+    def surface(self, times) -> np.ndarray:
+        """Surface position and velocity, shape (K, 6)."""
+        t = np.atleast_1d(np.asarray(times, dtype=float))
+        w = 2.0 * math.pi * self.heave_frequency
+        p = np.asarray(self.start) + np.outer(t, self.velocity)
+        v = np.tile(np.asarray(self.velocity), (len(t), 1))
+        p[:, 2] += self.heave_amplitude * np.sin(w * t)
+        v[:, 2] += self.heave_amplitude * w * np.cos(w * t)
+        return np.hstack([p, v])
+
+    def sample(self, times) -> np.ndarray:
+        t = np.atleast_1d(np.asarray(times, dtype=float))
+        s = self.surface(t)
+        w = 2.0 * math.pi * self.heave_frequency
+        descending = self.start_height - self.descent_rate * t > self.final_height
+        h = np.where(descending, self.start_height - self.descent_rate * t, self.final_height)
+        hdot = np.where(descending, -self.descent_rate, 0.0)
+        p = s[:, 0:3] + np.column_stack([np.zeros_like(h), np.zeros_like(h), h])
+        v = s[:, 3:6] + np.column_stack([np.zeros_like(h), np.zeros_like(h), hdot])
+        a = np.zeros_like(p)
+        a[:, 2] = -self.heave_amplitude * w**2 * np.sin(w * t)
+        return np.hstack([p, v, flat_attitude(a, self.gravity)])

@@ -1,0 +1,82 @@
+"""Scenarios as data: everything a simulation run needs, in one frozen dataclass."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Optional, Union
+
+import numpy as np
+
+from .params import (AeroParams, AttitudeGains, GroundEffectParams, MpcParams, QuadrotorParams,
+                     TrackingGains, WindProfile, check_vector)
+from .references import Figure8, PlatformMotion
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A simulation run.
+
+    Fields:
+        name: label used in reports and file names.
+        duration: simulated time [s].
+        quadrotor, aero, ground_effect, wind: the vehicle and its disturbances.
+        reference: a :class:`Figure8` or a :class:`PlatformMotion` (landing).
+        mpc, tracking, attitude: planner and controller settings.
+        initial_state: full 12-state at t = 0, or None to start on the
+            reference (its position, velocity and attitude, at rest in rotation).
+        log_period: state logging period [s].
+    """
+
+    name: str = "figure8"
+    duration: float = 16.0
+    quadrotor: QuadrotorParams = field(default_factory=QuadrotorParams)
+    aero: AeroParams = field(default_factory=AeroParams)
+    ground_effect: GroundEffectParams = field(default_factory=GroundEffectParams)
+    wind: WindProfile = field(default_factory=WindProfile)
+    reference: Union[Figure8, PlatformMotion] = field(default_factory=Figure8)
+    mpc: MpcParams = field(default_factory=MpcParams)
+    tracking: TrackingGains = field(default_factory=TrackingGains)
+    attitude: AttitudeGains = field(default_factory=AttitudeGains)
+    initial_state: Optional[tuple] = None
+    log_period: float = 0.01
+
+    def __post_init__(self):
+        if not self.duration > 0:
+            raise ValueError(f"duration must be positive, got {self.duration!r}")
+        if not self.log_period > 0:
+            raise ValueError(f"log_period must be positive, got {self.log_period!r}")
+        if self.initial_state is not None:
+            x0 = check_vector("initial_state", self.initial_state, 12)
+            object.__setattr__(self, "initial_state", tuple(float(v) for v in x0))
+        if isinstance(self.reference, PlatformMotion) and \
+                self.ground_effect.surface_radius != self.reference.radius:
+            object.__setattr__(self, "ground_effect",
+                               replace(self.ground_effect, surface_radius=self.reference.radius))
+
+    @property
+    def is_landing(self) -> bool:
+        return isinstance(self.reference, PlatformMotion)
+
+    def start_state(self) -> np.ndarray:
+        """The full initial state."""
+        if self.initial_state is not None:
+            return np.array(self.initial_state)
+        x = np.zeros(12)
+        x[:9] = self.reference.sample(0.0)[0]
+        return x
+
+
+def figure8(wind_speed: float = 0.0, duration: float = 16.0, **kwargs) -> Scenario:
+    """The paper's figure-8 with a constant crosswind along +y (perpendicular to the figure's plane)."""
+    name = f"figure8_wind{wind_speed:g}"
+    return Scenario(name=name, duration=duration,
+                    wind=WindProfile(kind="constant", speed=wind_speed, direction=(0.0, 1.0, 0.0)),
+                    **kwargs)
+
+
+def landing(wind_speed: float = 0.0, duration: float = 8.0, **kwargs) -> Scenario:
+    """Descent onto a moving platform."""
+    return Scenario(name=f"landing_wind{wind_speed:g}", duration=duration,
+                    reference=PlatformMotion(),
+                    wind=WindProfile(kind="constant", speed=wind_speed, direction=(0.0, 1.0, 0.0)),
+                    **kwargs)

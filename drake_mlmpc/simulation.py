@@ -1,0 +1,84 @@
+"""Running a built diagram and scoring the run."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from .diagrams.nominal import BuiltDiagram
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What a simulation run produced.
+
+    Fields:
+        name: the scenario's name.
+        times: (T,) log times [s].
+        states: (T, 12) plant states.
+        references: (T, 9) reference x_r(t).
+        rmse: root-mean-square position error |p - p_r| over the run [m].
+        max_error: largest position error [m].
+        solves, failures: planner solve counts at the end of the run.
+        solve_times: (S,) wall-clock time of each logged solve [s].
+        wall_time: wall-clock time of the simulation [s].
+        realtime_factor: simulated time / wall time [-].
+    """
+
+    name: str
+    times: np.ndarray
+    states: np.ndarray
+    references: np.ndarray
+    rmse: float
+    max_error: float
+    solves: int
+    failures: int
+    solve_times: np.ndarray
+    wall_time: float
+    realtime_factor: float
+
+
+def position_rmse(states: np.ndarray, references: np.ndarray) -> float:
+    """sqrt(mean_k |p_k - p_r,k|^2) [m] over logged samples."""
+    err = np.asarray(states)[:, 0:3] - np.asarray(references)[:, 0:3]
+    return float(np.sqrt(np.mean(np.sum(err * err, axis=1))))
+
+
+def simulate(built: BuiltDiagram, duration: float | None = None, meshcat=None) -> RunResult:
+    """Simulates ``built`` from the scenario's start state; with ``meshcat``, records
+    the run so that it can be saved with ``meshcat.StaticHtml()``."""
+    scenario = built.scenario
+    duration = scenario.duration if duration is None else duration
+    diagram = built.diagram
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    plant = built.system("plant")
+    plant.set_initial_state(plant.GetMyMutableContextFromRoot(context), scenario.start_state())
+    integrator = simulator.get_mutable_integrator()
+    integrator.set_maximum_step_size(0.01)
+    if meshcat is not None:
+        meshcat.StartRecording(set_visualizations_while_recording=False)
+    start = time.perf_counter()
+    simulator.Initialize()
+    simulator.AdvanceTo(duration)
+    wall = time.perf_counter() - start
+    if meshcat is not None:
+        meshcat.StopRecording()
+        meshcat.PublishRecording()
+    states = built.state_logger.FindLog(context)
+    refs = built.reference_logger.FindLog(context)
+    stats = built.stats_logger.FindLog(context)
+    X = states.data().T
+    R = refs.data().T
+    n = min(len(X), len(R))
+    X, R = X[:n], R[:n]
+    err = np.linalg.norm(X[:, 0:3] - R[:, 0:3], axis=1)
+    S = stats.data().T
+    planner = built.system("planner")
+    final = planner.planner_state(planner.GetMyContextFromRoot(context))
+    return RunResult(scenario.name, states.sample_times()[:n], X, R, position_rmse(X, R),
+                     float(err.max()), final.solves, final.failures,
+                     S[:, 2] if len(S) else np.zeros(0), wall, duration / wall)

@@ -1,0 +1,153 @@
+"""The nominal model-predictive planner as a LeafSystem."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+from typing import Optional
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from ..dynamics import reduced_state
+from ..params import MpcParams, QuadrotorParams
+from ..planning import MpcProblem, Plan
+
+#: Layout of the ``solver_stats`` output.
+SOLVER_STATS = ("solves", "failures", "last_solve_time", "last_defect")
+
+
+@dataclass(frozen=True)
+class PlannerState:
+    """The planner's abstract state: the current plan and its solve counters.
+
+    Fields:
+        plan: the plan being flown.
+        solves: solves attempted [-].
+        failures: solves that failed or ran over ``max_solve_time``; the shifted
+            previous plan was kept [-].
+        last_solve_time: wall-clock time of the last solve [s].
+        last_defect: dynamics defect of the last solve's iterate [-].
+    """
+
+    plan: Plan
+    solves: int = 0
+    failures: int = 0
+    last_solve_time: float = 0.0
+    last_defect: float = 0.0
+
+
+class NominalMpc(LeafSystem):
+    """Problem 2 of the paper without disturbance knowledge, re-solved every ``mpc.period``.
+
+    The MathematicalProgram (:class:`~drake_mlmpc.planning.MpcProblem`) is built
+    once; a periodic unrestricted update (and one at initialization) solves it
+    with Ipopt from the measured state, warm-started from the previous plan
+    shifted to the current time, and stores the plan in abstract state. A
+    failed or over-time solve keeps the previous plan, which the interpolating
+    outputs fly on shifted in time, and counts a failure.
+
+    .. pydrake_system::
+
+        name: NominalMpc
+        input_ports:
+        - state
+        - reference_horizon
+        output_ports:
+        - desired_state
+        - desired_input
+        - plan
+        - solver_stats
+
+    Ports:
+        state (12): measured full state (the planner uses [p, v, eta]).
+        reference_horizon (9 (N+1)): x_r(t + k dt), k = 0..N.
+        desired_state (9): x_d(t) interpolated from the plan.
+        desired_input (4): u_d(t) = [f_u, eta_u] from the plan.
+        plan (abstract :class:`~drake_mlmpc.planning.Plan`): the current plan.
+        solver_stats (4): [solves, failures, last_solve_time [s], last_defect].
+
+    The outputs depend only on time and the plan: no direct feedthrough.
+    """
+
+    def __init__(self, params: QuadrotorParams = QuadrotorParams(),
+                 mpc: MpcParams = MpcParams(), problem: Optional[MpcProblem] = None):
+        super().__init__()
+        self._params, self._mpc = params, mpc
+        self._problem = problem if problem is not None else MpcProblem(params, mpc)
+        N = mpc.horizon
+        self._state = self.DeclareVectorInputPort("state", 12)
+        self._reference = self.DeclareVectorInputPort("reference_horizon", 9 * (N + 1))
+        initial = PlannerState(Plan.hold(np.zeros(9), params, mpc))
+        self._plan_index = self.DeclareAbstractState(AbstractValue.Make(initial))
+        self.DeclareInitializationUnrestrictedUpdateEvent(self._replan)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(mpc.period, 0.0, self._replan)
+        deps = {self.time_ticket(), self.abstract_state_ticket(self._plan_index)}
+        self.DeclareVectorOutputPort("desired_state", 9, self._calc_desired_state,
+                                     prerequisites_of_calc=deps)
+        self.DeclareVectorOutputPort("desired_input", 4, self._calc_desired_input,
+                                     prerequisites_of_calc=deps)
+        self.DeclareAbstractOutputPort(
+            "plan", lambda: AbstractValue.Make(initial.plan), self._calc_plan,
+            prerequisites_of_calc={self.abstract_state_ticket(self._plan_index)})
+        self.DeclareVectorOutputPort(
+            "solver_stats", len(SOLVER_STATS), self._calc_stats,
+            prerequisites_of_calc={self.abstract_state_ticket(self._plan_index)})
+
+    @property
+    def problem(self) -> MpcProblem:
+        return self._problem
+
+    @property
+    def mpc_params(self) -> MpcParams:
+        return self._mpc
+
+    def planner_state(self, context) -> PlannerState:
+        return context.get_abstract_state(self._plan_index).get_value()
+
+    def _replan(self, context, state) -> None:
+        t = context.get_time()
+        previous: PlannerState = context.get_abstract_state(self._plan_index).get_value()
+        if previous.solves > 0 and previous.plan.start_time == t:
+            return  # the initialization event already planned at this instant
+        x = reduced_state(self._state.Eval(context))
+        reference = self._reference.Eval(context).reshape(-1, 9)
+        first = previous.solves == 0
+        if first:
+            guess_x, guess_u = reference.copy(), None
+        else:
+            guess_x, guess_u = previous.plan.shifted(t, self._mpc)
+        start = time.perf_counter()
+        try:
+            X, U, info = self._problem.solve(x, reference, guess_x, guess_u)
+            ok = info.success
+            defect = info.defect
+        except Exception:  # never raise inside a simulation
+            ok, defect = False, float("inf")
+        elapsed = time.perf_counter() - start
+        ok = ok and elapsed <= self._mpc.max_solve_time
+        if ok:
+            new = PlannerState(Plan(t, self._mpc.time_step, X, U), previous.solves + 1,
+                               previous.failures, elapsed, defect)
+        else:
+            plan = previous.plan
+            if first:
+                plan = Plan.hold(x, self._params, self._mpc, t)
+            new = replace(previous, plan=plan, solves=previous.solves + 1,
+                          failures=previous.failures + 1, last_solve_time=elapsed,
+                          last_defect=defect)
+        state.get_mutable_abstract_state(self._plan_index).set_value(new)
+
+    def _calc_desired_state(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self.planner_state(context).plan.state_at(context.get_time()))
+
+    def _calc_desired_input(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self.planner_state(context).plan.input_at(context.get_time()))
+
+    def _calc_plan(self, context, output) -> None:
+        output.set_value(self.planner_state(context).plan)
+
+    def _calc_stats(self, context, output: BasicVector) -> None:
+        s = self.planner_state(context)
+        output.SetFromVector([s.solves, s.failures, s.last_solve_time, s.last_defect])

@@ -1,0 +1,92 @@
+"""Reference sources: the figure-8 and the moving landing platform as LeafSystems."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from ..params import MpcParams
+from ..references import Figure8, PlatformMotion
+
+
+class ReferenceSource(LeafSystem):
+    """Outputs a reference trajectory at the current time and over the planner's horizon.
+
+    Any object with ``sample(times) -> (K, 9)`` serves as the trajectory.
+
+    .. pydrake_system::
+
+        name: ReferenceSource
+        output_ports:
+        - reference
+        - reference_horizon
+
+    Ports:
+        reference (9): x_r(t) = [p_r, v_r, eta_r].
+        reference_horizon (9 (N+1)): x_r(t + k dt), k = 0..N, row-major, for the
+            planner's N and dt.
+    """
+
+    def __init__(self, trajectory, mpc: MpcParams = MpcParams()):
+        super().__init__()
+        if not callable(getattr(trajectory, "sample", None)):
+            raise TypeError(f"trajectory must have a sample(times) method, got {trajectory!r}")
+        self._trajectory = trajectory
+        self._offsets = mpc.time_step * np.arange(mpc.horizon + 1)
+        self.DeclareVectorOutputPort("reference", 9, self._calc_reference,
+                                     prerequisites_of_calc={self.time_ticket()})
+        self.DeclareVectorOutputPort("reference_horizon", 9 * len(self._offsets),
+                                     self._calc_horizon,
+                                     prerequisites_of_calc={self.time_ticket()})
+
+    @property
+    def trajectory(self):
+        return self._trajectory
+
+    def _calc_reference(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self._trajectory.sample(context.get_time())[0])
+
+    def _calc_horizon(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self._trajectory.sample(context.get_time() + self._offsets).ravel())
+
+
+class Figure8Reference(ReferenceSource):
+    """The paper's rotated figure-8 in the x-z plane (see :class:`~drake_mlmpc.references.Figure8`).
+
+    .. pydrake_system::
+
+        name: Figure8Reference
+        output_ports:
+        - reference
+        - reference_horizon
+    """
+
+    def __init__(self, figure8: Figure8 = Figure8(), mpc: MpcParams = MpcParams()):
+        super().__init__(figure8, mpc)
+
+
+class MovingPlatform(ReferenceSource):
+    """A landing surface with its own motion, and the landing reference above it.
+
+    .. pydrake_system::
+
+        name: MovingPlatform
+        output_ports:
+        - surface_state
+        - reference
+        - reference_horizon
+
+    Ports:
+        surface_state (6): platform position [m] and velocity [m/s]; connect it
+            to the disturbance source's ``surface_state``.
+        reference, reference_horizon: the descent onto the platform, as in
+            :class:`ReferenceSource`.
+    """
+
+    def __init__(self, motion: PlatformMotion = PlatformMotion(), mpc: MpcParams = MpcParams()):
+        super().__init__(motion, mpc)
+        self.DeclareVectorOutputPort("surface_state", 6, self._calc_surface,
+                                     prerequisites_of_calc={self.time_ticket()})
+
+    def _calc_surface(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self._trajectory.surface(context.get_time())[0])

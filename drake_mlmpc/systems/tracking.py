@@ -1,0 +1,86 @@
+"""Position feedback that turns a planned (x_d, u_d) into an attitude command."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from ..dynamics import E3, euler_from_rotation, thrust_direction
+from ..params import QuadrotorParams, TrackingGains
+from .attitude import ATTITUDE_COMMAND_SIZE
+
+
+def thrust_attitude_from_acceleration(a_cmd: np.ndarray, yaw: float, current_b3: np.ndarray,
+                                      params: QuadrotorParams, max_tilt: float):
+    """Thrust and attitude that realise the inertial acceleration ``a_cmd`` (Lee et al. 2010, sec. IV).
+
+    The thrust vector is F = m (a_cmd + g e3), its direction tilted at most
+    ``max_tilt`` from vertical; b3_c = F/|F|, b1_c from the yaw, and the
+    thrust is F projected on the current body z axis ``current_b3``.
+    Returns (f_u [N], eta_c [rad]).
+    """
+    F = params.mass * (np.asarray(a_cmd, dtype=float) + params.gravity * E3)
+    horizontal = np.hypot(F[0], F[1])
+    F[2] = max(F[2], 1e-3 * params.hover_thrust)
+    limit = np.tan(max_tilt) * F[2]
+    if horizontal > limit:
+        F[0:2] *= limit / horizontal
+    b3 = F / np.linalg.norm(F)
+    b1_yaw = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+    b2 = np.cross(b3, b1_yaw)
+    b2 /= np.linalg.norm(b2)
+    b1 = np.cross(b2, b3)
+    R_c = np.column_stack([b1, b2, b3])
+    f_u = float(F @ current_b3)
+    return f_u, euler_from_rotation(R_c)
+
+
+class TrackingController(LeafSystem):
+    """Plain tracking feedback of the nominal configuration: position PD around the plan.
+
+    The planned input gives the feed-forward acceleration
+    a_d = R(eta_d) e3 f_d / m - g e3; the command is
+    a_cmd = a_d + K_p (p_d - p) + K_v (v_d - v), realised by a thrust along the
+    current body axis and a commanded attitude whose thrust axis is
+    a_cmd + g e3 (Lee et al. 2010); the planned Euler rates pass through as the
+    rate feed-forward. No integral action: a persistent disturbance leaves a
+    steady error, the gap the adaptive controller closes.
+
+    .. pydrake_system::
+
+        name: TrackingController
+        input_ports:
+        - state
+        - desired_state
+        - desired_input
+        output_ports:
+        - attitude_command
+
+    Ports:
+        state (12): measured full state.
+        desired_state (9): planned reduced state [p_d, v_d, eta_d].
+        desired_input (4): planned reduced input [f_d, eta_u].
+        attitude_command (7): [f_u, eta_c, eta_c_dot] for
+            :class:`GeometricAttitudeController`.
+    """
+
+    def __init__(self, params: QuadrotorParams = QuadrotorParams(),
+                 gains: TrackingGains = TrackingGains()):
+        super().__init__()
+        self._params, self._gains = params, gains
+        self._state = self.DeclareVectorInputPort("state", 12)
+        self._desired_state = self.DeclareVectorInputPort("desired_state", 9)
+        self._desired_input = self.DeclareVectorInputPort("desired_input", 4)
+        self.DeclareVectorOutputPort("attitude_command", ATTITUDE_COMMAND_SIZE, self._calc)
+
+    def _calc(self, context, output: BasicVector) -> None:
+        x = self._state.Eval(context)
+        x_d = self._desired_state.Eval(context)
+        u_d = self._desired_input.Eval(context)
+        p = self._params
+        a_ff = thrust_direction(x_d[6:9]) * u_d[0] / p.mass - p.gravity * E3
+        a_cmd = (a_ff + np.asarray(self._gains.k_position) * (x_d[0:3] - x[0:3])
+                 + np.asarray(self._gains.k_velocity) * (x_d[3:6] - x[3:6]))
+        f_u, eta_c = thrust_attitude_from_acceleration(
+            a_cmd, x_d[8], thrust_direction(x[6:9]), p, self._gains.max_tilt)
+        output.SetFromVector(np.concatenate([[f_u], eta_c, u_d[1:4]]))
