@@ -151,6 +151,23 @@ def euler_from_rotation(R: np.ndarray) -> np.ndarray:
     return np.array([roll, pitch, yaw])
 
 
+def euler_from_thrust_direction(direction: np.ndarray, yaw) -> np.ndarray:
+    """ZYX Euler angles with the given yaw whose thrust axis r3(eta) is parallel to ``direction``.
+
+    In the yaw-rotated frame r3 = [sin(pitch) cos(roll), -sin(roll), cos(pitch) cos(roll)],
+    so roll = asin(-d_y'), pitch = atan2(d_x', d_z'). Batched over (..., 3).
+    """
+    d = np.asarray(direction, dtype=float)
+    yaw = np.broadcast_to(np.asarray(yaw, dtype=float), d.shape[:-1])
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    dx = cy * d[..., 0] + sy * d[..., 1]
+    dy = -sy * d[..., 0] + cy * d[..., 1]
+    n = np.linalg.norm(d, axis=-1)
+    roll = np.arcsin(np.clip(-dy / n, -1.0, 1.0))
+    pitch = np.arctan2(dx, d[..., 2])
+    return np.stack([roll, pitch, yaw], axis=-1)
+
+
 def full_dynamics(x: np.ndarray, u: np.ndarray, f_dist: np.ndarray,
                   params: QuadrotorParams) -> np.ndarray:
     """Time derivative of the 12-state model, eq. (system) with tau_dist = 0:

@@ -86,6 +86,8 @@ def run_figure8_comparison(wind_speeds=(0.0, 12.0), duration: float = 16.0,
         result = simulate(built, meshcat=meshcat)
         results.append(result)
         if meshcat is not None:
+            # The plan line shows only the last plan; the recorded knots animate the plan.
+            meshcat.Delete("/drake/mlmpc/plan")
             path = os.path.join(out_dir, f"{scenario.name}.html")
             with open(path, "w") as f:
                 f.write(meshcat.StaticHtml())

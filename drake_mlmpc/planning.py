@@ -227,32 +227,35 @@ class MpcProblem:
         mask[:, NX + NU:] = np.eye(NX, dtype=bool)
         return mask
 
-    def _rollout_defects(self, z: np.ndarray, jacobian: bool):
+    def _rollout_defects(self, z: np.ndarray):
+        """Defects and the values of their Jacobian's nonzeros, cached for the last z.
+
+        Ipopt asks for the constraint value and its Jacobian at the same point in
+        separate calls; RK4 computes both at once, so the second call is free.
+        """
         key = z.tobytes()
-        if self._cache_key == key and (self._cache[1] is not None or not jacobian):
+        if self._cache_key == key:
             return self._cache
         N = self._N
         X = z[: (N + 1) * NX].reshape(N + 1, NX)
         U = z[(N + 1) * NX:].reshape(N, NU)
         x_next, A, B = rk4_step(X[:-1], U, self._mpc.time_step, self._params, self.disturbance)
         d = (X[1:] - x_next).ravel()
-        values = None
-        if jacobian:
-            blocks = np.concatenate([-A, -B, np.broadcast_to(np.eye(NX), (N, NX, NX))], axis=2)
-            values = blocks[:, self._mask_rows, self._mask_cols].ravel()
+        blocks = np.concatenate([-A, -B, np.broadcast_to(np.eye(NX), (N, NX, NX))], axis=2)
+        values = blocks[:, self._mask_rows, self._mask_cols].ravel()
         self._cache_key, self._cache = key, (d, values)
         return d, values
 
     def defects_and_jacobian(self, z: np.ndarray):
         """Dynamics defects (9N) and their dense Jacobian (9N x nz) at the decision vector z."""
-        d, values = self._rollout_defects(np.asarray(z, dtype=float), True)
+        d, values = self._rollout_defects(np.asarray(z, dtype=float))
         J = np.zeros((len(d), self._nz))
         J[self._jac_rows, self._jac_cols] = values
         return d, J
 
     def _eval_defects(self, z):
         if z.dtype != object:
-            return self._rollout_defects(z, False)[0].copy()
+            return self._rollout_defects(z)[0].copy()
         value = ExtractValue(z).ravel()
         d, J = self.defects_and_jacobian(value)
         grad = ExtractGradient(z)

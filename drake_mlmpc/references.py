@@ -14,6 +14,7 @@ from typing import Tuple
 
 import numpy as np
 
+from .dynamics import euler_from_thrust_direction
 from .params import _as_tuple, _check_nonnegative, _check_positive
 
 Vector3 = Tuple[float, float, float]
@@ -22,15 +23,7 @@ Vector3 = Tuple[float, float, float]
 def flat_attitude(acceleration: np.ndarray, gravity: float, yaw: float = 0.0) -> np.ndarray:
     """ZYX Euler angles whose thrust axis is parallel to a + g e3, for a batch of accelerations (K, 3)."""
     a = np.atleast_2d(acceleration)
-    F = a + np.array([0.0, 0.0, gravity])
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    # Express the thrust direction in the yaw-rotated frame, then r3 = [sp cr, -sr, cp cr].
-    fx = cy * F[:, 0] + sy * F[:, 1]
-    fy = -sy * F[:, 0] + cy * F[:, 1]
-    n = np.linalg.norm(F, axis=1)
-    roll = np.arcsin(np.clip(-fy / n, -1.0, 1.0))
-    pitch = np.arctan2(fx, F[:, 2])
-    return np.column_stack([roll, pitch, np.full(len(a), yaw)])
+    return euler_from_thrust_direction(a + np.array([0.0, 0.0, gravity]), yaw)
 
 
 @dataclass(frozen=True)

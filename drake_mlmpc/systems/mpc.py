@@ -132,8 +132,11 @@ class NominalMpc(LeafSystem):
                                previous.failures, elapsed, defect)
         else:
             plan = previous.plan
-            if first:
-                plan = Plan.hold(x, self._params, self._mpc, t)
+            if first:  # nothing to shift yet: hover where we are (or at the reference)
+                anchor = x if np.all(np.isfinite(x)) else reference[0]
+                if not np.all(np.isfinite(anchor)):
+                    anchor = np.zeros(9)
+                plan = Plan.hold(anchor, self._params, self._mpc, t)
             new = replace(previous, plan=plan, solves=previous.solves + 1,
                           failures=previous.failures + 1, last_solve_time=elapsed,
                           last_defect=defect)

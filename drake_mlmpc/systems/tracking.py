@@ -5,19 +5,21 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from ..dynamics import E3, euler_from_rotation, thrust_direction
+from ..dynamics import E3, euler_from_thrust_direction, thrust_direction
 from ..params import QuadrotorParams, TrackingGains
 from .attitude import ATTITUDE_COMMAND_SIZE
 
 
 def thrust_attitude_from_acceleration(a_cmd: np.ndarray, yaw: float, current_b3: np.ndarray,
                                       params: QuadrotorParams, max_tilt: float):
-    """Thrust and attitude that realise the inertial acceleration ``a_cmd`` (Lee et al. 2010, sec. IV).
+    """Thrust and attitude that realise the inertial acceleration ``a_cmd`` (after Lee et al. 2010, sec. IV).
 
     The thrust vector is F = m (a_cmd + g e3), its direction tilted at most
-    ``max_tilt`` from vertical; b3_c = F/|F|, b1_c from the yaw, and the
-    thrust is F projected on the current body z axis ``current_b3``.
-    Returns (f_u [N], eta_c [rad]).
+    ``max_tilt`` from vertical. The commanded attitude has the thrust axis
+    F/|F| and exactly the commanded ZYX yaw (Lee et al. instead project a
+    heading vector, which changes the Euler yaw when the tilt is off the
+    heading). The thrust is F projected on the current body z axis
+    ``current_b3``. Returns (f_u [N], eta_c [rad]).
     """
     F = params.mass * (np.asarray(a_cmd, dtype=float) + params.gravity * E3)
     horizontal = np.hypot(F[0], F[1])
@@ -25,14 +27,8 @@ def thrust_attitude_from_acceleration(a_cmd: np.ndarray, yaw: float, current_b3:
     limit = np.tan(max_tilt) * F[2]
     if horizontal > limit:
         F[0:2] *= limit / horizontal
-    b3 = F / np.linalg.norm(F)
-    b1_yaw = np.array([np.cos(yaw), np.sin(yaw), 0.0])
-    b2 = np.cross(b3, b1_yaw)
-    b2 /= np.linalg.norm(b2)
-    b1 = np.cross(b2, b3)
-    R_c = np.column_stack([b1, b2, b3])
     f_u = float(F @ current_b3)
-    return f_u, euler_from_rotation(R_c)
+    return f_u, euler_from_thrust_direction(F, yaw)
 
 
 class TrackingController(LeafSystem):

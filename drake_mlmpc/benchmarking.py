@@ -1,0 +1,90 @@
+"""Planner and closed-loop timing, printed as tables (``benchmarks/planner_benchmark.py``)."""
+
+from __future__ import annotations
+
+import time
+from typing import Dict, List, Optional, Sequence
+
+import numpy as np
+
+from .diagrams.nominal import build_nominal_mpc
+from .params import MpcParams, QuadrotorParams
+from .planning import MpcProblem
+from .references import Figure8
+from .scenarios import figure8
+from .simulation import simulate
+
+#: Ipopt's own defaults for the options the project tunes, to measure what tuning buys.
+UNTUNED_IPOPT_OPTIONS = (
+    ("limited_memory_max_history", 6),
+    ("mu_strategy", "monotone"),
+    ("obj_scaling_factor", 1.0),
+    ("nlp_scaling_method", "gradient-based"),
+    ("spral_scaling", "matching"),
+    ("spral_nemin", 32),
+)
+
+
+def planner_solve_times(mpc: MpcParams, params: QuadrotorParams = QuadrotorParams(),
+                        duration: float = 16.0, trajectory=None) -> Dict[str, np.ndarray]:
+    """Solves the planner along a trajectory as the closed loop would, warm-started.
+
+    Every ``mpc.period`` the problem is solved from the state the previous plan
+    predicts at that time (the first from the reference), with the reference
+    sampled over the horizon. Returns solve times [s], successes and defects.
+    """
+    trajectory = trajectory or Figure8()
+    problem = MpcProblem(params, mpc)
+    offsets = mpc.time_step * np.arange(mpc.horizon + 1)
+    times, ok, defects = [], [], []
+    X = U = None
+    x0 = trajectory.sample(0.0)[0]
+    for t in np.arange(0.0, duration, mpc.period):
+        reference = trajectory.sample(t + offsets)
+        start = time.perf_counter()
+        Xn, Un, info = problem.solve(x0, reference, X if X is not None else reference, U)
+        times.append(time.perf_counter() - start)
+        ok.append(info.success)
+        defects.append(info.defect)
+        if Xn is None:
+            continue
+        shift = int(round(mpc.period / mpc.time_step))
+        X = np.vstack([Xn[shift:], np.repeat(Xn[-1:], shift, axis=0)])
+        U = np.vstack([Un[shift:], np.repeat(Un[-1:], shift, axis=0)])
+        x0 = X[0]
+    return {"solve_time": np.array(times), "success": np.array(ok), "defect": np.array(defects)}
+
+
+def _row(name: str, solve_times: np.ndarray, success: np.ndarray) -> str:
+    ms = 1000 * solve_times
+    return (f"{name:<44}{len(ms):>6d}{np.median(ms):>11.1f}{np.percentile(ms, 90):>9.1f}"
+            f"{ms.max():>9.1f}{100 * np.mean(success):>8.1f}")
+
+
+def print_planner_benchmark(duration: float = 16.0, closed_loop: bool = True,
+                            variants: Optional[Sequence] = None) -> List[str]:
+    """Prints (and returns) the benchmark tables."""
+    if variants is None:
+        variants = [("Ipopt, tuned options (default)", MpcParams()),
+                    ("Ipopt, untuned (Ipopt's defaults)", MpcParams(ipopt_options=UNTUNED_IPOPT_OPTIONS))]
+    lines = ["Planner solve time, figure-8, horizon 20 x 0.1 s, re-planned every 0.2 s",
+             f"{'configuration':<44}{'solves':>6}{'median ms':>11}{'p90 ms':>9}{'max ms':>9}"
+             f"{'ok %':>8}"]
+    print(lines[0])
+    print(lines[1])
+    for name, mpc in variants:
+        r = planner_solve_times(mpc, duration=duration)
+        lines.append(_row(name, r["solve_time"], r["success"]))
+        print(lines[-1], flush=True)
+    if closed_loop:
+        lines += ["", "Closed loop (nominal configuration, simulated time / wall time)",
+                  f"{'scenario':<28}{'sim s':>7}{'wall s':>8}{'RTF':>7}{'median solve ms':>17}"
+                  f"{'p90 ms':>8}{'failed':>8}"]
+        print("\n".join(lines[-3:]))
+        for wind in (0.0, 12.0):
+            r = simulate(build_nominal_mpc(figure8(wind, duration=duration)))
+            ms = 1000 * r.solve_times
+            lines.append(f"{r.name:<28}{duration:>7.1f}{r.wall_time:>8.1f}{r.realtime_factor:>7.2f}"
+                         f"{np.median(ms):>17.1f}{np.percentile(ms, 90):>8.1f}{r.failures:>8d}")
+            print(lines[-1], flush=True)
+    return lines

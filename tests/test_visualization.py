@@ -1,0 +1,50 @@
+"""Meshcat: the recording is written as a standalone HTML file, and the plot as a PNG."""
+
+import base64
+import os
+import re
+
+import numpy as np
+
+from drake_mlmpc.diagrams.nominal import build_nominal_mpc
+from drake_mlmpc.experiments import run_figure8_comparison
+from drake_mlmpc.scenarios import figure8, landing
+
+
+def embedded_commands(html: str) -> bytes:
+    """The msgpack scene commands that StaticHtml embeds as base64 data URLs."""
+    payloads = re.findall(r"base64,([A-Za-z0-9+/=]+)", html)
+    return b"".join(base64.b64decode(p) for p in payloads)
+
+
+def test_comparison_writes_html_recording_and_plot(tmp_path):
+    out = run_figure8_comparison(wind_speeds=(0.0,), duration=0.6, out_dir=str(tmp_path))
+    assert len(out.html_files) == 1
+    html = open(out.html_files[0]).read()
+    assert len(html) > 100_000
+    assert "<html" in html.lower()
+    # The recording holds the vehicle, the reference line, the plan's knots and an animation.
+    commands = embedded_commands(html)
+    for name in (b"quadrotor", b"rotor0", b"reference", b"plan_knots", b"set_animation"):
+        assert name in commands, name
+    with open(out.plot_file, "rb") as f:
+        assert f.read(8) == b"\x89PNG\r\n\x1a\n"
+    assert os.path.getsize(out.plot_file) > 10_000
+    assert out.results[0].rmse < 0.05
+
+
+def test_diagram_has_named_systems():
+    built = build_nominal_mpc(figure8(0.0, duration=1.0))
+    for name in ("plant", "disturbance", "reference", "planner", "tracking", "attitude",
+                 "state_logger"):
+        assert built.system(name).get_name() == name
+
+
+def test_landing_scenario_builds_with_a_moving_platform():
+    from pydrake.geometry import Meshcat
+    built = build_nominal_mpc(landing(0.0, duration=1.0), meshcat=Meshcat())
+    ref = built.system("reference")
+    ctx = ref.CreateDefaultContext()
+    ctx.SetTime(2.0)
+    surface = ref.GetOutputPort("surface_state").Eval(ctx)
+    np.testing.assert_allclose(surface[0], 0.6)  # moved 0.3 m/s x 2 s
