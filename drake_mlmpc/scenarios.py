@@ -48,6 +48,10 @@ class Scenario:
         if self.initial_state is not None:
             x0 = check_vector("initial_state", self.initial_state, 12)
             object.__setattr__(self, "initial_state", tuple(float(v) for v in x0))
+        if self.reference.gravity != self.quadrotor.gravity:
+            raise ValueError(
+                f"reference gravity ({self.reference.gravity!r} m/s^2) differs from the "
+                f"vehicle's ({self.quadrotor.gravity!r} m/s^2)")
         if isinstance(self.reference, PlatformMotion) and \
                 self.ground_effect.surface_radius != self.reference.radius:
             object.__setattr__(self, "ground_effect",
