@@ -17,6 +17,15 @@ def main(argv=None) -> int:
     fig.add_argument("--no-record", action="store_true")
     bench = sub.add_parser("benchmark", help="planner solve times and closed-loop real-time factor")
     bench.add_argument("--duration", type=float, default=16.0)
+    train = sub.add_parser("train", help="generate D_meta, train phi with DAIML, save the model")
+    train.add_argument("--output", default="out/disturbance_model.npz",
+                       help="model file (drake_mlmpc/data/disturbance_model.npz regenerates "
+                            "the shipped one)")
+    train.add_argument("--dataset", default=None, help="load D_meta from this .npz")
+    train.add_argument("--save-dataset", default=None, help="also save the generated D_meta")
+    train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--steps", type=int, default=None)
+    train.add_argument("--no-discriminator", action="store_true")
     args = parser.parse_args(argv)
     if args.command == "figure8":
         from .experiments import format_results, run_figure8_comparison
@@ -24,6 +33,16 @@ def main(argv=None) -> int:
         print(format_results(out.results))
         for path in out.html_files + ([out.plot_file] if out.plot_file else []):
             print(f"wrote {path}")
+    elif args.command == "train":
+        from .learning.dataset import DatasetConfig
+        from .learning.pipeline import report, train_model
+        from .learning.training import TrainingConfig
+        kwargs = {"seed": args.seed, "discriminator": not args.no_discriminator}
+        if args.steps is not None:
+            kwargs["steps"] = args.steps
+        out = train_model(args.output, DatasetConfig(seed=args.seed), TrainingConfig(**kwargs),
+                          dataset_path=args.dataset, save_dataset=args.save_dataset)
+        print(report(out))
     elif args.command == "benchmark":
         from .benchmarking import print_planner_benchmark
         print_planner_benchmark(duration=args.duration)

@@ -354,3 +354,32 @@ class MpcParams:
     def input_weight(self) -> np.ndarray:
         """Diagonal R_m over u = [f_u, eta_u]."""
         return np.diag([self.thrust_weight] + [self.rate_weight] * 3)
+
+
+@dataclass(frozen=True)
+class EstimatorParams:
+    """The online adaptation law (Theorem 1) run as a two-step Kalman filter.
+
+    Fields:
+        period: update period dt [s] (paper: 100 Hz).
+        sigma: damping sigma of eqs. (adapt_law, dotP) [1/s].
+        process_noise: Q = process_noise * I, how fast a(w) may drift [1/s]
+            (units of a squared per second).
+        measurement_noise: R = measurement_noise * I, spectral density of the
+            residual's noise [N^2 s]; 0.02 matches velocity noise of 0.01 m/s
+            differenced at 100 Hz on a 1 kg vehicle.
+    """
+
+    period: float = 0.01
+    sigma: float = 0.01
+    process_noise: float = 0.5
+    measurement_noise: float = 0.02
+
+    def __post_init__(self):
+        _check_positive("period", self.period)
+        _check_nonnegative("sigma", self.sigma)
+        if self.sigma * self.period >= 1.0:
+            raise ValueError(f"sigma * period must be < 1, got sigma={self.sigma!r}, "
+                             f"period={self.period!r}")
+        _check_positive("process_noise", self.process_noise)
+        _check_positive("measurement_noise", self.measurement_noise)

@@ -137,3 +137,52 @@ class PlatformMotion:
         a = np.zeros_like(p)
         a[:, 2] = -self.heave_amplitude * w**2 * np.sin(w * t)
         return np.hstack([p, v, flat_attitude(a, self.gravity)])
+
+
+@dataclass(frozen=True)
+class SumOfSines:
+    """A smooth random-looking trajectory: per axis a sum of sines.
+
+    p_i(t) = centre_i + sum_j amplitudes[i][j] sin(frequencies[i][j] t + phases[i][j]).
+    :func:`random_sum_of_sines` draws one that dips to a given height.
+
+    Fields:
+        centre: [m]; amplitudes: [m]; frequencies: [rad/s]; phases: [rad].
+    """
+
+    centre: Vector3
+    amplitudes: tuple
+    frequencies: tuple
+    phases: tuple
+    gravity: float = 9.81
+
+    def sample(self, times) -> np.ndarray:
+        t = np.atleast_1d(np.asarray(times, dtype=float))
+        A, w, ph = (np.asarray(self.amplitudes), np.asarray(self.frequencies),
+                    np.asarray(self.phases))
+        arg = w[None] * t[:, None, None] + ph[None]          # (T, 3, J)
+        p = np.asarray(self.centre) + np.sum(A * np.sin(arg), axis=2)
+        v = np.sum(A * w * np.cos(arg), axis=2)
+        a = -np.sum(A * w * w * np.sin(arg), axis=2)
+        return np.hstack([p, v, flat_attitude(a, self.gravity)])
+
+
+def random_sum_of_sines(rng: np.random.Generator, lowest: float, highest: float,
+                        duration: float, half_width: float = 1.2, terms: int = 3,
+                        max_speed: float = 2.5, gravity: float = 9.81) -> SumOfSines:
+    """A random :class:`SumOfSines` whose height spans exactly [lowest, highest] over
+    [0, duration] and whose speed bound is at most ``max_speed``."""
+    freqs = rng.uniform(0.3, 1.4, size=(3, terms))
+    amps = rng.uniform(0.2, 1.0, size=(3, terms))
+    phases = rng.uniform(0, 2 * math.pi, size=(3, terms))
+    amps[0:2] *= half_width / amps[0:2].sum(axis=1, keepdims=True)
+    speed_bound = np.linalg.norm((amps * freqs).sum(axis=1))
+    if speed_bound > max_speed:
+        freqs *= max_speed / speed_bound
+    t = np.linspace(0.0, duration, 2000)
+    z = np.sum(amps[2] * np.sin(freqs[2] * t[:, None] + phases[2]), axis=1)
+    scale = (highest - lowest) / (z.max() - z.min())
+    amps[2] *= scale
+    centre = (0.0, 0.0, lowest - scale * z.min())
+    return SumOfSines(centre, tuple(map(tuple, amps)), tuple(map(tuple, freqs)),
+                      tuple(map(tuple, phases)), gravity)

@@ -7,8 +7,8 @@ from typing import Optional, Union
 
 import numpy as np
 
-from .params import (AeroParams, AttitudeGains, GroundEffectParams, MpcParams, QuadrotorParams,
-                     TrackingGains, WindProfile, check_vector)
+from .params import (AeroParams, AttitudeGains, EstimatorParams, GroundEffectParams, MpcParams,
+                     QuadrotorParams, TrackingGains, WindProfile, check_vector)
 from .references import Figure8, PlatformMotion
 
 
@@ -22,6 +22,7 @@ class Scenario:
         quadrotor, aero, ground_effect, wind: the vehicle and its disturbances.
         reference: a :class:`Figure8` or a :class:`PlatformMotion` (landing).
         mpc, tracking, attitude: planner and controller settings.
+        estimator: the online adaptation law's settings.
         initial_state: full 12-state at t = 0, or None to start on the
             reference (its position, velocity and attitude, at rest in rotation).
         log_period: state logging period [s].
@@ -37,6 +38,7 @@ class Scenario:
     mpc: MpcParams = field(default_factory=MpcParams)
     tracking: TrackingGains = field(default_factory=TrackingGains)
     attitude: AttitudeGains = field(default_factory=AttitudeGains)
+    estimator: EstimatorParams = field(default_factory=EstimatorParams)
     initial_state: Optional[tuple] = None
     log_period: float = 0.01
 

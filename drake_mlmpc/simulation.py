@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
@@ -26,6 +27,8 @@ class RunResult:
         solve_times: (S,) wall-clock time of each logged solve [s].
         wall_time: wall-clock time of the simulation [s].
         realtime_factor: simulated time / wall time [-].
+        true_force, estimate: (T, 3) the true disturbance force and the
+            estimator's disturbance_estimate [N], when the diagram has an estimator.
     """
 
     name: str
@@ -39,6 +42,8 @@ class RunResult:
     solve_times: np.ndarray
     wall_time: float
     realtime_factor: float
+    true_force: Optional[np.ndarray] = None
+    estimate: Optional[np.ndarray] = None
 
 
 def position_rmse(states: np.ndarray, references: np.ndarray) -> float:
@@ -79,6 +84,10 @@ def simulate(built: BuiltDiagram, duration: float | None = None, meshcat=None) -
     S = stats.data().T
     planner = built.system("planner")
     final = planner.planner_state(planner.GetMyContextFromRoot(context))
+    extra = {}
+    if built.force_logger is not None:
+        extra["true_force"] = built.force_logger.FindLog(context).data().T[:n]
+        extra["estimate"] = built.estimate_logger.FindLog(context).data().T[:n]
     return RunResult(scenario.name, states.sample_times()[:n], X, R, position_rmse(X, R),
                      float(err.max()), final.solves, final.failures,
-                     S[:, 2] if len(S) else np.zeros(0), wall, duration / wall)
+                     S[:, 2] if len(S) else np.zeros(0), wall, duration / wall, **extra)

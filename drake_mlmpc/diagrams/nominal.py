@@ -34,6 +34,8 @@ class BuiltDiagram:
         scenario: the scenario it was built from.
         state_logger, reference_logger, stats_logger: VectorLogSinks of the
             plant state, the reference x_r(t) and the planner's solver_stats.
+        force_logger, estimate_logger: with an estimator, the true disturbance
+            force and the estimator's disturbance_estimate.
     """
 
     diagram: Diagram
@@ -41,6 +43,8 @@ class BuiltDiagram:
     state_logger: VectorLogSink
     reference_logger: VectorLogSink
     stats_logger: VectorLogSink
+    force_logger: Optional[VectorLogSink] = None
+    estimate_logger: Optional[VectorLogSink] = None
 
     def system(self, name: str):
         return self.diagram.GetSubsystemByName(name)
@@ -103,10 +107,35 @@ def add_loggers(builder: DiagramBuilder, scenario: Scenario, plant, reference, p
     return state_logger, reference_logger, stats_logger
 
 
-def build_nominal_mpc(scenario: Scenario, meshcat: Optional[Meshcat] = None) -> BuiltDiagram:
+def add_estimator(builder: DiagramBuilder, scenario: Scenario, basis, plant, attitude, reference,
+                  dist, desired=None):
+    """Adds an AdaptiveEstimator ("estimator") fed by the plant, the applied input and the
+    surface; returns it with loggers of the true force and of its estimate."""
+    from ..systems.estimator import AdaptiveEstimator
+    est = builder.AddSystem(AdaptiveEstimator(basis, scenario.quadrotor, scenario.estimator))
+    est.set_name("estimator")
+    builder.Connect(plant.get_output_port(), est.GetInputPort("state"))
+    builder.Connect(attitude.get_output_port(), est.GetInputPort("thrust_torque"))
+    if scenario.is_landing:
+        builder.Connect(reference.GetOutputPort("surface_state"), est.GetInputPort("surface_state"))
+    if desired is not None:
+        builder.Connect(desired, est.GetInputPort("desired_state"))
+    force_logger = LogVectorOutput(dist.GetOutputPort("disturbance_force"), builder,
+                                   scenario.log_period)
+    force_logger.set_name("force_logger")
+    estimate_logger = LogVectorOutput(est.GetOutputPort("disturbance_estimate"), builder,
+                                      scenario.log_period)
+    estimate_logger.set_name("estimate_logger")
+    return est, force_logger, estimate_logger
+
+
+def build_nominal_mpc(scenario: Scenario, meshcat: Optional[Meshcat] = None,
+                      estimator_basis=None) -> BuiltDiagram:
     """Builds the nominal configuration: reference -> NominalMpc -> position PD ->
     geometric attitude loop -> plant, with the wind and ground-effect source
-    acting on the plant. ``meshcat``: draw the vehicle, the reference and the plan."""
+    acting on the plant. ``meshcat``: draw the vehicle, the reference and the plan.
+    ``estimator_basis``: also run an AdaptiveEstimator with this learned basis
+    (it observes only; the nominal controllers do not use its estimate)."""
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario must be a Scenario, got {type(scenario).__name__}")
     builder = DiagramBuilder()
@@ -129,8 +158,12 @@ def build_nominal_mpc(scenario: Scenario, meshcat: Optional[Meshcat] = None) -> 
     builder.Connect(attitude.get_output_port(), plant.GetInputPort("thrust_torque"))
     builder.Connect(attitude.get_output_port(), dist.GetInputPort("thrust_torque"))
     loggers = add_loggers(builder, scenario, plant, reference, planner)
+    extra = (None, None)
+    if estimator_basis is not None:
+        _, *extra = add_estimator(builder, scenario, estimator_basis, plant, attitude, reference,
+                                  dist)
     if meshcat is not None:
         add_visualization(builder, scenario, meshcat, plant, planner, reference)
     diagram = builder.Build()
     diagram.set_name(f"nominal_mpc:{scenario.name}")
-    return BuiltDiagram(diagram, scenario, *loggers)
+    return BuiltDiagram(diagram, scenario, *loggers, *extra)

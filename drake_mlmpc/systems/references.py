@@ -90,3 +90,43 @@ class MovingPlatform(ReferenceSource):
 
     def _calc_surface(self, context, output: BasicVector) -> None:
         output.SetFromVector(self._trajectory.surface(context.get_time())[0])
+
+
+def flat_input(trajectory, t: float, params, step: float = 1e-3):
+    """Reduced input [f_u, eta_dot] that flies ``trajectory`` exactly at time t (differential
+    flatness): f_u = m |a + g e3| with a and eta_dot by central differences."""
+    samples = trajectory.sample(np.array([t - step, t + step]))
+    accel = (samples[1, 3:6] - samples[0, 3:6]) / (2 * step)
+    thrust = params.mass * float(np.linalg.norm(accel + np.array([0.0, 0.0, params.gravity])))
+    eta_dot = (samples[1, 6:9] - samples[0, 6:9]) / (2 * step)
+    return np.concatenate([[thrust], eta_dot])
+
+
+class FlatnessPlanner(LeafSystem):
+    """A planner stand-in that flies a (dynamically feasible) reference as it is.
+
+    desired_state = x_r(t) and desired_input = the flat input of :func:`flat_input`;
+    used where a plan adds nothing, e.g. to collect the meta-learning data set
+    with the nominal tracking stack.
+
+    .. pydrake_system::
+
+        name: FlatnessPlanner
+        output_ports:
+        - desired_state
+        - desired_input
+    """
+
+    def __init__(self, trajectory, params):
+        super().__init__()
+        self._trajectory, self._params = trajectory, params
+        self.DeclareVectorOutputPort("desired_state", 9, self._calc_state,
+                                     prerequisites_of_calc={self.time_ticket()})
+        self.DeclareVectorOutputPort("desired_input", 4, self._calc_input,
+                                     prerequisites_of_calc={self.time_ticket()})
+
+    def _calc_state(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self._trajectory.sample(context.get_time())[0])
+
+    def _calc_input(self, context, output: BasicVector) -> None:
+        output.SetFromVector(flat_input(self._trajectory, context.get_time(), self._params))

@@ -1,0 +1,212 @@
+"""The learned basis phi(x, x_r) evaluated in numpy: no torch in the control loop.
+
+phi(x, x_r) = [ N(z(x, x_r)) reshaped to 3 x h_net | I_3 ] in R^{3 x h}, h = h_net + 3,
+where N is the ReLU MLP trained offline (eq. for phi in section III-A) and the
+constant identity block lets a(w) carry a constant force per axis (the
+Neural-Fly "bias" column). f_d = phi a (eq. f_d_modelguess), in newtons.
+
+Model files are ``.npz`` archives read with ``allow_pickle=False``: weights
+``W0..WL``, biases ``b0..bL`` and a JSON ``metadata`` string.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import zipfile
+from dataclasses import dataclass, field
+from typing import List, Optional, Tuple
+
+import numpy as np
+
+from .features import FEATURE_LIPSCHITZ, NUM_FEATURES, features, features_and_jacobian
+
+FORMAT_VERSION = 1
+
+
+class ModelFileError(ValueError):
+    """A disturbance-model file that cannot be used (corrupt, truncated or mismatched)."""
+
+
+@dataclass(frozen=True)
+class DisturbanceBasis:
+    """phi(x, x_r) and its Jacobian for a batch, from exported MLP weights.
+
+    Fields:
+        weights: per layer, W_l of shape (out, in).
+        biases: per layer, b_l of shape (out,).
+        h_net: columns produced by the network (h = h_net + 3 with the bias block).
+        gamma: Lipschitz bound the network was trained with, |phi(x) - phi(x')| <= gamma |x - x'|.
+        a_init: initial adaptation a_hat(0) from training (mean over conditions), (h,).
+        p_init: initial covariance P(0) from training (spread over conditions), (h, h).
+        metadata: anything else recorded at training time.
+    """
+
+    weights: Tuple[np.ndarray, ...]
+    biases: Tuple[np.ndarray, ...]
+    h_net: int
+    gamma: float
+    a_init: np.ndarray
+    p_init: np.ndarray
+    metadata: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        _validate(self.weights, self.biases, self.h_net, self.a_init, self.p_init, "<in memory>")
+
+    @property
+    def h(self) -> int:
+        """Number of adapted coefficients (columns of phi)."""
+        return self.h_net + 3
+
+    def _forward(self, z: np.ndarray, jac: Optional[np.ndarray]):
+        """MLP forward pass; ``jac`` (K, in, 9) is carried forward-mode.
+
+        Activations are kept as (units, K) and the Jacobian as (units, K * 9) so that
+        each layer is a single matrix product for the whole batch.
+        """
+        a = z.T
+        K = z.shape[0]
+        J = None if jac is None else jac.transpose(1, 0, 2).reshape(jac.shape[1], -1)
+        last = len(self.weights) - 1
+        for i, (W, b) in enumerate(zip(self.weights, self.biases)):
+            a = W @ a + b[:, None]
+            if J is not None:
+                J = W @ J
+            if i < last:
+                active = a > 0
+                a = a * active
+                if J is not None:
+                    J = (J.reshape(-1, K, 9) * active[:, :, None]).reshape(J.shape)
+        out = a.T
+        if J is not None:
+            J = J.reshape(-1, K, 9).transpose(1, 0, 2)
+        return out, J
+
+    def evaluate(self, x: np.ndarray, surface: np.ndarray) -> np.ndarray:
+        """phi for reduced states ``x`` (K, 9) over ``surface`` (K, 6) or (6,): (K, 3, h)."""
+        z = features(x, surface)
+        out, _ = self._forward(z, None)
+        return self._assemble(out)
+
+    def evaluate_with_jacobian(self, x: np.ndarray, surface: np.ndarray):
+        """(phi (K, 3, h), d phi / d x (K, 3, h, 9)) in one batched pass."""
+        z, dz = features_and_jacobian(x, surface)
+        out, jac = self._forward(z, dz)
+        K = out.shape[0]
+        dphi = np.zeros((K, 3, self.h, 9))
+        dphi[:, :, : self.h_net, :] = jac.reshape(K, 3, self.h_net, 9)
+        return self._assemble(out), dphi
+
+    def _assemble(self, out: np.ndarray) -> np.ndarray:
+        K = out.shape[0]
+        phi = np.zeros((K, 3, self.h))
+        phi[:, :, : self.h_net] = out.reshape(K, 3, self.h_net)
+        phi[:, :, self.h_net:] = np.eye(3)
+        return phi
+
+    def force(self, x: np.ndarray, surface: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """f_d = phi a (eq. f_d_estimate) [N], (K, 3)."""
+        return np.einsum("kij,j->ki", self.evaluate(x, surface), np.asarray(a, dtype=float))
+
+    def lipschitz_bound(self) -> float:
+        """Product of the layers' spectral norms times the feature map's bound: a certified
+        Lipschitz constant of phi with respect to x (<= gamma after training)."""
+        prod = 1.0
+        for W in self.weights:
+            prod *= float(np.linalg.norm(W, 2))
+        return prod * FEATURE_LIPSCHITZ
+
+    # -- files ---------------------------------------------------------------
+    def save(self, path: str) -> None:
+        arrays = {f"W{i}": W for i, W in enumerate(self.weights)}
+        arrays.update({f"b{i}": b for i, b in enumerate(self.biases)})
+        arrays["a_init"] = self.a_init
+        arrays["p_init"] = self.p_init
+        meta = dict(self.metadata, format_version=FORMAT_VERSION, h_net=int(self.h_net),
+                    gamma=float(self.gamma), num_layers=len(self.weights),
+                    num_features=NUM_FEATURES)
+        arrays["metadata"] = np.array(json.dumps(meta))
+        tmp = path + ".tmp.npz"
+        np.savez_compressed(tmp, **arrays)
+        os.replace(tmp, path)
+
+    @staticmethod
+    def load(path: str) -> "DisturbanceBasis":
+        """Loads a model file; raises :class:`ModelFileError` naming the file and the problem."""
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                arrays = {k: data[k] for k in data.files}
+        except FileNotFoundError:
+            raise
+        except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError) as err:
+            raise ModelFileError(f"{path}: not a readable disturbance-model file ({err})") from err
+        if "metadata" not in arrays:
+            raise ModelFileError(f"{path}: no 'metadata' entry")
+        try:
+            meta = json.loads(str(arrays["metadata"]))
+            n = int(meta["num_layers"])
+            h_net = int(meta["h_net"])
+            gamma = float(meta["gamma"])
+        except (ValueError, KeyError, TypeError) as err:
+            raise ModelFileError(f"{path}: bad metadata ({err})") from err
+        if meta.get("format_version") != FORMAT_VERSION:
+            raise ModelFileError(f"{path}: format_version {meta.get('format_version')!r}, "
+                                 f"expected {FORMAT_VERSION}")
+        missing = [k for k in [f"W{i}" for i in range(n)] + [f"b{i}" for i in range(n)]
+                   + ["a_init", "p_init"] if k not in arrays]
+        if missing:
+            raise ModelFileError(f"{path}: missing arrays {missing}")
+        weights = tuple(arrays[f"W{i}"].astype(float) for i in range(n))
+        biases = tuple(arrays[f"b{i}"].astype(float) for i in range(n))
+        _validate(weights, biases, h_net, arrays["a_init"], arrays["p_init"], path)
+        return DisturbanceBasis(weights, biases, h_net, gamma, arrays["a_init"].astype(float),
+                                arrays["p_init"].astype(float), meta)
+
+
+def _validate(weights, biases, h_net, a_init, p_init, where: str) -> None:
+    if len(weights) == 0 or len(weights) != len(biases):
+        raise ModelFileError(f"{where}: {len(weights)} weight and {len(biases)} bias arrays")
+    expected_in = NUM_FEATURES
+    for i, (W, b) in enumerate(zip(weights, biases)):
+        W, b = np.asarray(W), np.asarray(b)
+        if W.ndim != 2 or W.shape[1] != expected_in:
+            raise ModelFileError(f"{where}: W{i} has shape {W.shape}, expected (*, {expected_in})")
+        if b.shape != (W.shape[0],):
+            raise ModelFileError(f"{where}: b{i} has shape {b.shape}, expected ({W.shape[0]},)")
+        if not (np.all(np.isfinite(W)) and np.all(np.isfinite(b))):
+            raise ModelFileError(f"{where}: layer {i} holds non-finite values")
+        expected_in = W.shape[0]
+    if expected_in != 3 * h_net:
+        raise ModelFileError(f"{where}: the last layer has {expected_in} outputs, expected "
+                             f"3 * h_net = {3 * h_net}")
+    h = h_net + 3
+    if np.shape(a_init) != (h,):
+        raise ModelFileError(f"{where}: a_init has shape {np.shape(a_init)}, expected ({h},)")
+    if np.shape(p_init) != (h, h):
+        raise ModelFileError(f"{where}: p_init has shape {np.shape(p_init)}, expected ({h}, {h})")
+
+
+SHIPPED_MODEL = os.path.join(os.path.dirname(os.path.dirname(__file__)), "data",
+                             "disturbance_model.npz")
+
+
+def load_shipped_model() -> DisturbanceBasis:
+    """The small pre-trained model shipped in the package (``drake-mlmpc train`` regenerates it)."""
+    return DisturbanceBasis.load(SHIPPED_MODEL)
+
+
+@dataclass
+class LearnedDisturbance:
+    """The force model f_d(x) = phi(x, x_r) a for the planner (see ``dynamics.DisturbanceModel``).
+
+    ``a`` and ``surface`` are plain attributes so that a planner can update them
+    before each solve.
+    """
+
+    basis: DisturbanceBasis
+    a: np.ndarray
+    surface: np.ndarray = field(default_factory=lambda: np.zeros(6))
+
+    def __call__(self, x: np.ndarray):
+        phi, dphi = self.basis.evaluate_with_jacobian(x, self.surface)
+        return (np.einsum("kij,j->ki", phi, self.a), np.einsum("kijn,j->kin", dphi, self.a))

@@ -1,0 +1,153 @@
+"""The online adaptive estimator of a(w): a_hat and P at 100 Hz."""
+
+from __future__ import annotations
+
+from typing import Callable, Optional
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from ..adaptation import kalman_predict, kalman_update, measured_residual, tracking_term
+from ..dynamics import reduced_state, thrust_direction
+from ..learning.basis import DisturbanceBasis
+from ..params import EstimatorParams, QuadrotorParams
+
+#: A contraction metric M(x, x_d) (9 x 9) for the tracking term of eq. (adapt_law).
+Metric = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+class AdaptiveEstimator(LeafSystem):
+    """Adapts the last layer a_hat of f_d = phi(x, x_r) a online (Theorem 1, two-step Kalman form).
+
+    Every ``period`` the measured residual over the last interval,
+    y = m (v_k - v_{k-1}) / dt - (mean R(eta) e3 f_u - m g e3), updates a_hat and
+    P (see :mod:`drake_mlmpc.adaptation`). With a ``metric`` and a connected
+    ``desired_state`` the tracking term P (B B^dagger phi_tilde)^T M e is added;
+    without them it is left out. A sample with non-finite inputs, or an update
+    that would make a_hat or P non-finite, is skipped and counted; a_hat and P
+    keep their last good values.
+
+    .. pydrake_system::
+
+        name: AdaptiveEstimator
+        input_ports:
+        - state
+        - thrust_torque
+        - surface_state (optional)
+        - desired_state (optional)
+        output_ports:
+        - adaptation
+        - covariance
+        - disturbance_estimate
+        - skipped_updates
+
+    Ports:
+        state (12): measured full state.
+        thrust_torque (4): the applied input.
+        surface_state (6): x_r, the surface under the vehicle; unconnected: ground at rest.
+        desired_state (9): x_d for the tracking term; unconnected: no tracking term.
+        adaptation (h): a_hat.
+        covariance (h*h): P, row-major.
+        disturbance_estimate (3): phi(x, x_r) a_hat [N] (direct feedthrough of state).
+        skipped_updates (1): number of skipped samples.
+    """
+
+    def __init__(self, basis: DisturbanceBasis, params: QuadrotorParams = QuadrotorParams(),
+                 estimator: EstimatorParams = EstimatorParams(), metric: Optional[Metric] = None,
+                 a_init: Optional[np.ndarray] = None, p_init: Optional[np.ndarray] = None):
+        super().__init__()
+        self._basis, self._params, self._est, self._metric = basis, params, estimator, metric
+        h = basis.h
+        self._h = h
+        a0 = np.array(basis.a_init if a_init is None else a_init, dtype=float)
+        P0 = np.array(basis.p_init if p_init is None else p_init, dtype=float)
+        if a0.shape != (h,):
+            raise ValueError(f"a_init must have shape ({h},), got {a0.shape}")
+        if P0.shape != (h, h) or not np.all(np.isfinite(P0)) or np.linalg.eigvalsh(
+                0.5 * (P0 + P0.T)).min() <= 0:
+            raise ValueError(f"p_init must be a symmetric positive-definite ({h}, {h}) matrix")
+        self._Q = estimator.process_noise * np.eye(h)
+        self._R = estimator.measurement_noise * np.eye(3)
+        # Discrete state: [a_hat (h), P (h*h), v_prev (3), thrust_vec_prev (3), have_prev, skipped].
+        self._ia = slice(0, h)
+        self._iP = slice(h, h + h * h)
+        o = h + h * h
+        self._iv, self._iT, self._iok, self._iskip = slice(o, o + 3), slice(o + 3, o + 6), o + 6, o + 7
+        x0 = np.zeros(o + 8)
+        x0[self._ia] = a0
+        x0[self._iP] = P0.ravel()
+        self._xd_index = self.DeclareDiscreteState(x0)
+        self._state = self.DeclareVectorInputPort("state", 12)
+        self._thrust = self.DeclareVectorInputPort("thrust_torque", 4)
+        self._surface = self.DeclareVectorInputPort("surface_state", 6)
+        self._desired = self.DeclareVectorInputPort("desired_state", 9)
+        self.DeclarePeriodicDiscreteUpdateEvent(estimator.period, 0.0, self._update)
+        xd = {self.xd_ticket()}
+        self.DeclareVectorOutputPort("adaptation", h, self._calc_a, prerequisites_of_calc=xd)
+        self.DeclareVectorOutputPort("covariance", h * h, self._calc_P, prerequisites_of_calc=xd)
+        self.DeclareVectorOutputPort(
+            "disturbance_estimate", 3, self._calc_force,
+            prerequisites_of_calc={self.xd_ticket(), self._state.ticket(), self._surface.ticket()})
+        self.DeclareVectorOutputPort("skipped_updates", 1, self._calc_skipped,
+                                     prerequisites_of_calc=xd)
+
+    @property
+    def basis(self) -> DisturbanceBasis:
+        return self._basis
+
+    def _surface_value(self, context) -> np.ndarray:
+        return self._surface.Eval(context) if self._surface.HasValue(context) else np.zeros(6)
+
+    def _update(self, context, discrete_state) -> None:
+        z = context.get_discrete_state(self._xd_index).get_value().copy()
+        x = self._state.Eval(context)
+        u = self._thrust.Eval(context)
+        s = self._surface_value(context)
+        x_d = self._desired.Eval(context) if self._desired.HasValue(context) else None
+        inputs = [x, u, s] + ([x_d] if x_d is not None else [])
+        if not all(np.all(np.isfinite(v)) for v in inputs):
+            z[self._iskip] += 1
+            z[self._iok] = 0.0
+            discrete_state.set_value(self._xd_index, z)
+            return
+        thrust_vec = thrust_direction(x[6:9]) * u[0]
+        if z[self._iok] > 0:
+            dt = self._est.period
+            y = measured_residual(x[3:6] - z[self._iv], dt, 0.5 * (z[self._iT] + thrust_vec),
+                                  self._params)
+            a, P = z[self._ia], z[self._iP].reshape(self._h, self._h)
+            xr = reduced_state(x)
+            phi = self._basis.evaluate(xr, s)[0]
+            a_pred, P_pred = kalman_predict(a, P, self._est.sigma, self._Q, dt)
+            tracking = None
+            if self._metric is not None and x_d is not None:
+                phi_d = self._basis.evaluate(x_d, s)[0]
+                tracking = tracking_term(P_pred, phi, phi_d, xr, x_d, self._metric(xr, x_d),
+                                         self._params)
+            a_new, P_new = kalman_update(a_pred, P_pred, phi, y, self._R, dt, tracking)
+            if np.all(np.isfinite(a_new)) and np.all(np.isfinite(P_new)):
+                z[self._ia] = a_new
+                z[self._iP] = P_new.ravel()
+            else:
+                z[self._iskip] += 1
+        z[self._iv] = x[3:6]
+        z[self._iT] = thrust_vec
+        z[self._iok] = 1.0
+        discrete_state.set_value(self._xd_index, z)
+
+    def _calc_a(self, context, output: BasicVector) -> None:
+        output.SetFromVector(context.get_discrete_state(self._xd_index).get_value()[self._ia])
+
+    def _calc_P(self, context, output: BasicVector) -> None:
+        output.SetFromVector(context.get_discrete_state(self._xd_index).get_value()[self._iP])
+
+    def _calc_force(self, context, output: BasicVector) -> None:
+        a = context.get_discrete_state(self._xd_index).get_value()[self._ia]
+        x = self._state.Eval(context)
+        if not np.all(np.isfinite(x)):
+            output.SetFromVector(np.full(3, np.nan))
+            return
+        output.SetFromVector(self._basis.force(reduced_state(x), self._surface_value(context), a)[0])
+
+    def _calc_skipped(self, context, output: BasicVector) -> None:
+        output.SetFromVector([context.get_discrete_state(self._xd_index).get_value()[self._iskip]])
