@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= out
 
-.PHONY: demo test benchmark clean
+.PHONY: demo test benchmark model clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -21,6 +21,11 @@ test: $(STAMP)
 
 benchmark: $(STAMP)
 	$(PY) benchmarks/planner_benchmark.py
+	$(PY) benchmarks/learning_benchmark.py --train
+
+# Regenerates the disturbance model shipped in the package (D_meta + DAIML, about a minute).
+model: $(STAMP)
+	$(PY) -m drake_mlmpc.cli train --output drake_mlmpc/data/disturbance_model.npz
 
 clean:
 	rm -rf $(OUT) .pytest_cache

@@ -88,3 +88,42 @@ def print_planner_benchmark(duration: float = 16.0, closed_loop: bool = True,
                          f"{np.median(ms):>17.1f}{np.percentile(ms, 90):>8.1f}{r.failures:>8d}")
             print(lines[-1], flush=True)
     return lines
+
+
+def _best_time(fn, number: int = 2000, repeat: int = 5) -> float:
+    import timeit
+    return min(timeit.repeat(fn, number=number, repeat=repeat)) / number
+
+
+def print_learning_benchmark(horizon: int = 20, train: bool = False) -> List[str]:
+    """Times the numpy basis (phi, and phi with its Jacobian) over a planner horizon and,
+    with ``train``, the default data set and DAIML training."""
+    from .learning import load_shipped_model
+    basis = load_shipped_model()
+    rng = np.random.default_rng(0)
+    x = np.zeros((horizon, 9))
+    x[:, 2] = rng.uniform(0.1, 1.5, horizon)
+    x[:, 3:9] = rng.uniform(-0.5, 0.5, (horizon, 6))
+    surface = np.zeros(6)
+    lines = [f"Learned basis (numpy, {basis.h} columns, {len(basis.weights)} layers), "
+             f"batch of {horizon} states",
+             f"{'call':<40}{'time per call [ms]':>20}"]
+    for name, fn in (("phi", lambda: basis.evaluate(x, surface)),
+                     ("phi and d phi / dx", lambda: basis.evaluate_with_jacobian(x, surface)),
+                     ("estimator: phi of one state", lambda: basis.evaluate(x[:1], surface))):
+        lines.append(f"{name:<40}{1000 * _best_time(fn):>20.4f}")
+    for line in lines:
+        print(line, flush=True)
+    if train:
+        from .learning.dataset import DatasetConfig, generate_dataset
+        from .learning.training import TrainingConfig, train_daiml
+        start = time.perf_counter()
+        dataset = generate_dataset(DatasetConfig(), progress=False)
+        gen = time.perf_counter() - start
+        result = train_daiml(dataset, TrainingConfig(), progress=False)
+        extra = ["", f"{'default D_meta generation [s]':<40}{gen:>20.1f}",
+                 f"{'default DAIML training [s]':<40}{result.wall_time:>20.1f}"]
+        for line in extra:
+            print(line, flush=True)
+        lines += extra
+    return lines

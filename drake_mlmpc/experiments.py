@@ -25,11 +25,19 @@ class ComparisonOutput:
 def format_results(results: Iterable[RunResult]) -> str:
     """A plain-text table of the runs."""
     lines = [f"{'scenario':<28}{'RMSE [m]':>10}{'max [m]':>10}{'solves':>8}{'failed':>8}"
-             f"{'median solve [ms]':>19}{'RTF':>7}"]
+             f"{'median solve [ms]':>19}{'RTF':>7}{'|f_d| [N]':>11}{'est. err [N]':>14}"]
     for r in results:
         med = 1000 * float(np.median(r.solve_times)) if len(r.solve_times) else float("nan")
+        force = err = float("nan")
+        if r.true_force is not None:
+            force = float(np.sqrt(np.mean(np.sum(r.true_force**2, axis=1))))
+            e = r.estimate - r.true_force
+            err = float(np.sqrt(np.mean(np.sum(e * e, axis=1))))
         lines.append(f"{r.name:<28}{r.rmse:>10.4f}{r.max_error:>10.4f}{r.solves:>8d}"
-                     f"{r.failures:>8d}{med:>19.1f}{r.realtime_factor:>7.2f}")
+                     f"{r.failures:>8d}{med:>19.1f}{r.realtime_factor:>7.2f}{force:>11.3f}"
+                     f"{err:>14.3f}")
+    lines.append("|f_d|: RMS of the true disturbance force; est. err: RMS error of the online "
+                 "estimate phi a_hat (shipped model).")
     return "\n".join(lines)
 
 
@@ -39,7 +47,8 @@ def plot_results(results: List[RunResult], path: str) -> str:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.5))
+    with_force = any(r.true_force is not None for r in results)
+    fig, axes = plt.subplots(1, 4 if with_force else 3, figsize=(20 if with_force else 15, 4.5))
     ref = results[0].references
     axes[0].plot(ref[:, 0], ref[:, 2], "k--", lw=1.2, label="reference")
     for r in results:
@@ -52,6 +61,15 @@ def plot_results(results: List[RunResult], path: str) -> str:
     axes[0].set_aspect("equal", adjustable="datalim")
     axes[1].set(xlabel="t [s]", ylabel="y [m]", title="lateral deviation (wind along +y)")
     axes[2].set(xlabel="t [s]", ylabel="|p - p_r| [m]", title="position error")
+    if with_force:
+        for r in results:
+            if r.true_force is None:
+                continue
+            line, = axes[3].plot(r.times, np.linalg.norm(r.true_force, axis=1), lw=1.5,
+                                 label=f"{r.name} true")
+            axes[3].plot(r.times, np.linalg.norm(r.estimate, axis=1), "--", color=line.get_color(),
+                         lw=1.2, label=f"{r.name} phi a_hat")
+        axes[3].set(xlabel="t [s]", ylabel="|f_d| [N]", title="disturbance force: true and online estimate")
     for ax in axes:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
@@ -63,14 +81,21 @@ def plot_results(results: List[RunResult], path: str) -> str:
 
 def run_figure8_comparison(wind_speeds=(0.0, 12.0), duration: float = 16.0,
                            out_dir: Optional[str] = None, record: bool = True,
-                           scenarios: Optional[List[Scenario]] = None) -> ComparisonOutput:
+                           scenarios: Optional[List[Scenario]] = None,
+                           estimator_basis="shipped") -> ComparisonOutput:
     """Runs the nominal configuration on the figure-8 for each wind speed.
+
+    ``estimator_basis``: a learned basis for an AdaptiveEstimator that observes
+    each flight (``"shipped"``: the package's model; None: none).
 
     With ``out_dir``, writes one standalone Meshcat HTML recording per run
     (``<name>.html``) and ``figure8_comparison.png``.
     """
     if scenarios is None:
         scenarios = [figure8(w, duration=duration) for w in wind_speeds]
+    if isinstance(estimator_basis, str) and estimator_basis == "shipped":
+        from .learning import load_shipped_model
+        estimator_basis = load_shipped_model()
     meshcat = None
     if out_dir is not None:
         os.makedirs(out_dir, exist_ok=True)
@@ -82,7 +107,7 @@ def run_figure8_comparison(wind_speeds=(0.0, 12.0), duration: float = 16.0,
         if meshcat is not None:
             meshcat.Delete()
             meshcat.DeleteRecording()
-        built = build_nominal_mpc(scenario, meshcat=meshcat)
+        built = build_nominal_mpc(scenario, meshcat=meshcat, estimator_basis=estimator_basis)
         result = simulate(built, meshcat=meshcat)
         results.append(result)
         if meshcat is not None:

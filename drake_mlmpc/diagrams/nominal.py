@@ -59,17 +59,43 @@ def add_reference(builder: DiagramBuilder, scenario: Scenario) -> ReferenceSourc
     return ref
 
 
-def add_plant_and_disturbance(builder: DiagramBuilder, scenario: Scenario, reference):
-    plant = builder.AddSystem(QuadrotorPlant(scenario.quadrotor))
+@dataclass
+class Vehicle:
+    """The flying part of every configuration: plant, disturbance source, position
+    feedback and attitude loop, wired together."""
+
+    plant: QuadrotorPlant
+    disturbance: WindGroundEffectSource
+    tracking: TrackingController
+    attitude: GeometricAttitudeController
+
+
+def add_vehicle(builder: DiagramBuilder, params, wind, aero, ground_effect, tracking_gains,
+                attitude_gains, desired_state, desired_input, surface_state=None) -> Vehicle:
+    """Adds plant ("plant"), wind and ground-effect source ("disturbance"), position
+    feedback ("tracking") and attitude loop ("attitude"), driven by the output ports
+    ``desired_state`` and ``desired_input``; ``surface_state``: the output port of the
+    surface under the vehicle (None: the ground plane)."""
+    plant = builder.AddSystem(QuadrotorPlant(params))
     plant.set_name("plant")
-    dist = builder.AddSystem(WindGroundEffectSource(scenario.quadrotor, scenario.wind,
-                                                    scenario.aero, scenario.ground_effect))
+    dist = builder.AddSystem(WindGroundEffectSource(params, wind, aero, ground_effect))
     dist.set_name("disturbance")
+    tracking = builder.AddSystem(TrackingController(params, tracking_gains))
+    tracking.set_name("tracking")
+    attitude = builder.AddSystem(GeometricAttitudeController(params, attitude_gains))
+    attitude.set_name("attitude")
     builder.Connect(plant.get_output_port(), dist.GetInputPort("state"))
     builder.Connect(dist.GetOutputPort("disturbance_force"), plant.GetInputPort("disturbance_force"))
-    if scenario.is_landing:
-        builder.Connect(reference.GetOutputPort("surface_state"), dist.GetInputPort("surface_state"))
-    return plant, dist
+    if surface_state is not None:
+        builder.Connect(surface_state, dist.GetInputPort("surface_state"))
+    builder.Connect(plant.get_output_port(), tracking.GetInputPort("state"))
+    builder.Connect(desired_state, tracking.GetInputPort("desired_state"))
+    builder.Connect(desired_input, tracking.GetInputPort("desired_input"))
+    builder.Connect(plant.get_output_port(), attitude.GetInputPort("state"))
+    builder.Connect(tracking.get_output_port(), attitude.GetInputPort("attitude_command"))
+    builder.Connect(attitude.get_output_port(), plant.GetInputPort("thrust_torque"))
+    builder.Connect(attitude.get_output_port(), dist.GetInputPort("thrust_torque"))
+    return Vehicle(plant, dist, tracking, attitude)
 
 
 def add_visualization(builder: DiagramBuilder, scenario: Scenario, meshcat: Meshcat,
@@ -140,23 +166,17 @@ def build_nominal_mpc(scenario: Scenario, meshcat: Optional[Meshcat] = None,
         raise TypeError(f"scenario must be a Scenario, got {type(scenario).__name__}")
     builder = DiagramBuilder()
     reference = add_reference(builder, scenario)
-    plant, dist = add_plant_and_disturbance(builder, scenario, reference)
     planner = builder.AddSystem(NominalMpc(scenario.quadrotor, scenario.mpc))
     planner.set_name("planner")
-    tracking = builder.AddSystem(TrackingController(scenario.quadrotor, scenario.tracking))
-    tracking.set_name("tracking")
-    attitude = builder.AddSystem(GeometricAttitudeController(scenario.quadrotor, scenario.attitude))
-    attitude.set_name("attitude")
+    vehicle = add_vehicle(
+        builder, scenario.quadrotor, scenario.wind, scenario.aero, scenario.ground_effect,
+        scenario.tracking, scenario.attitude, planner.GetOutputPort("desired_state"),
+        planner.GetOutputPort("desired_input"),
+        reference.GetOutputPort("surface_state") if scenario.is_landing else None)
+    plant, dist, attitude = vehicle.plant, vehicle.disturbance, vehicle.attitude
     builder.Connect(plant.get_output_port(), planner.GetInputPort("state"))
     builder.Connect(reference.GetOutputPort("reference_horizon"),
                     planner.GetInputPort("reference_horizon"))
-    builder.Connect(plant.get_output_port(), tracking.GetInputPort("state"))
-    builder.Connect(planner.GetOutputPort("desired_state"), tracking.GetInputPort("desired_state"))
-    builder.Connect(planner.GetOutputPort("desired_input"), tracking.GetInputPort("desired_input"))
-    builder.Connect(plant.get_output_port(), attitude.GetInputPort("state"))
-    builder.Connect(tracking.get_output_port(), attitude.GetInputPort("attitude_command"))
-    builder.Connect(attitude.get_output_port(), plant.GetInputPort("thrust_torque"))
-    builder.Connect(attitude.get_output_port(), dist.GetInputPort("thrust_torque"))
     loggers = add_loggers(builder, scenario, plant, reference, planner)
     extra = (None, None)
     if estimator_basis is not None:

@@ -36,11 +36,7 @@ from ..dynamics import thrust_direction
 from ..params import (AeroParams, AttitudeGains, GroundEffectParams, QuadrotorParams,
                       TrackingGains, WindProfile)
 from ..references import PlatformMotion, random_sum_of_sines
-from ..systems.attitude import GeometricAttitudeController
-from ..systems.disturbance import WindGroundEffectSource
-from ..systems.plant import QuadrotorPlant
 from ..systems.references import FlatnessPlanner, MovingPlatform
-from ..systems.tracking import TrackingController
 
 FIELDS = ("state", "input", "surface", "residual", "true_force", "condition", "segment", "time")
 
@@ -162,30 +158,22 @@ def fly_segment(trajectory, wind: WindProfile, duration: float, params: Quadroto
                 tracking: TrackingGains = TrackingGains(),
                 attitude: AttitudeGains = AttitudeGains()) -> Dict[str, np.ndarray]:
     """Flies ``trajectory`` with the nominal tracking stack; returns the true logged signals."""
+    from ..diagrams.nominal import add_vehicle
     builder = DiagramBuilder()
-    plant = builder.AddSystem(QuadrotorPlant(params))
     if platform is not None:
         ground = GroundEffectParams(ground.min_height, platform.radius, ground.enabled)
-    dist = builder.AddSystem(WindGroundEffectSource(params, wind, aero, ground))
-    planner = builder.AddSystem(FlatnessPlanner(trajectory, params))
-    track = builder.AddSystem(TrackingController(params, tracking))
-    att = builder.AddSystem(GeometricAttitudeController(params, attitude))
-    builder.Connect(plant.get_output_port(), dist.GetInputPort("state"))
-    builder.Connect(dist.GetOutputPort("disturbance_force"), plant.GetInputPort("disturbance_force"))
-    builder.Connect(plant.get_output_port(), track.GetInputPort("state"))
-    builder.Connect(planner.GetOutputPort("desired_state"), track.GetInputPort("desired_state"))
-    builder.Connect(planner.GetOutputPort("desired_input"), track.GetInputPort("desired_input"))
-    builder.Connect(plant.get_output_port(), att.GetInputPort("state"))
-    builder.Connect(track.get_output_port(), att.GetInputPort("attitude_command"))
-    builder.Connect(att.get_output_port(), plant.GetInputPort("thrust_torque"))
-    builder.Connect(att.get_output_port(), dist.GetInputPort("thrust_torque"))
-    logs = {"state": LogVectorOutput(plant.get_output_port(), builder, sample_period),
-            "input": LogVectorOutput(att.get_output_port(), builder, sample_period),
-            "true_force": LogVectorOutput(dist.GetOutputPort("disturbance_force"), builder,
-                                          sample_period)}
-    if platform is not None:
         surface = builder.AddSystem(MovingPlatform(platform))
-        builder.Connect(surface.GetOutputPort("surface_state"), dist.GetInputPort("surface_state"))
+    planner = builder.AddSystem(FlatnessPlanner(trajectory, params))
+    vehicle = add_vehicle(builder, params, wind, aero, ground, tracking, attitude,
+                          planner.GetOutputPort("desired_state"),
+                          planner.GetOutputPort("desired_input"),
+                          surface.GetOutputPort("surface_state") if platform is not None else None)
+    plant = vehicle.plant
+    logs = {"state": LogVectorOutput(plant.get_output_port(), builder, sample_period),
+            "input": LogVectorOutput(vehicle.attitude.get_output_port(), builder, sample_period),
+            "true_force": LogVectorOutput(vehicle.disturbance.GetOutputPort("disturbance_force"),
+                                          builder, sample_period)}
+    if platform is not None:
         logs["surface"] = LogVectorOutput(surface.GetOutputPort("surface_state"), builder,
                                           sample_period)
     diagram = builder.Build()

@@ -163,7 +163,7 @@ def train_daiml(dataset: MetaDataset, config: TrainingConfig = TrainingConfig(),
             disc_opt.zero_grad()
             nn.functional.cross_entropy(disc(torch.cat(outs).detach()), target).backward()
             disc_opt.step()
-        losses.append(float(loss))
+        losses.append(float(loss.detach()))
         if progress and (step % 50 == 0 or step == config.steps - 1):
             import sys
             sys.stderr.write(f"\rtraining step {step + 1}/{config.steps} loss {np.mean(losses[-50:]):.4f}"
