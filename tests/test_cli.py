@@ -23,3 +23,17 @@ def test_planner_solve_times_along_the_figure8():
     assert np.all(r["success"])
     assert np.all(r["defect"] < 1e-3)
     assert np.all(r["solve_time"] > 0)
+
+
+def test_train_subcommand_writes_a_loadable_model(tmp_path, capsys):
+    from drake_mlmpc.learning import DatasetConfig, DisturbanceBasis, generate_dataset
+    data = str(tmp_path / "dmeta.npz")
+    generate_dataset(DatasetConfig(train_speeds=(0.0, 8.0), test_speeds=(4.0,),
+                                   ground_duration=1.5, platform_duration=1.0),
+                     progress=False).save(data)
+    model = str(tmp_path / "model.npz")
+    assert main(["train", "--dataset", data, "--steps", "5", "--output", model]) == 0
+    out = capsys.readouterr().out
+    assert "held-out" in out and "wrote" in out
+    basis = DisturbanceBasis.load(model)
+    assert basis.lipschitz_bound() <= basis.gamma * (1 + 1e-9)
