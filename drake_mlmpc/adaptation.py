@@ -24,7 +24,7 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-from .dynamics import E3, reduced_input_matrix
+from .dynamics import E3, reduced_input_projection
 from .params import QuadrotorParams
 
 
@@ -63,12 +63,12 @@ def tracking_term(P: np.ndarray, phi_x: np.ndarray, phi_xd: np.ndarray, x: np.nd
     phi maps a to a force [N]; in the reduced state it enters v_dot as phi / m,
     so phi_tilde = [0; (phi(x) - phi(x_d)) / m; 0] (9 x h). B = B(x) of section IV.
     """
-    B = reduced_input_matrix(x, params)
-    B_dagger = np.linalg.solve(B.T @ B, B.T)
-    phi_tilde = np.zeros((9, phi_x.shape[1]))
-    phi_tilde[3:6] = (phi_x - phi_xd) / params.mass
+    # phi_tilde has only velocity rows, so B B^dagger phi_tilde needs only the projection's
+    # velocity block (r3 r3^T, see dynamics.reduced_input_projection).
+    Pi_v = reduced_input_projection(x)[3:6, 3:6]
     e = np.asarray(x, dtype=float) - np.asarray(x_d, dtype=float)
-    return P @ (B @ B_dagger @ phi_tilde).T @ M @ e
+    Me = M @ e
+    return P @ ((Pi_v @ ((phi_x - phi_xd) / params.mass)).T @ Me[3:6])
 
 
 def kalman_predict(a_hat: np.ndarray, P: np.ndarray, sigma: float, Q: np.ndarray,

@@ -127,3 +127,39 @@ def print_learning_benchmark(horizon: int = 20, train: bool = False) -> List[str
             print(line, flush=True)
         lines += extra
     return lines
+
+
+def print_cbac_benchmark() -> List[str]:
+    """Times one 100 Hz step of the Cbac control law and of the AdaptiveEstimator update
+    (with the tracking term), with the shipped model and metric."""
+    from .ccm import load_shipped_metric
+    from .learning import load_shipped_model
+    from .params import QuadrotorParams
+    from .systems.cbac import Cbac
+    from .systems.estimator import AdaptiveEstimator
+    params = QuadrotorParams()
+    basis, metric = load_shipped_model(), load_shipped_metric()
+    cbac = Cbac(metric, basis, params)
+    est = AdaptiveEstimator(basis, params, metric=metric)
+    x = np.zeros(12)
+    x[2], x[3], x[6:9] = 1.0, 0.3, [0.05, -0.03, 0.1]
+    x_d = x[:9] + 0.02
+    u_d = np.array([params.hover_thrust, 0.0, 0.0, 0.0])
+    surface = np.zeros(6)
+    ctx = est.CreateDefaultContext()
+    est.GetInputPort("state").FixValue(ctx, x)
+    est.GetInputPort("thrust_torque").FixValue(ctx, np.array([params.hover_thrust, 0, 0, 0]))
+    est.GetInputPort("desired_state").FixValue(ctx, x_d)
+    values = est.AllocateDiscreteVariables()
+    est._update(ctx, values)  # primes the previous-velocity sample: later calls do full updates
+    ctx.SetDiscreteState(values.get_vector(0).get_value())
+    t_cbac = _best_time(lambda: cbac.compute(x, x_d, u_d, basis.a_init, surface), number=1000)
+    t_est = _best_time(lambda: est._update(ctx, values), number=1000)
+    lines = ["CBAC at 100 Hz (shipped model and metric)",
+             f"{'step':<40}{'time per call [ms]':>20}",
+             f"{'Cbac control law (phi at x, x_d; M; K)':<40}{1000 * t_cbac:>20.4f}",
+             f"{'AdaptiveEstimator update (+ tracking)':<40}{1000 * t_est:>20.4f}",
+             f"{'together':<40}{1000 * (t_cbac + t_est):>20.4f}"]
+    for line in lines:
+        print(line, flush=True)
+    return lines

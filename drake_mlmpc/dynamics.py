@@ -98,6 +98,25 @@ def thrust_direction_jacobian(eta: np.ndarray) -> np.ndarray:
     return J
 
 
+def thrust_direction_hessian(eta: np.ndarray) -> np.ndarray:
+    """H(eta) = d^2 r3 / d eta^2, H[i, j, k] = d^2 r3_i / (d eta_j d eta_k) (section IV).
+
+    Shape (3, 3, 3) for a single eta.
+    """
+    cr, sr = np.cos(eta[0]), np.sin(eta[0])
+    cp, sp = np.cos(eta[1]), np.sin(eta[1])
+    cy, sy = np.cos(eta[2]), np.sin(eta[2])
+    r3 = thrust_direction(eta)
+    H = np.zeros((3, 3, 3))
+    H[:, 0, 0] = -r3
+    H[:, 0, 1] = H[:, 1, 0] = [-cy * cp * sr, -sy * cp * sr, sp * sr]
+    H[:, 0, 2] = H[:, 2, 0] = [sy * sp * sr + cy * cr, -cy * sp * sr + sy * cr, 0.0]
+    H[:, 1, 1] = [-cy * sp * cr, -sy * sp * cr, -cp * cr]
+    H[:, 1, 2] = H[:, 2, 1] = [-sy * cp * cr, cy * cp * cr, 0.0]
+    H[:, 2, 2] = [-cy * sp * cr - sy * sr, -sy * sp * cr + cy * sr, 0.0]
+    return H
+
+
 def euler_rate_matrix(eta: np.ndarray) -> np.ndarray:
     """R_T(eta): maps body angular velocity to ZYX Euler-angle rates, eta_dot = R_T omega (eq. system).
 
@@ -316,6 +335,52 @@ def rk4_step(x: np.ndarray, u: np.ndarray, dt: float, params: QuadrotorParams,
     Ax = eye + dt / 6.0 * (k1x + 2 * k2x + 2 * k3x + k4x)
     Bu = dt / 6.0 * (k1u + 2 * k2u + 2 * k3u + k4u)
     return x_next, Ax, Bu
+
+
+def sdc_matrix(x: np.ndarray, x_d: np.ndarray, thrust: float, params: QuadrotorParams) -> np.ndarray:
+    """The state-dependent coefficient A(x, x_d, u_d) of section IV (eq. sdc_inexact).
+
+    f(x) + B(x) u_d - f(x_d) - B(x_d) u_d = A (x - x_d) + eps_A with
+    A = [[0, I, 0], [0, 0, (f_u/m)(J(eta_d) + 1/2 eta_tilde^T H(eta_d))], [0, 0, 0]],
+    where ``thrust`` is u_d's f_u, (eta_tilde^T H)_ij = sum_k eta_tilde_k H_ijk, and
+    eps_A = [0, (f_u/m) o(|eta_tilde|^2), 0].
+    """
+    eta_d = np.asarray(x_d, dtype=float)[6:9]
+    eta_t = np.asarray(x, dtype=float)[6:9] - eta_d
+    A = np.zeros((9, 9))
+    A[0:3, 3:6] = np.eye(3)
+    second = 0.5 * np.einsum("ijk,k->ij", thrust_direction_hessian(eta_d), eta_t)
+    A[3:6, 6:9] = thrust / params.mass * (thrust_direction_jacobian(eta_d) + second)
+    return A
+
+
+def input_matrix_pseudoinverse(B: np.ndarray) -> np.ndarray:
+    """B^dagger = (B^T B)^-1 B^T, the Moore-Penrose inverse of a full-column-rank B (Theorem 1)."""
+    return np.linalg.solve(B.T @ B, B.T)
+
+
+def reduced_input_projection(x: np.ndarray) -> np.ndarray:
+    """B(x) B(x)^dagger of the reduced model in closed form: diag(0, r3 r3^T, I3) (9 x 9),
+    the projection onto the directions the inputs act in (tested against the generic form)."""
+    r3 = thrust_direction(np.asarray(x, dtype=float)[6:9])
+    Pi = np.zeros((9, 9))
+    Pi[3:6, 3:6] = np.outer(r3, r3)
+    Pi[6:9, 6:9] = np.eye(3)
+    return Pi
+
+
+def reduced_input_pseudoinverse(x: np.ndarray, params: QuadrotorParams) -> np.ndarray:
+    """B(x)^dagger of the reduced model in closed form (4 x 9).
+
+    B = [[0, 0], [r3/m, 0], [0, I3]] has orthogonal column blocks and |r3| = 1, so
+    B^T B = diag(1/m^2, I3) and B^dagger = [[0, m r3^T, 0], [0, 0, I3]]; equal to
+    :func:`input_matrix_pseudoinverse` of :func:`reduced_input_matrix` (tested), at a
+    fraction of the cost in the 100 Hz loop.
+    """
+    Bd = np.zeros((4, 9))
+    Bd[0, 3:6] = params.mass * thrust_direction(np.asarray(x, dtype=float)[6:9])
+    Bd[1:4, 6:9] = np.eye(3)
+    return Bd
 
 
 def hover_input(params: QuadrotorParams) -> np.ndarray:

@@ -383,3 +383,25 @@ class EstimatorParams:
                              f"period={self.period!r}")
         _check_positive("process_noise", self.process_noise)
         _check_positive("measurement_noise", self.measurement_noise)
+
+
+@dataclass(frozen=True)
+class CbacParams:
+    """The contraction-based adaptive controller (Theorem 1) run at 100 Hz.
+
+    Fields:
+        period: control period [s].
+        attitude_lead: the commanded attitude is eta + attitude_lead * eta_u, with
+            eta_u as the rate feed-forward: the geometric loop then realises the
+            commanded Euler rate, which is the reduced model's input [s].
+        max_euler_rate: clip of the commanded Euler rates [rad/s].
+    """
+
+    period: float = 0.01
+    attitude_lead: float = 0.05
+    max_euler_rate: float = 6.0
+
+    def __post_init__(self):
+        _check_positive("period", self.period)
+        _check_nonnegative("attitude_lead", self.attitude_lead)
+        _check_positive("max_euler_rate", self.max_euler_rate)

@@ -7,7 +7,7 @@ from typing import Optional, Union
 
 import numpy as np
 
-from .params import (AeroParams, AttitudeGains, EstimatorParams, GroundEffectParams, MpcParams,
+from .params import (AeroParams, AttitudeGains, CbacParams, EstimatorParams, GroundEffectParams, MpcParams,
                      QuadrotorParams, TrackingGains, WindProfile, check_vector)
 from .references import Figure8, PlatformMotion
 
@@ -23,6 +23,7 @@ class Scenario:
         reference: a :class:`Figure8` or a :class:`PlatformMotion` (landing).
         mpc, tracking, attitude: planner and controller settings.
         estimator: the online adaptation law's settings.
+        cbac: the contraction-based adaptive controller's settings.
         initial_state: full 12-state at t = 0, or None to start on the
             reference (its position, velocity and attitude, at rest in rotation).
         log_period: state logging period [s].
@@ -39,6 +40,7 @@ class Scenario:
     tracking: TrackingGains = field(default_factory=TrackingGains)
     attitude: AttitudeGains = field(default_factory=AttitudeGains)
     estimator: EstimatorParams = field(default_factory=EstimatorParams)
+    cbac: CbacParams = field(default_factory=CbacParams)
     initial_state: Optional[tuple] = None
     log_period: float = 0.01
 

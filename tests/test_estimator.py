@@ -230,7 +230,8 @@ def test_tracking_term_needs_metric_and_desired_state(basis):
     assert_array_equal(plain_with_desired["a"], plain["a"])
     assert_array_equal(metric_only["a"], plain["a"])
     # With zero tracking error the term is zero.
-    assert_array_equal(on_target["a"], plain["a"])
+    # x == x_d: phi_tilde vanishes (to rounding: phi(x) is evaluated in a batch with phi(x_d)).
+    np.testing.assert_allclose(on_target["a"], plain["a"], rtol=0, atol=1e-12)
     # Both present and an offset: the tracking term changes a_hat (but not P).
     assert np.linalg.norm(with_tracking["a"] - plain["a"]) > 1e-4
     assert_allclose(with_tracking["P"], plain["P"], rtol=1e-12, atol=1e-14)

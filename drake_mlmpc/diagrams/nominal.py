@@ -70,32 +70,42 @@ class Vehicle:
     attitude: GeometricAttitudeController
 
 
-def add_vehicle(builder: DiagramBuilder, params, wind, aero, ground_effect, tracking_gains,
-                attitude_gains, desired_state, desired_input, surface_state=None) -> Vehicle:
-    """Adds plant ("plant"), wind and ground-effect source ("disturbance"), position
-    feedback ("tracking") and attitude loop ("attitude"), driven by the output ports
-    ``desired_state`` and ``desired_input``; ``surface_state``: the output port of the
-    surface under the vehicle (None: the ground plane)."""
+def add_plant_loop(builder: DiagramBuilder, params, wind, aero, ground_effect, attitude_gains,
+                   surface_state=None) -> Vehicle:
+    """Adds plant ("plant"), wind and ground-effect source ("disturbance") and attitude loop
+    ("attitude"); the attitude loop's ``attitude_command`` input is left for the caller's
+    position controller (``Vehicle.tracking`` is None)."""
     plant = builder.AddSystem(QuadrotorPlant(params))
     plant.set_name("plant")
     dist = builder.AddSystem(WindGroundEffectSource(params, wind, aero, ground_effect))
     dist.set_name("disturbance")
-    tracking = builder.AddSystem(TrackingController(params, tracking_gains))
-    tracking.set_name("tracking")
     attitude = builder.AddSystem(GeometricAttitudeController(params, attitude_gains))
     attitude.set_name("attitude")
     builder.Connect(plant.get_output_port(), dist.GetInputPort("state"))
     builder.Connect(dist.GetOutputPort("disturbance_force"), plant.GetInputPort("disturbance_force"))
     if surface_state is not None:
         builder.Connect(surface_state, dist.GetInputPort("surface_state"))
-    builder.Connect(plant.get_output_port(), tracking.GetInputPort("state"))
-    builder.Connect(desired_state, tracking.GetInputPort("desired_state"))
-    builder.Connect(desired_input, tracking.GetInputPort("desired_input"))
     builder.Connect(plant.get_output_port(), attitude.GetInputPort("state"))
-    builder.Connect(tracking.get_output_port(), attitude.GetInputPort("attitude_command"))
     builder.Connect(attitude.get_output_port(), plant.GetInputPort("thrust_torque"))
     builder.Connect(attitude.get_output_port(), dist.GetInputPort("thrust_torque"))
-    return Vehicle(plant, dist, tracking, attitude)
+    return Vehicle(plant, dist, None, attitude)
+
+
+def add_vehicle(builder: DiagramBuilder, params, wind, aero, ground_effect, tracking_gains,
+                attitude_gains, desired_state, desired_input, surface_state=None) -> Vehicle:
+    """:func:`add_plant_loop` plus the position feedback ("tracking") of the nominal
+    configuration, driven by the output ports ``desired_state`` and ``desired_input``;
+    ``surface_state``: the output port of the surface under the vehicle (None: ground)."""
+    vehicle = add_plant_loop(builder, params, wind, aero, ground_effect, attitude_gains,
+                             surface_state)
+    tracking = builder.AddSystem(TrackingController(params, tracking_gains))
+    tracking.set_name("tracking")
+    builder.Connect(vehicle.plant.get_output_port(), tracking.GetInputPort("state"))
+    builder.Connect(desired_state, tracking.GetInputPort("desired_state"))
+    builder.Connect(desired_input, tracking.GetInputPort("desired_input"))
+    builder.Connect(tracking.get_output_port(), vehicle.attitude.GetInputPort("attitude_command"))
+    vehicle.tracking = tracking
+    return vehicle
 
 
 def add_visualization(builder: DiagramBuilder, scenario: Scenario, meshcat: Meshcat,
@@ -134,11 +144,13 @@ def add_loggers(builder: DiagramBuilder, scenario: Scenario, plant, reference, p
 
 
 def add_estimator(builder: DiagramBuilder, scenario: Scenario, basis, plant, attitude, reference,
-                  dist, desired=None):
+                  dist, desired=None, metric=None):
     """Adds an AdaptiveEstimator ("estimator") fed by the plant, the applied input and the
-    surface; returns it with loggers of the true force and of its estimate."""
+    surface (and ``desired``, an x_d output port, for the tracking term with ``metric``);
+    returns it with loggers of the true force and of its estimate."""
     from ..systems.estimator import AdaptiveEstimator
-    est = builder.AddSystem(AdaptiveEstimator(basis, scenario.quadrotor, scenario.estimator))
+    est = builder.AddSystem(AdaptiveEstimator(basis, scenario.quadrotor, scenario.estimator,
+                                              metric=metric))
     est.set_name("estimator")
     builder.Connect(plant.get_output_port(), est.GetInputPort("state"))
     builder.Connect(attitude.get_output_port(), est.GetInputPort("thrust_torque"))

@@ -73,9 +73,11 @@ class DisturbanceBasis:
             if J is not None:
                 J = W @ J
             if i < last:
-                active = a > 0
-                a = a * active
-                if J is not None:
+                if J is None:
+                    a = np.maximum(a, 0.0)
+                else:
+                    active = a > 0
+                    a = a * active
                     J = (J.reshape(-1, K, 9) * active[:, :, None]).reshape(J.shape)
         out = a.T
         if J is not None:

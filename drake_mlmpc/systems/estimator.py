@@ -104,8 +104,8 @@ class AdaptiveEstimator(LeafSystem):
         u = self._thrust.Eval(context)
         s = self._surface_value(context)
         x_d = self._desired.Eval(context) if self._desired.HasValue(context) else None
-        inputs = [x, u, s] + ([x_d] if x_d is not None else [])
-        if not all(np.all(np.isfinite(v)) for v in inputs):
+        inputs = np.concatenate([x, u, s] + ([x_d] if x_d is not None else []))
+        if not np.all(np.isfinite(inputs)):
             z[self._iskip] += 1
             z[self._iok] = 0.0
             discrete_state.set_value(self._xd_index, z)
@@ -117,12 +117,13 @@ class AdaptiveEstimator(LeafSystem):
                                   self._params)
             a, P = z[self._ia], z[self._iP].reshape(self._h, self._h)
             xr = reduced_state(x)
-            phi = self._basis.evaluate(xr, s)[0]
+            use_tracking = self._metric is not None and x_d is not None
+            phis = self._basis.evaluate(np.vstack([xr, x_d]) if use_tracking else xr[None], s)
+            phi = phis[0]
             a_pred, P_pred = kalman_predict(a, P, self._est.sigma, self._Q, dt)
             tracking = None
-            if self._metric is not None and x_d is not None:
-                phi_d = self._basis.evaluate(x_d, s)[0]
-                tracking = tracking_term(P_pred, phi, phi_d, xr, x_d, self._metric(xr, x_d),
+            if use_tracking:
+                tracking = tracking_term(P_pred, phi, phis[1], xr, x_d, self._metric(xr, x_d),
                                          self._params)
             a_new, P_new = kalman_update(a_pred, P_pred, phi, y, self._R, dt, tracking)
             if np.all(np.isfinite(a_new)) and np.all(np.isfinite(P_new)):

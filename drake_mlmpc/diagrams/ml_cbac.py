@@ -1,0 +1,61 @@
+"""Configuration 2 of the paper: the nominal (disturbance-unaware) MPC with the ML-CBAC below it."""
+
+from __future__ import annotations
+
+from typing import Optional
+
+from pydrake.geometry import Meshcat
+from pydrake.systems.framework import DiagramBuilder
+
+from ..scenarios import Scenario
+from ..systems.cbac import Cbac
+from ..systems.mpc import NominalMpc
+from .nominal import (BuiltDiagram, add_estimator, add_loggers, add_plant_loop, add_reference,
+                      add_visualization)
+
+
+def build_mpc_ml_cbac(scenario: Scenario, meshcat: Optional[Meshcat] = None, basis=None,
+                      metric=None) -> BuiltDiagram:
+    """reference -> NominalMpc -> Cbac (M from ``metric``, a_hat from the estimator) ->
+    geometric attitude loop -> plant. The AdaptiveEstimator ("estimator") gets the
+    plan's desired_state and the same metric for its tracking term.
+    ``basis``/``metric``: default to the shipped model and metric. The Cbac is named
+    "cbac"; the other names are as in :func:`build_nominal_mpc`."""
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"scenario must be a Scenario, got {type(scenario).__name__}")
+    if basis is None:
+        from ..learning import load_shipped_model
+        basis = load_shipped_model()
+    if metric is None:
+        from ..ccm import load_shipped_metric
+        metric = load_shipped_metric()
+    builder = DiagramBuilder()
+    reference = add_reference(builder, scenario)
+    surface = reference.GetOutputPort("surface_state") if scenario.is_landing else None
+    planner = builder.AddSystem(NominalMpc(scenario.quadrotor, scenario.mpc))
+    planner.set_name("planner")
+    vehicle = add_plant_loop(builder, scenario.quadrotor, scenario.wind, scenario.aero,
+                             scenario.ground_effect, scenario.attitude, surface)
+    plant = vehicle.plant
+    builder.Connect(plant.get_output_port(), planner.GetInputPort("state"))
+    builder.Connect(reference.GetOutputPort("reference_horizon"),
+                    planner.GetInputPort("reference_horizon"))
+    estimator, force_logger, estimate_logger = add_estimator(
+        builder, scenario, basis, plant, vehicle.attitude, reference, vehicle.disturbance,
+        planner.GetOutputPort("desired_state"), metric)
+    cbac = builder.AddSystem(Cbac(metric, basis, scenario.quadrotor, scenario.cbac))
+    cbac.set_name("cbac")
+    builder.Connect(plant.get_output_port(), cbac.GetInputPort("state"))
+    builder.Connect(planner.GetOutputPort("desired_state"), cbac.GetInputPort("desired_state"))
+    builder.Connect(planner.GetOutputPort("desired_input"), cbac.GetInputPort("desired_input"))
+    builder.Connect(estimator.GetOutputPort("adaptation"), cbac.GetInputPort("adaptation"))
+    if surface is not None:
+        builder.Connect(surface, cbac.GetInputPort("surface_state"))
+    builder.Connect(cbac.GetOutputPort("attitude_command"),
+                    vehicle.attitude.GetInputPort("attitude_command"))
+    loggers = add_loggers(builder, scenario, plant, reference, planner)
+    if meshcat is not None:
+        add_visualization(builder, scenario, meshcat, plant, planner, reference)
+    diagram = builder.Build()
+    diagram.set_name(f"mpc_ml_cbac:{scenario.name}")
+    return BuiltDiagram(diagram, scenario, *loggers, force_logger, estimate_logger)
