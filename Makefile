@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= out
 
-.PHONY: demo test benchmark model clean
+.PHONY: demo test benchmark model metric clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -22,10 +22,15 @@ test: $(STAMP)
 benchmark: $(STAMP)
 	$(PY) benchmarks/planner_benchmark.py
 	$(PY) benchmarks/learning_benchmark.py --train
+	$(PY) benchmarks/cbac_benchmark.py
 
 # Regenerates the disturbance model shipped in the package (D_meta + DAIML, about a minute).
 model: $(STAMP)
 	$(PY) -m drake_mlmpc.cli train --output drake_mlmpc/data/disturbance_model.npz
+
+# Regenerates the contraction metric shipped in the package (Problem 1, about 30 s).
+metric: $(STAMP)
+	$(PY) -m drake_mlmpc.cli ccm --output drake_mlmpc/data/contraction_metric.npz
 
 clean:
 	rm -rf $(OUT) .pytest_cache

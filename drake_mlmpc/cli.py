@@ -15,6 +15,8 @@ def main(argv=None) -> int:
     fig.add_argument("--duration", type=float, default=16.0)
     fig.add_argument("--wind", type=float, nargs="+", default=[0.0, 12.0])
     fig.add_argument("--no-record", action="store_true")
+    fig.add_argument("--configurations", nargs="+", default=["nominal", "ml_cbac"],
+                     choices=["nominal", "ml_cbac"])
     bench = sub.add_parser("benchmark", help="planner solve times and closed-loop real-time factor")
     bench.add_argument("--duration", type=float, default=16.0)
     train = sub.add_parser("train", help="generate D_meta, train phi with DAIML, save the model")
@@ -26,10 +28,17 @@ def main(argv=None) -> int:
     train.add_argument("--seed", type=int, default=0)
     train.add_argument("--steps", type=int, default=None)
     train.add_argument("--no-discriminator", action="store_true")
+    ccm = sub.add_parser("ccm", help="synthesize and verify the contraction metric (Problem 1)")
+    ccm.add_argument("--output", default="out/contraction_metric.npz",
+                     help="metric file (drake_mlmpc/data/contraction_metric.npz regenerates "
+                          "the shipped one)")
+    ccm.add_argument("--nu-max", type=float, default=None)
+    ccm.add_argument("--alphas", type=float, nargs="+", default=None)
     args = parser.parse_args(argv)
     if args.command == "figure8":
         from .experiments import format_results, run_figure8_comparison
-        out = run_figure8_comparison(args.wind, args.duration, args.out, not args.no_record)
+        out = run_figure8_comparison(args.wind, args.duration, args.out, not args.no_record,
+                                     configurations=tuple(args.configurations))
         print(format_results(out.results))
         for path in out.html_files + ([out.plot_file] if out.plot_file else []):
             print(f"wrote {path}")
@@ -43,6 +52,16 @@ def main(argv=None) -> int:
         out = train_model(args.output, DatasetConfig(seed=args.seed), TrainingConfig(**kwargs),
                           dataset_path=args.dataset, save_dataset=args.save_dataset)
         print(report(out))
+    elif args.command == "ccm":
+        from .ccm.command import synthesize_and_report
+        from .ccm.synthesis import SynthesisConfig
+        kwargs = {}
+        if args.nu_max is not None:
+            kwargs["nu_max"] = args.nu_max
+        if args.alphas is not None:
+            kwargs["alphas"] = tuple(args.alphas)
+        _, lines = synthesize_and_report(args.output, SynthesisConfig(**kwargs))
+        print("\n".join(lines))
     elif args.command == "benchmark":
         from .benchmarking import print_planner_benchmark
         print_planner_benchmark(duration=args.duration)

@@ -3,14 +3,21 @@
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Dict, Iterable, List, Optional
 
 import numpy as np
 
+from .diagrams.ml_cbac import build_mpc_ml_cbac
 from .diagrams.nominal import build_nominal_mpc
 from .scenarios import Scenario, figure8
 from .simulation import RunResult, simulate
+
+#: The paper's configurations that exist so far, by name.
+CONFIGURATIONS = {
+    "nominal": "nominal MPC + position PD",
+    "ml_cbac": "nominal MPC + ML-CBAC",
+}
 
 
 @dataclass(frozen=True)
@@ -24,7 +31,7 @@ class ComparisonOutput:
 
 def format_results(results: Iterable[RunResult]) -> str:
     """A plain-text table of the runs."""
-    lines = [f"{'scenario':<28}{'RMSE [m]':>10}{'max [m]':>10}{'solves':>8}{'failed':>8}"
+    lines = [f"{'configuration:scenario':<28}{'RMSE [m]':>10}{'max [m]':>10}{'solves':>8}{'failed':>8}"
              f"{'median solve [ms]':>19}{'RTF':>7}{'|f_d| [N]':>11}{'est. err [N]':>14}"]
     for r in results:
         med = 1000 * float(np.median(r.solve_times)) if len(r.solve_times) else float("nan")
@@ -82,11 +89,13 @@ def plot_results(results: List[RunResult], path: str) -> str:
 def run_figure8_comparison(wind_speeds=(0.0, 12.0), duration: float = 16.0,
                            out_dir: Optional[str] = None, record: bool = True,
                            scenarios: Optional[List[Scenario]] = None,
-                           estimator_basis="shipped") -> ComparisonOutput:
-    """Runs the nominal configuration on the figure-8 for each wind speed.
+                           estimator_basis="shipped",
+                           configurations=("nominal", "ml_cbac")) -> ComparisonOutput:
+    """Runs each configuration on the figure-8 for each wind speed.
 
-    ``estimator_basis``: a learned basis for an AdaptiveEstimator that observes
-    each flight (``"shipped"``: the package's model; None: none).
+    ``configurations``: names from :data:`CONFIGURATIONS`. ``estimator_basis``: the
+    learned basis of the AdaptiveEstimator (``"shipped"``: the package's model);
+    in the nominal configuration it only observes, in ML-CBAC it feeds the CBAC.
 
     With ``out_dir``, writes one standalone Meshcat HTML recording per run
     (``<name>.html``) and ``figure8_comparison.png``.
@@ -96,24 +105,35 @@ def run_figure8_comparison(wind_speeds=(0.0, 12.0), duration: float = 16.0,
     if isinstance(estimator_basis, str) and estimator_basis == "shipped":
         from .learning import load_shipped_model
         estimator_basis = load_shipped_model()
+    if estimator_basis is None and "ml_cbac" in configurations:
+        raise ValueError("the ml_cbac configuration needs a learned basis")
     meshcat = None
     if out_dir is not None:
         os.makedirs(out_dir, exist_ok=True)
         if record:
             from pydrake.geometry import Meshcat
             meshcat = Meshcat()
+    for name in configurations:
+        if name not in CONFIGURATIONS:
+            raise ValueError(f"unknown configuration {name!r}; known: {sorted(CONFIGURATIONS)}")
     results, html_files = [], []
-    for scenario in scenarios:
-        if meshcat is not None:
-            meshcat.Delete()
-            meshcat.DeleteRecording()
-        built = build_nominal_mpc(scenario, meshcat=meshcat, estimator_basis=estimator_basis)
-        result = simulate(built, meshcat=meshcat)
-        results.append(result)
-        if meshcat is not None:
+    for name in configurations:
+        for base in scenarios:
+            scenario = replace(base, name=f"{name}:{base.name}")
+            if meshcat is not None:
+                meshcat.Delete()
+                meshcat.DeleteRecording()
+            if name == "nominal":
+                built = build_nominal_mpc(scenario, meshcat=meshcat, estimator_basis=estimator_basis)
+            else:
+                built = build_mpc_ml_cbac(scenario, meshcat=meshcat, basis=estimator_basis)
+            result = simulate(built, meshcat=meshcat)
+            results.append(result)
+            if meshcat is None:
+                continue
             # The plan line shows only the last plan; the recorded knots animate the plan.
             meshcat.Delete("/drake/mlmpc/plan")
-            path = os.path.join(out_dir, f"{scenario.name}.html")
+            path = os.path.join(out_dir, f"{scenario.name.replace(':', '_')}.html")
             with open(path, "w") as f:
                 f.write(meshcat.StaticHtml())
             html_files.append(path)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
@@ -29,6 +29,7 @@ class RunResult:
         realtime_factor: simulated time / wall time [-].
         true_force, estimate: (T, 3) the true disturbance force and the
             estimator's disturbance_estimate [N], when the diagram has an estimator.
+        signals: data of the diagram's further named loggers, (T, n) each.
     """
 
     name: str
@@ -44,6 +45,7 @@ class RunResult:
     realtime_factor: float
     true_force: Optional[np.ndarray] = None
     estimate: Optional[np.ndarray] = None
+    signals: dict = field(default_factory=dict)
 
 
 def position_rmse(states: np.ndarray, references: np.ndarray) -> float:
@@ -88,6 +90,7 @@ def simulate(built: BuiltDiagram, duration: float | None = None, meshcat=None) -
     if built.force_logger is not None:
         extra["true_force"] = built.force_logger.FindLog(context).data().T[:n]
         extra["estimate"] = built.estimate_logger.FindLog(context).data().T[:n]
+    extra["signals"] = {k: log.FindLog(context).data().T[:n] for k, log in built.loggers.items()}
     return RunResult(scenario.name, states.sample_times()[:n], X, R, position_rmse(X, R),
                      float(err.max()), final.solves, final.failures,
                      S[:, 2] if len(S) else np.zeros(0), wall, duration / wall, **extra)

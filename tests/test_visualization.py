@@ -19,8 +19,10 @@ def embedded_commands(html: str) -> bytes:
 
 def test_comparison_writes_html_recording_and_plot(tmp_path):
     out = run_figure8_comparison(wind_speeds=(0.0,), duration=0.6, out_dir=str(tmp_path))
-    assert len(out.html_files) == 1
-    html = open(out.html_files[0]).read()
+    # One recording per configuration (nominal, ml_cbac) and wind speed.
+    assert [os.path.basename(p) for p in out.html_files] == [
+        "nominal_figure8_wind0.html", "ml_cbac_figure8_wind0.html"]
+    html = open(out.html_files[1]).read()
     assert len(html) > 100_000
     assert "<html" in html.lower()
     # The recording holds the vehicle, the reference line, the plan's knots and an animation.
@@ -30,7 +32,7 @@ def test_comparison_writes_html_recording_and_plot(tmp_path):
     with open(out.plot_file, "rb") as f:
         assert f.read(8) == b"\x89PNG\r\n\x1a\n"
     assert os.path.getsize(out.plot_file) > 10_000
-    assert out.results[0].rmse < 0.05
+    assert all(r.rmse < 0.05 for r in out.results)
 
 
 def test_diagram_has_named_systems():

@@ -88,26 +88,29 @@ def parameter_bound(a_hat: np.ndarray, P: np.ndarray, delta: float) -> float:
 
 def corollary1_bound(M: np.ndarray, P: np.ndarray, R: np.ndarray, sigma: float, d_bar: float,
                      eps_bar: float, phi_bar: float, a_sup: float, b_bar: float = 1.0,
-                     mass: float = 1.0) -> float:
+                     mass: float = 1.0, varphi_bar: Optional[float] = None) -> float:
     """D_bar of Corollary 1: a bound of eq. (D) for slowly varying a (a_dot ~ 0),
 
-    D <= lambda_max(M) (d_bar + b_bar phi_bar a_sup / m) + phi_bar eps_bar lambda_max(R^-1)
+    D <= lambda_max(M) (d_bar + b_bar varphi_bar a_sup / m) + phi_bar eps_bar lambda_max(R^-1)
          + sigma lambda_max(P^-1) a_sup,
 
-    term by term from eq. (D): |M (I - B B^dagger) phi_x a| <= lambda_max(M) b_bar
-    phi_bar / m |a| with b_bar = lambda_max(I - B B^dagger) (= 1, a projection),
-    |M d| <= lambda_max(M) d_bar, |phi^T R^-1 eps| <= phi_bar lambda_max(R^-1) eps_bar,
-    |sigma P^-1 a| <= sigma lambda_max(P^-1) |a|. (The paper prints the same terms with
-    its metric normalisation folded into omega_chi.)
+    term by term from eq. (D): |M (I - B B^dagger) varphi_x a| <= lambda_max(M) b_bar
+    varphi_bar / m |a| with varphi = phi(x) - phi(x_d) (the error dynamics' term, bounded by
+    varphi_bar = sup |varphi|, or by 2 phi_bar when not given) and b_bar =
+    lambda_max(I - B B^dagger) (= 1, a projection); |M d| <= lambda_max(M) d_bar;
+    |phi^T R^-1 eps| <= phi_bar lambda_max(R^-1) eps_bar; |sigma P^-1 a| <= sigma
+    lambda_max(P^-1) |a|. (The paper prints the same terms with its metric normalisation
+    folded into omega_chi.)
 
     Args: d_bar: bound of the unmodelled remainder d' [state units / s]; eps_bar: bound of
     the residual noise |y - f_d| [N]; phi_bar: sup |phi| over the flight envelope;
-    a_sup: sup |a| (see :func:`parameter_bound`).
+    a_sup: sup |a| (see :func:`parameter_bound`); varphi_bar: sup |phi(x) - phi(x_d)|.
     """
+    varphi_bar = 2.0 * phi_bar if varphi_bar is None else varphi_bar
     lam_M = float(np.linalg.eigvalsh(M)[-1])
     lam_Rinv = 1.0 / float(np.linalg.eigvalsh(R)[0])
     lam_Pinv = 1.0 / float(np.linalg.eigvalsh(P)[0])
-    return (lam_M * (d_bar + b_bar * phi_bar * a_sup / mass) + phi_bar * eps_bar * lam_Rinv
+    return (lam_M * (d_bar + b_bar * varphi_bar * a_sup / mass) + phi_bar * eps_bar * lam_Rinv
             + sigma * lam_Pinv * a_sup)
 
 

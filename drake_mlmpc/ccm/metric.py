@@ -16,14 +16,13 @@ Files are ``.npz`` read with ``allow_pickle=False``.
 from __future__ import annotations
 
 import itertools
-import json
 import os
-import zipfile
 from dataclasses import dataclass, field
 from typing import Optional, Tuple
 
 import numpy as np
 
+from ..npzfile import load_npz, save_npz
 from ..params import QuadrotorParams
 
 GRID_AXES = ("roll_d", "pitch_d", "roll_error", "pitch_error", "yaw_error", "thrust")
@@ -162,32 +161,20 @@ class ContractionMetric:
             arrays["constant_nu"] = np.array(self.constant_nu)
         meta = dict(self.metadata, format_version=FORMAT_VERSION, alpha=float(self.alpha),
                     kind=self.kind, constant_alpha=self.constant_alpha)
-        arrays["metadata"] = np.array(json.dumps(meta))
-        tmp = path + ".tmp.npz"
-        np.savez_compressed(tmp, **arrays)
-        os.replace(tmp, path)
+        save_npz(path, arrays, meta)
 
     @staticmethod
     def load(path: str) -> "ContractionMetric":
-        try:
-            with np.load(path, allow_pickle=False) as data:
-                arrays = {k: data[k] for k in data.files}
-        except FileNotFoundError:
-            raise
-        except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError) as err:
-            raise MetricFileError(f"{path}: not a readable metric file ({err})") from err
+        """Loads a metric file; raises :class:`MetricFileError` naming the file and the problem."""
+        arrays, meta = load_npz(path, MetricFileError, "metric", FORMAT_VERSION)
         missing = [k for k in [f"axis{i}" for i in range(len(GRID_AXES))]
-                   + ["w_bar", "nu", "input_weight", "metadata"] if k not in arrays]
+                   + ["w_bar", "nu", "input_weight"] if k not in arrays]
         if missing:
             raise MetricFileError(f"{path}: missing arrays {missing}")
         try:
-            meta = json.loads(str(arrays["metadata"]))
             alpha = float(meta["alpha"])
         except (ValueError, KeyError, TypeError) as err:
             raise MetricFileError(f"{path}: bad metadata ({err})") from err
-        if meta.get("format_version") != FORMAT_VERSION:
-            raise MetricFileError(f"{path}: format_version {meta.get('format_version')!r}, "
-                                  f"expected {FORMAT_VERSION}")
         metric = ContractionMetric.__new__(ContractionMetric)
         fields = dict(axes=tuple(arrays[f"axis{i}"] for i in range(len(GRID_AXES))),
                       w_bar=arrays["w_bar"], nu=arrays["nu"], alpha=alpha,

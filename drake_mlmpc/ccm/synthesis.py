@@ -240,14 +240,17 @@ def synthesize(config: SynthesisConfig = SynthesisConfig(),
             raise ValueError(f"alpha must be positive, got {alpha!r}")
         return _synthesize_at(config, params, float(alpha), [], start, progress)
     _, table = line_search_alpha(config, params, progress)
-    error = None
+    error, rejected = None, []
     for a, _, score in sorted(table, key=lambda row: -row[2]):
         if score == 0.0:
             break
         try:
-            return _synthesize_at(config, params, a, table, start, progress)
+            metric = _synthesize_at(config, params, a, table, start, progress)
+            metric.metadata["rejected_alphas"] = rejected
+            return metric
         except SynthesisError as err:
             error = err
+            rejected.append({"alpha": a, "reason": str(err)})
     raise error
 
 

@@ -6,6 +6,7 @@ from typing import Optional
 
 from pydrake.geometry import Meshcat
 from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
 
 from ..scenarios import Scenario
 from ..systems.cbac import Cbac
@@ -54,8 +55,15 @@ def build_mpc_ml_cbac(scenario: Scenario, meshcat: Optional[Meshcat] = None, bas
     builder.Connect(cbac.GetOutputPort("attitude_command"),
                     vehicle.attitude.GetInputPort("attitude_command"))
     loggers = add_loggers(builder, scenario, plant, reference, planner)
+    extra = {}
+    for name, port in (("desired_state", planner.GetOutputPort("desired_state")),
+                       ("adaptation", estimator.GetOutputPort("adaptation")),
+                       ("covariance", estimator.GetOutputPort("covariance")),
+                       ("control", cbac.GetOutputPort("control"))):
+        extra[name] = LogVectorOutput(port, builder, scenario.log_period)
+        extra[name].set_name(f"{name}_logger")
     if meshcat is not None:
         add_visualization(builder, scenario, meshcat, plant, planner, reference)
     diagram = builder.Build()
     diagram.set_name(f"mpc_ml_cbac:{scenario.name}")
-    return BuiltDiagram(diagram, scenario, *loggers, force_logger, estimate_logger)
+    return BuiltDiagram(diagram, scenario, *loggers, force_logger, estimate_logger, extra)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
@@ -36,6 +36,8 @@ class BuiltDiagram:
             plant state, the reference x_r(t) and the planner's solver_stats.
         force_logger, estimate_logger: with an estimator, the true disturbance
             force and the estimator's disturbance_estimate.
+        loggers: further named VectorLogSinks (e.g. "desired_state", "adaptation",
+            "covariance"); :func:`~drake_mlmpc.simulation.simulate` returns their data.
     """
 
     diagram: Diagram
@@ -45,6 +47,7 @@ class BuiltDiagram:
     stats_logger: VectorLogSink
     force_logger: Optional[VectorLogSink] = None
     estimate_logger: Optional[VectorLogSink] = None
+    loggers: dict = field(default_factory=dict)
 
     def system(self, name: str):
         return self.diagram.GetSubsystemByName(name)

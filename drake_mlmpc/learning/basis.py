@@ -11,14 +11,13 @@ Model files are ``.npz`` archives read with ``allow_pickle=False``: weights
 
 from __future__ import annotations
 
-import json
 import os
-import zipfile
 from dataclasses import dataclass, field
 from typing import List, Optional, Tuple
 
 import numpy as np
 
+from ..npzfile import load_npz, save_npz
 from .features import FEATURE_LIPSCHITZ, NUM_FEATURES, features, features_and_jacobian
 
 FORMAT_VERSION = 1
@@ -127,33 +126,18 @@ class DisturbanceBasis:
         meta = dict(self.metadata, format_version=FORMAT_VERSION, h_net=int(self.h_net),
                     gamma=float(self.gamma), num_layers=len(self.weights),
                     num_features=NUM_FEATURES)
-        arrays["metadata"] = np.array(json.dumps(meta))
-        tmp = path + ".tmp.npz"
-        np.savez_compressed(tmp, **arrays)
-        os.replace(tmp, path)
+        save_npz(path, arrays, meta)
 
     @staticmethod
     def load(path: str) -> "DisturbanceBasis":
         """Loads a model file; raises :class:`ModelFileError` naming the file and the problem."""
+        arrays, meta = load_npz(path, ModelFileError, "disturbance-model", FORMAT_VERSION)
         try:
-            with np.load(path, allow_pickle=False) as data:
-                arrays = {k: data[k] for k in data.files}
-        except FileNotFoundError:
-            raise
-        except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError) as err:
-            raise ModelFileError(f"{path}: not a readable disturbance-model file ({err})") from err
-        if "metadata" not in arrays:
-            raise ModelFileError(f"{path}: no 'metadata' entry")
-        try:
-            meta = json.loads(str(arrays["metadata"]))
             n = int(meta["num_layers"])
             h_net = int(meta["h_net"])
             gamma = float(meta["gamma"])
         except (ValueError, KeyError, TypeError) as err:
             raise ModelFileError(f"{path}: bad metadata ({err})") from err
-        if meta.get("format_version") != FORMAT_VERSION:
-            raise ModelFileError(f"{path}: format_version {meta.get('format_version')!r}, "
-                                 f"expected {FORMAT_VERSION}")
         missing = [k for k in [f"W{i}" for i in range(n)] + [f"b{i}" for i in range(n)]
                    + ["a_init", "p_init"] if k not in arrays]
         if missing:
