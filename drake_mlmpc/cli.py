@@ -15,8 +15,8 @@ def main(argv=None) -> int:
     fig.add_argument("--duration", type=float, default=16.0)
     fig.add_argument("--wind", type=float, nargs="+", default=[0.0, 12.0])
     fig.add_argument("--no-record", action="store_true")
-    fig.add_argument("--configurations", nargs="+", default=["nominal", "ml_cbac"],
-                     choices=["nominal", "ml_cbac"])
+    fig.add_argument("--configurations", nargs="+", default=["nominal", "ml_cbac", "ml_mpc"],
+                     choices=["nominal", "ml_cbac", "ml_mpc"])
     bench = sub.add_parser("benchmark", help="planner solve times and closed-loop real-time factor")
     bench.add_argument("--duration", type=float, default=16.0)
     train = sub.add_parser("train", help="generate D_meta, train phi with DAIML, save the model")

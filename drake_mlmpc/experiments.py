@@ -9,6 +9,7 @@ from typing import Dict, Iterable, List, Optional
 import numpy as np
 
 from .diagrams.ml_cbac import build_mpc_ml_cbac
+from .diagrams.ml_mpc import build_ml_mpc
 from .diagrams.nominal import build_nominal_mpc
 from .scenarios import Scenario, figure8
 from .simulation import RunResult, simulate
@@ -17,6 +18,7 @@ from .simulation import RunResult, simulate
 CONFIGURATIONS = {
     "nominal": "nominal MPC + position PD",
     "ml_cbac": "nominal MPC + ML-CBAC",
+    "ml_mpc": "ML-MPC + CBAC (the full method)",
 }
 
 
@@ -90,7 +92,7 @@ def run_figure8_comparison(wind_speeds=(0.0, 12.0), duration: float = 16.0,
                            out_dir: Optional[str] = None, record: bool = True,
                            scenarios: Optional[List[Scenario]] = None,
                            estimator_basis="shipped",
-                           configurations=("nominal", "ml_cbac")) -> ComparisonOutput:
+                           configurations=("nominal", "ml_cbac", "ml_mpc")) -> ComparisonOutput:
     """Runs each configuration on the figure-8 for each wind speed.
 
     ``configurations``: names from :data:`CONFIGURATIONS`. ``estimator_basis``: the
@@ -105,8 +107,8 @@ def run_figure8_comparison(wind_speeds=(0.0, 12.0), duration: float = 16.0,
     if isinstance(estimator_basis, str) and estimator_basis == "shipped":
         from .learning import load_shipped_model
         estimator_basis = load_shipped_model()
-    if estimator_basis is None and "ml_cbac" in configurations:
-        raise ValueError("the ml_cbac configuration needs a learned basis")
+    if estimator_basis is None and set(configurations) & {"ml_cbac", "ml_mpc"}:
+        raise ValueError("the ml_cbac and ml_mpc configurations need a learned basis")
     meshcat = None
     if out_dir is not None:
         os.makedirs(out_dir, exist_ok=True)
@@ -125,8 +127,10 @@ def run_figure8_comparison(wind_speeds=(0.0, 12.0), duration: float = 16.0,
                 meshcat.DeleteRecording()
             if name == "nominal":
                 built = build_nominal_mpc(scenario, meshcat=meshcat, estimator_basis=estimator_basis)
-            else:
+            elif name == "ml_cbac":
                 built = build_mpc_ml_cbac(scenario, meshcat=meshcat, basis=estimator_basis)
+            else:
+                built = build_ml_mpc(scenario, meshcat=meshcat, basis=estimator_basis)
             result = simulate(built, meshcat=meshcat)
             results.append(result)
             if meshcat is None:

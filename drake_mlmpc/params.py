@@ -300,6 +300,9 @@ class MpcParams:
             used when its dynamics defect is below this [-].
         ipopt_options: extra (name, value) Ipopt options, applied after the
             project's defaults (``drake_mlmpc.planning.DEFAULT_IPOPT_OPTIONS``).
+        backend: "ipopt" (the paper's), "sqp" (Gauss-Newton SQP with OSQP) or "rti"
+            (its real-time iteration: one QP per period).
+        sqp_iterations: QP iterations per solve of the "sqp" back end.
     """
 
     horizon: int = 20
@@ -318,8 +321,14 @@ class MpcParams:
     max_solve_time: float = math.inf
     accept_tolerance: float = 1e-3
     ipopt_options: tuple = ()
+    backend: str = "ipopt"
+    sqp_iterations: int = 5
 
     def __post_init__(self):
+        if self.backend not in ("ipopt", "sqp", "rti"):
+            raise ValueError(f"backend must be 'ipopt', 'sqp' or 'rti', got {self.backend!r}")
+        if not (isinstance(self.sqp_iterations, (int, np.integer)) and self.sqp_iterations >= 1):
+            raise ValueError(f"sqp_iterations must be a positive integer, got {self.sqp_iterations!r}")
         for item in self.ipopt_options:
             if not (isinstance(item, tuple) and len(item) == 2 and isinstance(item[0], str)):
                 raise ValueError(f"ipopt_options must be (name, value) pairs, got {item!r}")

@@ -102,6 +102,40 @@ class Plan:
 
 
 @dataclass(frozen=True)
+class Obstacle:
+    """An obstacle for the planner: a sphere, or a vertical cylinder of infinite height.
+
+    Fields:
+        centre: centre [m] (for a cylinder, its axis passes through it).
+        radius: radius [m].
+        kind: "sphere" or "cylinder".
+    """
+
+    centre: tuple
+    radius: float
+    kind: str = "cylinder"
+
+    def __post_init__(self):
+        c = np.asarray(self.centre, dtype=float)
+        if c.shape != (3,) or not np.all(np.isfinite(c)):
+            raise ValueError(f"obstacle centre must be 3 finite values, got {self.centre!r}")
+        object.__setattr__(self, "centre", tuple(float(v) for v in c))
+        if not self.radius > 0:
+            raise ValueError(f"obstacle radius must be positive, got {self.radius!r}")
+        if self.kind not in ("sphere", "cylinder"):
+            raise ValueError(f"obstacle kind must be 'sphere' or 'cylinder', got {self.kind!r}")
+
+    def selector(self) -> np.ndarray:
+        """The components of p - centre that count: all (sphere) or x, y (cylinder)."""
+        return np.array([1.0, 1.0, 1.0 if self.kind == "sphere" else 0.0])
+
+    def clearance(self, positions: np.ndarray) -> np.ndarray:
+        """Distance from ``positions`` (K, 3) to the obstacle's surface [m] (negative inside)."""
+        d = (np.atleast_2d(positions) - np.asarray(self.centre)) * self.selector()
+        return np.linalg.norm(d, axis=1) - self.radius
+
+
+@dataclass(frozen=True)
 class SolveInfo:
     """What one solve did.
 
@@ -129,13 +163,18 @@ class MpcProblem:
         mpc: horizon, weights, bounds and solver settings.
         disturbance: optional force model f_d(x) with its Jacobian (see
             :data:`~drake_mlmpc.dynamics.DisturbanceModel`); ``None`` is the
-            paper's nominal planner that ignores disturbances.
+            paper's nominal planner that ignores disturbances. The ML-MPC passes a
+            :class:`~drake_mlmpc.learning.LearnedDisturbance` whose a_hat and surface
+            it updates before each solve.
+        obstacles: obstacles kept out of the plan, |p_k - o_j| >= r_j + e_bar_k
+            (eq. ch6_p_2); the margins e_bar_k are set with :meth:`set_obstacle_margins`.
     """
 
     def __init__(self, params: QuadrotorParams, mpc: MpcParams,
-                 disturbance: Optional[DisturbanceModel] = None):
+                 disturbance: Optional[DisturbanceModel] = None, obstacles=()):
         self._params, self._mpc = params, mpc
         self.disturbance = disturbance
+        self._obstacles = tuple(obstacles)
         N = mpc.horizon
         self._N = N
         prog = MathematicalProgram()
@@ -194,6 +233,16 @@ class MpcProblem:
         tilt = np.full(2 * N, mpc.max_tilt)
         prog.AddBoundingBoxConstraint(-tilt, tilt, self._X[1:, 6:8].ravel())
 
+        # Obstacles inflated by the tube (eq. ch6_p_2): |S_j (p_k - o_j)|^2 >= (r_j + e_k)^2.
+        self._obstacle_constraint = None
+        if self._obstacles:
+            positions = self._X[1:, 0:3].ravel()
+            J = len(self._obstacles)
+            self._obstacle_constraint = prog.AddConstraint(
+                self._eval_obstacles, np.zeros(N * J), np.full(N * J, np.inf), positions,
+                description="obstacles")
+            self.set_obstacle_margins(np.zeros(N))
+
         self._prog = prog
         self._solver = IpoptSolver()
         options = SolverOptions()
@@ -214,13 +263,49 @@ class MpcProblem:
         return self._options
 
     # -- dynamics constraint -------------------------------------------------
+    @property
+    def obstacles(self):
+        return self._obstacles
+
+    def set_obstacle_margins(self, margins: np.ndarray) -> None:
+        """Inflates every obstacle at knot k = 1..N by ``margins[k-1]`` (the tube e_bar)."""
+        if self._obstacle_constraint is None:
+            return
+        margins = np.asarray(margins, dtype=float).reshape(self._N)
+        self._margins = margins.copy()
+        radii = np.array([o.radius for o in self._obstacles])
+        lb = ((radii[None, :] + np.maximum(margins, 0.0)[:, None]) ** 2).ravel()
+        self._obstacle_constraint.evaluator().UpdateLowerBound(lb)
+
+    def _eval_obstacles(self, p):
+        autodiff = p.dtype == object
+        value = ExtractValue(p).ravel() if autodiff else p
+        P = value.reshape(self._N, 3)
+        out = np.zeros((self._N, len(self._obstacles)))
+        jac = np.zeros((self._N, len(self._obstacles), self._N, 3))
+        for j, o in enumerate(self._obstacles):
+            d = (P - np.asarray(o.centre)) * o.selector()
+            out[:, j] = np.sum(d * d, axis=1)
+            jac[np.arange(self._N), j, np.arange(self._N), :] = 2.0 * d
+        if not autodiff:
+            return out.ravel()
+        J = jac.reshape(self._N * len(self._obstacles), 3 * self._N) @ ExtractGradient(p)
+        return InitializeAutoDiff(out.ravel(), J).ravel()
+
     def _step_jacobian_mask(self) -> np.ndarray:
-        """Nonzero pattern (9 x 22) of d d_k / d [x_k, u_k, x_{k+1}]."""
+        """Nonzero pattern (9 x 22) of d d_k / d [x_k, u_k, x_{k+1}].
+
+        With a disturbance model, a dense random linear force stands in for it, so
+        that the pattern covers any state dependence the model may have."""
         rng = np.random.default_rng(0)
         x = rng.uniform(-0.5, 0.5, size=(4, NX))
         x[:, 0:3] += rng.uniform(0.2, 2.0, size=(4, 3))
         u = np.column_stack([rng.uniform(5.0, 15.0, 4), rng.uniform(-0.5, 0.5, (4, 3))])
-        _, A, B = rk4_step(x, u, self._mpc.time_step, self._params, self.disturbance)
+        stand_in = None
+        if self.disturbance is not None:
+            C = rng.uniform(0.5, 1.0, size=(3, NX))
+            stand_in = lambda xs: (xs @ C.T, np.broadcast_to(C, (len(xs), 3, NX)))
+        _, A, B = rk4_step(x, u, self._mpc.time_step, self._params, stand_in)
         mask = np.zeros((NX, 2 * NX + NU), dtype=bool)
         mask[:, :NX] = np.any(A != 0, axis=0)
         mask[:, NX:NX + NU] = np.any(B != 0, axis=0)
@@ -279,6 +364,7 @@ class MpcProblem:
         if not (np.all(np.isfinite(x0)) and np.all(np.isfinite(reference))):
             return None, None, SolveInfo(False, "non-finite input", time.perf_counter() - start,
                                          math.inf, math.inf)
+        self._cache_key = None  # the disturbance parameters may have changed since
         self._initial.evaluator().set_bounds(x0, x0)
         for k, cost in enumerate(self._state_costs):
             w, r = self._state_weights[k], reference[k]

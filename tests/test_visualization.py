@@ -19,9 +19,9 @@ def embedded_commands(html: str) -> bytes:
 
 def test_comparison_writes_html_recording_and_plot(tmp_path):
     out = run_figure8_comparison(wind_speeds=(0.0,), duration=0.6, out_dir=str(tmp_path))
-    # One recording per configuration (nominal, ml_cbac) and wind speed.
+    # One recording per configuration and wind speed.
     assert [os.path.basename(p) for p in out.html_files] == [
-        "nominal_figure8_wind0.html", "ml_cbac_figure8_wind0.html"]
+        "nominal_figure8_wind0.html", "ml_cbac_figure8_wind0.html", "ml_mpc_figure8_wind0.html"]
     html = open(out.html_files[1]).read()
     assert len(html) > 100_000
     assert "<html" in html.lower()

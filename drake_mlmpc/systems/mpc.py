@@ -43,7 +43,8 @@ class NominalMpc(LeafSystem):
 
     The MathematicalProgram (:class:`~drake_mlmpc.planning.MpcProblem`) is built
     once; a periodic unrestricted update (and one at initialization) solves it
-    with Ipopt from the measured state, warm-started from the previous plan
+    from the measured state with the back end of ``mpc.backend`` (Ipopt, or the
+    SQP of :mod:`drake_mlmpc.sqp`), warm-started from the previous plan
     shifted to the current time, and stores the plan in abstract state. A
     failed or over-time solve keeps the previous plan, which the interpolating
     outputs fly on shifted in time, and counts a failure.
@@ -76,6 +77,10 @@ class NominalMpc(LeafSystem):
         super().__init__()
         self._params, self._mpc = params, mpc
         self._problem = problem if problem is not None else MpcProblem(params, mpc)
+        self._solver = self._problem
+        if mpc.backend != "ipopt":
+            from ..sqp import SqpSolver
+            self._solver = SqpSolver(self._problem, mpc.sqp_iterations, rti=mpc.backend == "rti")
         N = mpc.horizon
         self._state = self.DeclareVectorInputPort("state", 12)
         self._reference = self.DeclareVectorInputPort("reference_horizon", 9 * (N + 1))
@@ -120,7 +125,8 @@ class NominalMpc(LeafSystem):
             guess_x, guess_u = previous.plan.shifted(t, self._mpc)
         start = time.perf_counter()
         try:
-            X, U, info = self._problem.solve(x, reference, guess_x, guess_u)
+            self._before_solve(context, t)
+            X, U, info = self._solver.solve(x, reference, guess_x, guess_u)
             ok = info.success
             defect = info.defect
         except Exception:  # never raise inside a simulation
@@ -142,6 +148,9 @@ class NominalMpc(LeafSystem):
                           last_defect=defect)
         state.get_mutable_abstract_state(self._plan_index).set_value(new)
 
+    def _before_solve(self, context, t: float) -> None:
+        """Hook to update the problem's parameters from inputs before a solve (none here)."""
+
     def _calc_desired_state(self, context, output: BasicVector) -> None:
         output.SetFromVector(self.planner_state(context).plan.state_at(context.get_time()))
 
@@ -154,3 +163,65 @@ class NominalMpc(LeafSystem):
     def _calc_stats(self, context, output: BasicVector) -> None:
         s = self.planner_state(context)
         output.SetFromVector([s.solves, s.failures, s.last_solve_time, s.last_defect])
+
+
+class MlMpc(NominalMpc):
+    """Problem 2 of the paper with the learned disturbance model: the meta-learning augmented MPC.
+
+    The same problem as :class:`NominalMpc`, with phi(x, x_r) a_hat in the
+    prediction (a_hat from the estimator, x_r the surface) and obstacles
+    inflated by a tube e_bar(t_k, a_hat, P); NominalMpc is the case
+    phi a_hat = 0, e_bar = 0.
+
+    .. pydrake_system::
+
+        name: MlMpc
+        input_ports:
+        - state
+        - reference_horizon
+        - adaptation
+        - covariance
+        - surface_state (optional)
+        output_ports:
+        - desired_state
+        - desired_input
+        - plan
+        - solver_stats
+
+    Ports (beyond NominalMpc's):
+        adaptation (h): a_hat; non-finite values keep the previous a_hat.
+        covariance (h*h): P, for the tube.
+        surface_state (6): x_r; unconnected: ground at rest.
+
+    Args:
+        basis: the learned basis phi.
+        obstacles: :class:`~drake_mlmpc.planning.Obstacle` s.
+        tube: callable (offsets (N,) [s], a_hat, P) -> e_bar_k (N,), the margins
+            that inflate the obstacles; None: no inflation.
+    """
+
+    def __init__(self, params: QuadrotorParams, mpc: MpcParams, basis, obstacles=(),
+                 tube=None):
+        from ..learning.basis import LearnedDisturbance
+        disturbance = LearnedDisturbance(basis, np.array(basis.a_init, dtype=float), np.zeros(6))
+        problem = MpcProblem(params, mpc, disturbance, obstacles)
+        super().__init__(params, mpc, problem)
+        self._basis, self._tube = basis, tube
+        h = basis.h
+        self._adaptation = self.DeclareVectorInputPort("adaptation", h)
+        self._covariance = self.DeclareVectorInputPort("covariance", h * h)
+        self._surface = self.DeclareVectorInputPort("surface_state", 6)
+        self._offsets = mpc.time_step * np.arange(1, mpc.horizon + 1)
+
+    def _before_solve(self, context, t: float) -> None:
+        a = self._adaptation.Eval(context)
+        if np.all(np.isfinite(a)):
+            self._problem.disturbance.a = np.array(a)
+        if self._surface.HasValue(context):
+            s = self._surface.Eval(context)
+            if np.all(np.isfinite(s)):
+                self._problem.disturbance.surface = np.array(s)
+        if self._tube is not None and self._problem.obstacles:
+            h = self._basis.h
+            P = self._covariance.Eval(context).reshape(h, h)
+            self._problem.set_obstacle_margins(self._tube(self._offsets, self._problem.disturbance.a, P))

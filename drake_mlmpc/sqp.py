@@ -1,0 +1,187 @@
+"""A Gauss-Newton SQP back end for the planner's problem, with a real-time-iteration mode.
+
+The problem definition is the :class:`~drake_mlmpc.planning.MpcProblem`'s: its
+weights, bounds, dynamics (the batched RK4 with phi a_hat and its Jacobians) and
+obstacles. Each iteration linearizes the dynamics defects and the obstacle
+distances at the current iterate and solves the resulting QP, a
+MathematicalProgram built once whose constraints are updated in place
+(``UpdateCoefficients`` with sparse matrices) and solved by OSQP, warm-started.
+The tracking cost is already quadratic, so the Gauss-Newton Hessian is exact
+for it. The returned plan is the last QP's; its defect against the nonlinear model is
+reported (and bounds success).
+
+``rti=True`` is the real-time iteration: one QP per call, from the previous
+plan shifted in time.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Optional
+
+import numpy as np
+import scipy.sparse as sp
+from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
+
+from .dynamics import hover_input, rk4_step
+from .planning import NX, NU, MpcProblem, SolveInfo
+
+
+class SqpSolver:
+    """Gauss-Newton SQP on an :class:`MpcProblem` (same ``solve`` signature).
+
+    Args:
+        problem: the problem definition (weights, bounds, disturbance, obstacles).
+        max_iterations: QP iterations per solve in converged mode.
+        step_tolerance: stop when the largest input change of an iteration is below it.
+        rti: real-time iteration (exactly one QP per solve).
+        defect_tolerance: largest dynamics defect (of the nonlinear model, at the returned
+            plan) for a converged-mode solve to count as a success; default 10 times the
+            problem's ``accept_tolerance``. RTI does not check it (its single
+            linearization leaves a defect of the order of the step; the next call's
+            linearization starts from the nonlinear model again).
+    """
+
+    def __init__(self, problem: MpcProblem, max_iterations: int = 5,
+                 step_tolerance: float = 1e-3, rti: bool = False,
+                 defect_tolerance: Optional[float] = None):
+        if max_iterations < 1:
+            raise ValueError(f"max_iterations must be >= 1, got {max_iterations!r}")
+        self._p = problem
+        self._max_iter = 1 if rti else int(max_iterations)
+        self._tol = step_tolerance
+        self.rti = rti
+        if defect_tolerance is None:
+            defect_tolerance = 10 * problem._mpc.accept_tolerance
+        self.defect_tolerance = float(defect_tolerance)
+        N = problem._N
+        self._N = N
+        mpc, params = problem._mpc, problem._params
+        qp = MathematicalProgram()
+        X = qp.NewContinuousVariables(N + 1, NX, "x")
+        U = qp.NewContinuousVariables(N, NU, "u")
+        self._vars = np.concatenate([X.ravel(), U.ravel()])
+        nz = len(self._vars)
+        self._nz = nz
+        w = np.concatenate([problem._state_weights.ravel(),
+                            np.tile(problem._input_weight, N)])
+        self._w = w
+        self._cost = qp.AddQuadraticCost(2.0 * np.diag(w), np.zeros(nz), 0.0, self._vars,
+                                         is_convex=True)
+        # Dynamics rows: x_{k+1} - A_k x_k - B_k u_k = f(xb, ub) - A_k xb - B_k ub.
+        rows, cols = [], []
+        for k in range(N):
+            r = k * NX + np.arange(NX)
+            block = np.concatenate([problem._x_cols[k], problem._u_cols[k], problem._x_cols[k + 1]])
+            rr, cc = np.meshgrid(r, block, indexing="ij")  # row-major, as blocks.ravel()
+            rows.append(rr.ravel())
+            cols.append(cc.ravel())
+        self._rows, self._cols = np.concatenate(rows), np.concatenate(cols)
+        A0 = sp.csc_matrix((np.ones(len(self._rows)), (self._rows, self._cols)), shape=(N * NX, nz))
+        self._dyn = qp.AddLinearEqualityConstraint(A0, np.zeros(N * NX), self._vars)
+        self._initial = qp.AddBoundingBoxConstraint(np.zeros(NX), np.zeros(NX), X[0])
+        u_lo = np.array([params.min_thrust] + [-mpc.max_euler_rate] * 3)
+        u_hi = np.array([params.max_thrust] + [mpc.max_euler_rate] * 3)
+        qp.AddBoundingBoxConstraint(np.tile(u_lo, N), np.tile(u_hi, N), U.ravel())
+        tilt = np.full(2 * N, mpc.max_tilt)
+        qp.AddBoundingBoxConstraint(-tilt, tilt, X[1:, 6:8].ravel())
+        self._obs = None
+        J = len(problem.obstacles)
+        if J:
+            self._obs = qp.AddLinearConstraint(np.zeros((N * J, 3 * N)), np.full(N * J, -np.inf),
+                                               np.full(N * J, np.inf), X[1:, 0:3].ravel())
+        self._qp = qp
+        self._solver = OsqpSolver()
+        self._options = SolverOptions()
+        sid = OsqpSolver.id()
+        for name, value in (("eps_abs", 1e-4), ("eps_rel", 1e-4), ("max_iter", 4000),
+                            ("verbose", 0)):
+            self._options.SetOption(sid, name, value)
+
+    def _rollout(self, x0: np.ndarray, U: np.ndarray) -> np.ndarray:
+        X = np.zeros((self._N + 1, NX))
+        X[0] = x0
+        for k in range(self._N):
+            X[k + 1] = rk4_step(X[k][None], U[k][None], self._p._mpc.time_step, self._p._params,
+                                self._p.disturbance)[0][0]
+        return X
+
+    def _linearize(self, Xb: np.ndarray, Ub: np.ndarray, margins: np.ndarray) -> None:
+        N = self._N
+        x_next, A, B = rk4_step(Xb[:-1], Ub, self._p._mpc.time_step, self._p._params,
+                                self._p.disturbance)
+        blocks = np.concatenate([-A, -B, np.broadcast_to(np.eye(NX), (N, NX, NX))], axis=2)
+        Aeq = sp.csc_matrix((blocks.ravel(), (self._rows, self._cols)), shape=(N * NX, self._nz))
+        beq = (x_next - np.einsum("kij,kj->ki", A, Xb[:-1]) - np.einsum("kij,kj->ki", B, Ub)).ravel()
+        self._dyn.evaluator().UpdateCoefficients(Aeq, beq)
+        if self._obs is not None:
+            obstacles = self._p.obstacles
+            J = len(obstacles)
+            G = np.zeros((N * J, 3 * N))
+            lb = np.zeros(N * J)
+            for k in range(N):
+                p = Xb[k + 1, 0:3]
+                for j, o in enumerate(obstacles):
+                    d = (p - np.asarray(o.centre)) * o.selector()
+                    n = d / max(np.linalg.norm(d), 1e-9)
+                    row = k * J + j
+                    G[row, 3 * k:3 * k + 3] = n
+                    lb[row] = n @ np.asarray(o.centre) + o.radius + max(margins[k], 0.0)
+            self._obs.evaluator().UpdateCoefficients(G, lb, np.full(N * J, np.inf))
+
+    def solve(self, x0: np.ndarray, reference: np.ndarray,
+              guess_states: Optional[np.ndarray] = None,
+              guess_inputs: Optional[np.ndarray] = None):
+        """As :meth:`MpcProblem.solve`; never raises for a failing solve."""
+        start = time.perf_counter()
+        N = self._N
+        x0 = np.asarray(x0, dtype=float)
+        reference = np.asarray(reference, dtype=float).reshape(N + 1, NX)
+        if not (np.all(np.isfinite(x0)) and np.all(np.isfinite(reference))):
+            return None, None, SolveInfo(False, "non-finite input", time.perf_counter() - start,
+                                         math.inf, math.inf)
+        target = np.concatenate([reference.ravel(), np.tile(self._p._u_ref, N)])
+        self._cost.evaluator().UpdateCoefficients(
+            2.0 * np.diag(self._w), -2.0 * self._w * target, float(target @ (self._w * target)),
+            is_convex=True)
+        self._initial.evaluator().set_bounds(x0, x0)
+        Ub = (np.tile(hover_input(self._p._params), (N, 1)) if guess_inputs is None
+              else np.array(guess_inputs, dtype=float))
+        Xb = (np.array(guess_states, dtype=float) if guess_states is not None
+              else self._rollout(x0, Ub))
+        Xb[0] = x0
+        margins = getattr(self._p, "_margins", np.zeros(N))
+        status, iterations, step = "not run", 0, math.inf
+        try:
+            for iterations in range(1, self._max_iter + 1):
+                self._linearize(Xb, Ub, margins)
+                guess = np.concatenate([Xb.ravel(), Ub.ravel()])
+                result = self._solver.Solve(self._qp, guess, self._options)
+                if not result.is_success():
+                    status = f"QP failed: {result.get_solution_result()}"
+                    return None, None, SolveInfo(False, status, time.perf_counter() - start,
+                                                 math.inf, math.inf)
+                z = result.GetSolution(self._vars)
+                U_new = z[(N + 1) * NX:].reshape(N, NU)
+                step = float(np.max(np.abs(U_new - Ub)))
+                Ub, Xb = U_new, z[:(N + 1) * NX].reshape(N + 1, NX)
+                status = "converged" if step < self._tol else "iteration cap"
+                if step < self._tol:
+                    break
+        except Exception as err:  # never raise inside a simulation
+            return None, None, SolveInfo(False, f"exception: {err}", time.perf_counter() - start,
+                                         math.inf, math.inf)
+        X = Xb
+        z = np.concatenate([X.ravel(), Ub.ravel()])
+        if self.rti:
+            # The next call linearizes at this plan and so measures its defect; checking it
+            # here would double the cost of a real-time iteration.
+            defect = float("nan")
+            ok = bool(np.all(np.isfinite(z)))
+        else:
+            defect = float(np.max(np.abs(self._p.defects_and_jacobian(z)[0])))
+            ok = bool(np.all(np.isfinite(z))) and defect <= self.defect_tolerance
+        cost = float(np.sum(self._w * (z - target) ** 2))
+        return (X, Ub, SolveInfo(ok, f"sqp {status} after {iterations} QP(s), last step {step:.2e}",
+                                 time.perf_counter() - start, defect, cost))
