@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= out
 
-.PHONY: demo test benchmark model metric clean
+.PHONY: demo test bench benchmark model metric clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -14,10 +14,13 @@ $(STAMP): pyproject.toml constraints.txt
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(PY) examples/figure8_tracking.py --out $(OUT)
+	$(PY) -m drake_mlmpc.cli run figure8 --config all --json $(OUT)/figure8.json \
+		--html $(OUT)/figure8.html --plots $(OUT)
 
 test: $(STAMP)
 	$(PY) -m pytest -q tests
+
+bench: benchmark
 
 benchmark: $(STAMP)
 	$(PY) benchmarks/planner_benchmark.py

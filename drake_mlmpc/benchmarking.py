@@ -26,7 +26,8 @@ UNTUNED_IPOPT_OPTIONS = (
 
 
 def planner_solve_times(mpc: MpcParams, params: QuadrotorParams = QuadrotorParams(),
-                        duration: float = 16.0, trajectory=None) -> Dict[str, np.ndarray]:
+                        duration: float = 16.0, trajectory=None, learned: bool = False,
+                        backend: str = "ipopt") -> Dict[str, np.ndarray]:
     """Solves the planner along a trajectory as the closed loop would, warm-started.
 
     Every ``mpc.period`` the problem is solved from the state the previous plan
@@ -34,7 +35,16 @@ def planner_solve_times(mpc: MpcParams, params: QuadrotorParams = QuadrotorParam
     sampled over the horizon. Returns solve times [s], successes and defects.
     """
     trajectory = trajectory or Figure8()
-    problem = MpcProblem(params, mpc)
+    disturbance = None
+    if learned:
+        from .learning import LearnedDisturbance, load_shipped_model
+        basis = load_shipped_model()
+        disturbance = LearnedDisturbance(basis, np.array(basis.a_init), np.zeros(6))
+    problem = MpcProblem(params, mpc, disturbance)
+    solver = problem
+    if backend != "ipopt":
+        from .sqp import SqpSolver
+        solver = SqpSolver(problem, mpc.sqp_iterations, rti=backend == "rti")
     offsets = mpc.time_step * np.arange(mpc.horizon + 1)
     times, ok, defects = [], [], []
     X = U = None
@@ -42,7 +52,7 @@ def planner_solve_times(mpc: MpcParams, params: QuadrotorParams = QuadrotorParam
     for t in np.arange(0.0, duration, mpc.period):
         reference = trajectory.sample(t + offsets)
         start = time.perf_counter()
-        Xn, Un, info = problem.solve(x0, reference, X if X is not None else reference, U)
+        Xn, Un, info = solver.solve(x0, reference, X if X is not None else reference, U)
         times.append(time.perf_counter() - start)
         ok.append(info.success)
         defects.append(info.defect)
@@ -65,24 +75,38 @@ def print_planner_benchmark(duration: float = 16.0, closed_loop: bool = True,
                             variants: Optional[Sequence] = None) -> List[str]:
     """Prints (and returns) the benchmark tables."""
     if variants is None:
-        variants = [("Ipopt, tuned options (default)", MpcParams()),
-                    ("Ipopt, untuned (Ipopt's defaults)", MpcParams(ipopt_options=UNTUNED_IPOPT_OPTIONS))]
+        variants = [("nominal, Ipopt, tuned options (default)", MpcParams(), False, "ipopt"),
+                    ("nominal, Ipopt, untuned", MpcParams(ipopt_options=UNTUNED_IPOPT_OPTIONS),
+                     False, "ipopt"),
+                    ("ML (phi a in prediction), Ipopt", MpcParams(), True, "ipopt"),
+                    ("ML, SQP (OSQP, converged)", MpcParams(), True, "sqp"),
+                    ("ML, SQP real-time iteration", MpcParams(), True, "rti")]
     lines = ["Planner solve time, figure-8, horizon 20 x 0.1 s, re-planned every 0.2 s",
              f"{'configuration':<44}{'solves':>6}{'median ms':>11}{'p90 ms':>9}{'max ms':>9}"
              f"{'ok %':>8}"]
     print(lines[0])
     print(lines[1])
-    for name, mpc in variants:
-        r = planner_solve_times(mpc, duration=duration)
+    for name, mpc, learned, backend in variants:
+        r = planner_solve_times(mpc, duration=duration, learned=learned, backend=backend)
         lines.append(_row(name, r["solve_time"], r["success"]))
         print(lines[-1], flush=True)
     if closed_loop:
-        lines += ["", "Closed loop (nominal configuration, simulated time / wall time)",
+        lines += ["", "Closed loop, figure-8 in the 12 m/s crosswind (simulated time / wall time)",
                   f"{'scenario':<28}{'sim s':>7}{'wall s':>8}{'RTF':>7}{'median solve ms':>17}"
                   f"{'p90 ms':>8}{'failed':>8}"]
         print("\n".join(lines[-3:]))
-        for wind in (0.0, 12.0):
-            r = simulate(build_nominal_mpc(figure8(wind, duration=duration)))
+        from dataclasses import replace
+        from .runner import build
+        from .ccm import load_shipped_metric
+        from .learning import load_shipped_model
+        basis, metric = load_shipped_model(), load_shipped_metric()
+        cases = [("nominal", "ipopt", 0.2), ("ml-cbac", "ipopt", 0.2), ("ml-mpc", "ipopt", 0.2),
+                 ("ml-mpc", "sqp", 0.2), ("ml-mpc", "rti", 0.02)]
+        for config, backend, period in cases:
+            sc = figure8(12.0, duration=duration)
+            sc = replace(sc, name=f"{config}/{backend}@{1 / period:g}Hz",
+                         mpc=replace(sc.mpc, backend=backend, period=period))
+            r = simulate(build(config, sc, None, basis, metric))
             ms = 1000 * r.solve_times
             lines.append(f"{r.name:<28}{duration:>7.1f}{r.wall_time:>8.1f}{r.realtime_factor:>7.2f}"
                          f"{np.median(ms):>17.1f}{np.percentile(ms, 90):>8.1f}{r.failures:>8d}")

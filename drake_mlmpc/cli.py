@@ -34,7 +34,29 @@ def main(argv=None) -> int:
                           "the shipped one)")
     ccm.add_argument("--nu-max", type=float, default=None)
     ccm.add_argument("--alphas", type=float, nargs="+", default=None)
+    run = sub.add_parser("run", help="the paper's experiments: figure8, landing, obstacles")
+    run.add_argument("experiment", choices=["figure8", "landing", "obstacles"])
+    run.add_argument("--config", default="all", choices=["nominal", "ml-cbac", "ml-mpc", "all"])
+    run.add_argument("--backend", default="ipopt", choices=["ipopt", "sqp", "rti"])
+    run.add_argument("--json", default=None, help="write the results as JSON here")
+    run.add_argument("--html", default=None, help="write a Meshcat replay (last configuration)")
+    run.add_argument("--plots", default=None, help="folder for the PNG plots")
+    run.add_argument("--duration", type=float, default=None, help="override the flight time [s]")
     args = parser.parse_args(argv)
+    if args.command == "run":
+        from .runner import CONFIGS, format_table, run_experiment, write_json
+        configs = CONFIGS if args.config == "all" else (args.config,)
+        runs = run_experiment(args.experiment, configs, args.backend, args.html, args.plots,
+                              duration=args.duration)
+        print(format_table(runs))
+        if args.json:
+            write_json(runs, args.json, args.experiment, args.backend)
+            print(f"wrote {args.json}")
+        if args.html:
+            print(f"wrote {args.html}")
+        if args.plots:
+            print(f"wrote plots to {args.plots}")
+        return 0
     if args.command == "figure8":
         from .experiments import format_results, run_figure8_comparison
         out = run_figure8_comparison(args.wind, args.duration, args.out, not args.no_record,

@@ -390,9 +390,10 @@ class MpcProblem:
         status = str(result.get_solution_result())
         details = result.get_solver_details()
         status_code = getattr(details, "status", None)
-        # Ipopt: 0 solved, 1 solved to acceptable level, -1 maximum iterations.
+        # details.status is Ipopt's SolverReturn: 0 success, 1 iteration limit (used when the
+        # dynamics defect is small; Drake already counts an acceptable point as success).
         accepted = finite and (result.is_success() or
-                               (status_code in (1, -1) and defect <= self._mpc.accept_tolerance))
+                               (status_code == 1 and defect <= self._mpc.accept_tolerance))
         info = SolveInfo(bool(accepted), f"{status} (ipopt {status_code})",
                          time.perf_counter() - start, defect, float(result.get_optimal_cost()))
         return states, inputs, info

@@ -186,3 +186,36 @@ def random_sum_of_sines(rng: np.random.Generator, lowest: float, highest: float,
     centre = (0.0, 0.0, lowest - scale * z.min())
     return SumOfSines(centre, tuple(map(tuple, amps)), tuple(map(tuple, freqs)),
                       tuple(map(tuple, phases)), gravity)
+
+
+@dataclass(frozen=True)
+class Transit:
+    """A rest-to-rest straight transit from ``start`` to ``goal`` in ``duration`` (smoothstep
+    s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5), then hover at the goal.
+
+    Fields: start [m], goal [m], duration [s].
+    """
+
+    start: Vector3 = (-2.0, 0.0, 1.0)
+    goal: Vector3 = (2.0, 0.0, 1.0)
+    duration: float = 8.0
+    gravity: float = 9.81
+
+    def __post_init__(self):
+        object.__setattr__(self, "start", _as_tuple("start", self.start, 3))
+        object.__setattr__(self, "goal", _as_tuple("goal", self.goal, 3))
+        _check_positive("duration", self.duration)
+
+    def sample(self, times) -> np.ndarray:
+        t = np.atleast_1d(np.asarray(times, dtype=float))
+        tau = np.clip(t / self.duration, 0.0, 1.0)
+        s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
+        ds = (30 * tau**2 - 60 * tau**3 + 30 * tau**4) / self.duration
+        dds = (60 * tau - 180 * tau**2 + 120 * tau**3) / self.duration**2
+        inside = (t >= 0) & (t <= self.duration)
+        ds, dds = ds * inside, dds * inside
+        d = np.asarray(self.goal) - np.asarray(self.start)
+        p = np.asarray(self.start) + np.outer(s, d)
+        v = np.outer(ds, d)
+        a = np.outer(dds, d)
+        return np.hstack([p, v, flat_attitude(a, self.gravity)])

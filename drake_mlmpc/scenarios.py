@@ -9,7 +9,8 @@ import numpy as np
 
 from .params import (AeroParams, AttitudeGains, CbacParams, EstimatorParams, GroundEffectParams, MpcParams,
                      QuadrotorParams, TrackingGains, WindProfile, check_vector)
-from .references import Figure8, PlatformMotion
+from .planning import Obstacle
+from .references import Figure8, PlatformMotion, Transit
 
 
 @dataclass(frozen=True)
@@ -24,6 +25,7 @@ class Scenario:
         mpc, tracking, attitude: planner and controller settings.
         estimator: the online adaptation law's settings.
         cbac: the contraction-based adaptive controller's settings.
+        obstacles: :class:`~drake_mlmpc.planning.Obstacle` s the planners keep out of.
         initial_state: full 12-state at t = 0, or None to start on the
             reference (its position, velocity and attitude, at rest in rotation).
         log_period: state logging period [s].
@@ -35,12 +37,13 @@ class Scenario:
     aero: AeroParams = field(default_factory=AeroParams)
     ground_effect: GroundEffectParams = field(default_factory=GroundEffectParams)
     wind: WindProfile = field(default_factory=WindProfile)
-    reference: Union[Figure8, PlatformMotion] = field(default_factory=Figure8)
+    reference: Union[Figure8, PlatformMotion, Transit] = field(default_factory=Figure8)
     mpc: MpcParams = field(default_factory=MpcParams)
     tracking: TrackingGains = field(default_factory=TrackingGains)
     attitude: AttitudeGains = field(default_factory=AttitudeGains)
     estimator: EstimatorParams = field(default_factory=EstimatorParams)
     cbac: CbacParams = field(default_factory=CbacParams)
+    obstacles: tuple = ()
     initial_state: Optional[tuple] = None
     log_period: float = 0.01
 
@@ -49,6 +52,10 @@ class Scenario:
             raise ValueError(f"duration must be positive, got {self.duration!r}")
         if not self.log_period > 0:
             raise ValueError(f"log_period must be positive, got {self.log_period!r}")
+        object.__setattr__(self, "obstacles", tuple(self.obstacles))
+        for o in self.obstacles:
+            if not isinstance(o, Obstacle):
+                raise TypeError(f"obstacles must be Obstacle instances, got {o!r}")
         if self.initial_state is not None:
             x0 = check_vector("initial_state", self.initial_state, 12)
             object.__setattr__(self, "initial_state", tuple(float(v) for v in x0))
@@ -88,3 +95,29 @@ def landing(wind_speed: float = 0.0, duration: float = 8.0, **kwargs) -> Scenari
                     reference=PlatformMotion(),
                     wind=WindProfile(kind="constant", speed=wind_speed, direction=(0.0, 1.0, 0.0)),
                     **kwargs)
+
+
+def landing_on(surface: str = "ground", wind_speed: float = 0.0, duration: float = 8.0,
+               **kwargs) -> Scenario:
+    """Soft landing (Fig. 4 of the paper): descend from 1 m to touch the surface (final
+    height 0) at 0.25 m/s, on the ground or on a platform moving at 0.3 m/s."""
+    moving = surface == "platform"
+    if surface not in ("ground", "platform"):
+        raise ValueError(f"surface must be 'ground' or 'platform', got {surface!r}")
+    motion = PlatformMotion(velocity=(0.3, 0.0, 0.0) if moving else (0.0, 0.0, 0.0),
+                            start_height=1.0, descent_rate=0.25, final_height=0.0,
+                            radius=0.6 if moving else 100.0)
+    return Scenario(name=f"landing_{surface}", duration=duration, reference=motion,
+                    wind=WindProfile(kind="constant", speed=wind_speed, direction=(0.0, 1.0, 0.0)),
+                    **kwargs)
+
+
+def obstacle_course(wind_speed: float = 12.0, duration: float = 10.0, **kwargs) -> Scenario:
+    """A rest-to-rest transit at 1 m height past a vertical cylinder on the straight
+    line and a sphere beside it, in a crosswind along +y."""
+    obstacles = (Obstacle((0.0, 0.1, 1.0), 0.3, "cylinder"),
+                 Obstacle((1.2, -0.35, 1.0), 0.2, "sphere"))
+    return Scenario(name=f"obstacles_wind{wind_speed:g}", duration=duration,
+                    reference=Transit((-2.0, 0.0, 1.0), (2.0, 0.0, 1.0), 8.0),
+                    wind=WindProfile(kind="constant", speed=wind_speed, direction=(0.0, 1.0, 0.0)),
+                    obstacles=obstacles, **kwargs)

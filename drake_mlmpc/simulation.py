@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import sys
 import time
 from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import EventStatus
 
 from .diagrams.nominal import BuiltDiagram
 
@@ -48,15 +50,32 @@ class RunResult:
     signals: dict = field(default_factory=dict)
 
 
+def _progress_monitor(name: str, duration: float, start: float):
+    last = [-1]
+
+    def monitor(context):
+        done = int(40 * min(context.get_time() / duration, 1.0))
+        if done != last[0]:
+            last[0] = done
+            sys.stderr.write(f"\r{name:<32}[{'#' * done}{'.' * (40 - done)}] "
+                             f"{context.get_time():5.1f}/{duration:g} s sim, "
+                             f"{time.perf_counter() - start:5.1f} s wall")
+            sys.stderr.flush()
+        return EventStatus.Succeeded()
+    return monitor
+
+
 def position_rmse(states: np.ndarray, references: np.ndarray) -> float:
     """sqrt(mean_k |p_k - p_r,k|^2) [m] over logged samples."""
     err = np.asarray(states)[:, 0:3] - np.asarray(references)[:, 0:3]
     return float(np.sqrt(np.mean(np.sum(err * err, axis=1))))
 
 
-def simulate(built: BuiltDiagram, duration: float | None = None, meshcat=None) -> RunResult:
+def simulate(built: BuiltDiagram, duration: float | None = None, meshcat=None,
+             progress: bool = False) -> RunResult:
     """Simulates ``built`` from the scenario's start state; with ``meshcat``, records
-    the run so that it can be saved with ``meshcat.StaticHtml()``."""
+    the run so that it can be saved with ``meshcat.StaticHtml()``; with ``progress``,
+    draws a progress bar over simulated time on stderr."""
     scenario = built.scenario
     duration = scenario.duration if duration is None else duration
     diagram = built.diagram
@@ -69,9 +88,13 @@ def simulate(built: BuiltDiagram, duration: float | None = None, meshcat=None) -
     if meshcat is not None:
         meshcat.StartRecording(set_visualizations_while_recording=False)
     start = time.perf_counter()
+    if progress:
+        simulator.set_monitor(_progress_monitor(scenario.name, duration, start))
     simulator.Initialize()
     simulator.AdvanceTo(duration)
     wall = time.perf_counter() - start
+    if progress:
+        sys.stderr.write("\n")
     if meshcat is not None:
         meshcat.StopRecording()
         meshcat.PublishRecording()

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import math
+
 import numpy as np
 
 from ..dynamics import reduced_state
@@ -67,3 +69,33 @@ def tube_along_flight(result, metric, basis, scenario, delta: float, t_converged
     tube = corollary2_error_bound(t[keep] - t[keep][0], float(err[0]), M0, P_all[0],
                                   basis.p_init, alpha_bar, D_bar, delta)
     return TubeCheck(t[keep], err, tube, float(np.mean(err <= tube)), alpha_bar, D_bar)
+
+
+def planning_tube(metric, basis, delta: float = 0.05, d_bar: float = 0.1, e0: float = 0.05,
+                  mass: float = 1.0):
+    """The tube the ML-MPC inflates obstacles with: e_bar(t_k, a_hat, P, delta) =
+    sqrt(omega_chi) (e0 exp(-alpha t) + (1 - exp(-alpha t)) w_bar / alpha),
+
+    the structure of Corollary 2 with the metric's constants, and the disturbance
+    bound taken in force space: w_bar = (sqrt(chi2_3(1 - delta) lambda_max(phi P phi^T))
+    + d_bar) / m, phi at hover. lambda_max(phi P phi^T) is the covariance of the
+    estimated force, so unexcited directions of a (where phi is small) do not inflate
+    the tube. Corollary 2's literal bound is valid but 10^2-10^3 m here (README), which
+    would forbid any obstacle. Returns a callable (offsets (N,) [s], a_hat, P) -> (N,).
+    """
+    from scipy.stats import chi2
+    x_hover = np.zeros(9)
+    x_hover[2] = 1.0
+    phi = basis.evaluate(x_hover, np.zeros(6))[0]
+    omega = metric.constant_omega_chi if metric.kind == "constant" else metric.omega_chi
+    root, alpha = math.sqrt(omega), metric.rate
+    q = chi2.ppf(1 - delta, 3)
+
+    def tube(offsets, a_hat, P):
+        P = 0.5 * (np.asarray(P) + np.asarray(P).T)
+        force_cov = phi @ P @ phi.T
+        w_bar = (math.sqrt(q * max(float(np.linalg.eigvalsh(force_cov)[-1]), 0.0)) + d_bar) / mass
+        decay = np.exp(-alpha * np.asarray(offsets))
+        return root * (e0 * decay + (1 - decay) * w_bar / alpha)
+
+    return tube

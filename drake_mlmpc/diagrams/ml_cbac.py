@@ -8,6 +8,7 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
+from ..planning import MpcProblem
 from ..scenarios import Scenario
 from ..systems.cbac import Cbac
 from ..systems.mpc import NominalMpc
@@ -16,12 +17,13 @@ from .nominal import (BuiltDiagram, add_estimator, add_loggers, add_plant_loop, 
 
 
 def build_mpc_ml_cbac(scenario: Scenario, meshcat: Optional[Meshcat] = None, basis=None,
-                      metric=None) -> BuiltDiagram:
+                      metric=None, obstacles=None) -> BuiltDiagram:
     """reference -> NominalMpc -> Cbac (M from ``metric``, a_hat from the estimator) ->
     geometric attitude loop -> plant. The AdaptiveEstimator ("estimator") gets the
     plan's desired_state and the same metric for its tracking term.
     ``basis``/``metric``: default to the shipped model and metric. The Cbac is named
-    "cbac"; the other names are as in :func:`build_nominal_mpc`."""
+    "cbac"; the other names are as in :func:`build_nominal_mpc`. ``obstacles``: kept out
+    of the plan without inflation (the nominal planner has no tube)."""
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario must be a Scenario, got {type(scenario).__name__}")
     if basis is None:
@@ -30,10 +32,13 @@ def build_mpc_ml_cbac(scenario: Scenario, meshcat: Optional[Meshcat] = None, bas
     if metric is None:
         from ..ccm import load_shipped_metric
         metric = load_shipped_metric()
+    obstacles = scenario.obstacles if obstacles is None else tuple(obstacles)
     builder = DiagramBuilder()
     reference = add_reference(builder, scenario)
     surface = reference.GetOutputPort("surface_state") if scenario.is_landing else None
-    planner = builder.AddSystem(NominalMpc(scenario.quadrotor, scenario.mpc))
+    planner = builder.AddSystem(NominalMpc(
+        scenario.quadrotor, scenario.mpc,
+        MpcProblem(scenario.quadrotor, scenario.mpc, None, obstacles) if obstacles else None))
     planner.set_name("planner")
     vehicle = add_plant_loop(builder, scenario.quadrotor, scenario.wind, scenario.aero,
                              scenario.ground_effect, scenario.attitude, surface)

@@ -16,7 +16,7 @@ from .nominal import (BuiltDiagram, add_estimator, add_loggers, add_plant_loop, 
 
 
 def build_ml_mpc(scenario: Scenario, meshcat: Optional[Meshcat] = None, basis=None, metric=None,
-                 obstacles=(), tube=None) -> BuiltDiagram:
+                 obstacles=None, tube=None) -> BuiltDiagram:
     """reference -> MlMpc (phi a_hat in the prediction, obstacles inflated by ``tube``) ->
     Cbac -> geometric attitude loop -> plant, with the estimator feeding a_hat and P to
     both the planner and the CBAC. ``basis``/``metric`` default to the shipped ones.
@@ -29,6 +29,7 @@ def build_ml_mpc(scenario: Scenario, meshcat: Optional[Meshcat] = None, basis=No
     if metric is None:
         from ..ccm import load_shipped_metric
         metric = load_shipped_metric()
+    obstacles = scenario.obstacles if obstacles is None else tuple(obstacles)
     builder = DiagramBuilder()
     reference = add_reference(builder, scenario)
     surface = reference.GetOutputPort("surface_state") if scenario.is_landing else None

@@ -12,6 +12,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
+from ..planning import MpcProblem
 from ..scenarios import Scenario
 from ..systems.attitude import GeometricAttitudeController
 from ..systems.disturbance import WindGroundEffectSource
@@ -131,7 +132,26 @@ def add_visualization(builder: DiagramBuilder, scenario: Scenario, meshcat: Mesh
     vis = builder.AddSystem(PlanVisualizer(meshcat, scenario.mpc.horizon, scenario.mpc.period,
                                            points))
     vis.set_name("plan_visualizer")
+    draw_static_scene(meshcat, scenario)
     builder.Connect(planner.GetOutputPort("plan"), vis.GetInputPort("plan"))
+
+
+def draw_static_scene(meshcat: Meshcat, scenario: Scenario) -> None:
+    """Obstacles (red, translucent) and a wind arrow (blue line, 0.1 m per m/s) in Meshcat."""
+    from pydrake.geometry import Cylinder, Rgba, Sphere
+    from pydrake.math import RigidTransform
+    from ..disturbances import wind_velocity
+    for i, o in enumerate(scenario.obstacles):
+        shape = Sphere(o.radius) if o.kind == "sphere" else Cylinder(o.radius, 3.0)
+        centre = np.array(o.centre) if o.kind == "sphere" else np.array([*o.centre[:2], 1.5])
+        path = f"/drake/mlmpc/obstacles/{i}"
+        meshcat.SetObject(path, shape, Rgba(0.85, 0.2, 0.2, 0.5))
+        meshcat.SetTransform(path, RigidTransform(centre))
+    w = wind_velocity(scenario.wind, scenario.duration)
+    if np.linalg.norm(w) > 0:
+        tail = np.array([0.0, -1.5, 1.8])
+        meshcat.SetLine("/drake/mlmpc/wind", np.column_stack([tail, tail + 0.1 * w]), 4.0,
+                        Rgba(0.1, 0.3, 0.9, 1.0))
 
 
 def add_loggers(builder: DiagramBuilder, scenario: Scenario, plant, reference, planner):
@@ -171,17 +191,21 @@ def add_estimator(builder: DiagramBuilder, scenario: Scenario, basis, plant, att
 
 
 def build_nominal_mpc(scenario: Scenario, meshcat: Optional[Meshcat] = None,
-                      estimator_basis=None) -> BuiltDiagram:
+                      estimator_basis=None, obstacles=None) -> BuiltDiagram:
     """Builds the nominal configuration: reference -> NominalMpc -> position PD ->
     geometric attitude loop -> plant, with the wind and ground-effect source
     acting on the plant. ``meshcat``: draw the vehicle, the reference and the plan.
     ``estimator_basis``: also run an AdaptiveEstimator with this learned basis
-    (it observes only; the nominal controllers do not use its estimate)."""
+    (it observes only; the nominal controllers do not use its estimate).
+    ``obstacles``: kept out of the plan without inflation (the nominal planner has no tube)."""
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario must be a Scenario, got {type(scenario).__name__}")
+    obstacles = scenario.obstacles if obstacles is None else tuple(obstacles)
     builder = DiagramBuilder()
     reference = add_reference(builder, scenario)
-    planner = builder.AddSystem(NominalMpc(scenario.quadrotor, scenario.mpc))
+    planner = builder.AddSystem(NominalMpc(
+        scenario.quadrotor, scenario.mpc,
+        MpcProblem(scenario.quadrotor, scenario.mpc, None, obstacles) if obstacles else None))
     planner.set_name("planner")
     vehicle = add_vehicle(
         builder, scenario.quadrotor, scenario.wind, scenario.aero, scenario.ground_effect,

@@ -1,0 +1,211 @@
+"""The user-facing run: ``drake-mlmpc run figure8|landing|obstacles``.
+
+Each experiment is a list of scenarios flown by each requested configuration;
+the results go to a table on stdout, optionally to JSON (a stable schema, see
+:data:`JSON_SCHEMA`), PNG plots and a standalone Meshcat HTML replay.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, replace
+from typing import Dict, List, Optional, Sequence
+
+import numpy as np
+
+from .params import MpcParams
+from .scenarios import Scenario, figure8, landing_on, obstacle_course
+from .simulation import RunResult, simulate
+
+#: Identifier of the JSON layout written by :func:`results_json`; bump on any change.
+JSON_SCHEMA = "drake-mlmpc/run/1"
+#: The keys every run carries in the JSON (landing and obstacle runs add their own).
+RUN_KEYS = ("configuration", "scenario", "rmse", "max_error", "final_error",
+            "solve_time_median_ms", "solve_time_p90_ms", "fallbacks", "solves",
+            "realtime_factor")
+EXPERIMENTS = ("figure8", "landing", "obstacles")
+CONFIGS = ("nominal", "ml-cbac", "ml-mpc")
+
+
+def experiment_scenarios(name: str, backend: str = "ipopt",
+                         duration: Optional[float] = None) -> List[Scenario]:
+    """The scenarios of an experiment, with the planner back end set."""
+    if name == "figure8":
+        scenarios = [figure8(12.0, duration=16.0)]
+    elif name == "landing":
+        scenarios = [landing_on("ground"), landing_on("platform")]
+    elif name == "obstacles":
+        scenarios = [obstacle_course(12.0)]
+    else:
+        raise ValueError(f"unknown experiment {name!r}; choose from {EXPERIMENTS}")
+    out = []
+    for s in scenarios:
+        mpc = replace(s.mpc, backend=backend)
+        if backend == "rti":
+            mpc = replace(mpc, period=0.02)
+        out.append(replace(s, mpc=mpc, duration=duration or s.duration))
+    return out
+
+
+@dataclass(frozen=True)
+class Run:
+    configuration: str
+    scenario: Scenario
+    result: RunResult
+    metrics: Dict[str, float]
+
+
+def build(configuration: str, scenario: Scenario, meshcat=None, basis=None, metric=None):
+    """The diagram of a configuration ("nominal", "ml-cbac", "ml-mpc") for a scenario."""
+    from .diagrams import build_ml_mpc, build_mpc_ml_cbac, build_nominal_mpc
+    if configuration == "nominal":
+        return build_nominal_mpc(scenario, meshcat=meshcat, estimator_basis=basis)
+    if configuration == "ml-cbac":
+        return build_mpc_ml_cbac(scenario, meshcat=meshcat, basis=basis, metric=metric)
+    if configuration == "ml-mpc":
+        from .ccm.tube import planning_tube
+        tube = planning_tube(metric, basis) if scenario.obstacles else None
+        return build_ml_mpc(scenario, meshcat=meshcat, basis=basis, metric=metric, tube=tube)
+    raise ValueError(f"unknown configuration {configuration!r}; choose from {CONFIGS}")
+
+
+def run_metrics(result: RunResult, scenario: Scenario) -> Dict[str, float]:
+    """The numbers reported for one run."""
+    err = np.linalg.norm(result.states[:, 0:3] - result.references[:, 0:3], axis=1)
+    last = result.times >= result.times[-1] - 1.0
+    ms = 1000 * np.asarray(result.solve_times)
+    m = {"rmse": result.rmse, "max_error": result.max_error,
+         "final_error": float(np.mean(err[last])),
+         "solve_time_median_ms": float(np.median(ms)) if len(ms) else float("nan"),
+         "solve_time_p90_ms": float(np.percentile(ms, 90)) if len(ms) else float("nan"),
+         "fallbacks": int(result.failures), "solves": int(result.solves),
+         "realtime_factor": float(result.realtime_factor)}
+    if scenario.is_landing:
+        motion = scenario.reference
+        dz = result.states[:, 2] - result.references[:, 2]
+        m["final_height_error"] = float(np.mean(np.abs(dz[last])))
+        t_touch = (motion.start_height - motion.final_height) / max(motion.descent_rate, 1e-9)
+        k = min(int(np.searchsorted(result.times, t_touch)), len(result.times) - 1)
+        surface_vz = motion.surface(result.times[k])[0, 5]
+        m["touchdown_vertical_speed"] = float(result.states[k, 5] - surface_vz)
+    if scenario.obstacles:
+        for i, o in enumerate(scenario.obstacles):
+            m[f"min_clearance_{i}"] = float(o.clearance(result.states[:, 0:3]).min())
+    return m
+
+
+def run_experiment(name: str, configurations: Sequence[str] = CONFIGS, backend: str = "ipopt",
+                   html: Optional[str] = None, plots: Optional[str] = None,
+                   progress: bool = True, duration: Optional[float] = None) -> List[Run]:
+    """Flies every scenario of ``name`` with every configuration (same learned model and
+    metric throughout, as in the paper). ``html``: write the replay of the last
+    configuration's first scenario there; ``plots``: a folder for the PNGs."""
+    from .ccm import load_shipped_metric
+    from .learning import load_shipped_model
+    for c in configurations:
+        if c not in CONFIGS:
+            raise ValueError(f"unknown configuration {c!r}; choose from {CONFIGS}")
+    basis, metric = load_shipped_model(), load_shipped_metric()
+    scenarios = experiment_scenarios(name, backend, duration)
+    meshcat = None
+    if html is not None:
+        from pydrake.geometry import Meshcat
+        meshcat = Meshcat()
+    runs = []
+    for si, scenario in enumerate(scenarios):
+        for ci, config in enumerate(configurations):
+            record = meshcat is not None and si == 0 and ci == len(configurations) - 1
+            named = replace(scenario, name=f"{config}:{scenario.name}")
+            built = build(config, named, meshcat if record else None, basis, metric)
+            result = simulate(built, meshcat=meshcat if record else None, progress=progress)
+            runs.append(Run(config, scenario, result, run_metrics(result, scenario)))
+            if record:
+                meshcat.Delete("/drake/mlmpc/plan")
+                os.makedirs(os.path.dirname(os.path.abspath(html)), exist_ok=True)
+                with open(html, "w") as f:
+                    f.write(meshcat.StaticHtml())
+    if plots is not None:
+        write_plots(runs, plots, name)
+    return runs
+
+
+def results_json(runs: List[Run], experiment: str, backend: str) -> dict:
+    """The results in the stable layout of :data:`JSON_SCHEMA`."""
+    return {"schema": JSON_SCHEMA, "experiment": experiment, "backend": backend,
+            "runs": [{"configuration": r.configuration, "scenario": r.scenario.name,
+                      **{k: (None if isinstance(v, float) and not np.isfinite(v) else v)
+                         for k, v in r.metrics.items()}} for r in runs]}
+
+
+def format_table(runs: List[Run]) -> str:
+    extra = sorted({k for r in runs for k in r.metrics} - set(RUN_KEYS))
+    head = (f"{'configuration':<10}{'scenario':<22}{'RMSE m':>9}{'max m':>8}{'final m':>9}"
+            f"{'solve med ms':>13}{'p90 ms':>8}{'fallbacks':>10}{'RTF':>6}")
+    head += "".join(f"{k:>26}" for k in extra)
+    lines = [head]
+    for r in runs:
+        m = r.metrics
+        line = (f"{r.configuration:<10}{r.scenario.name:<22}{m['rmse']:>9.4f}{m['max_error']:>8.3f}"
+                f"{m['final_error']:>9.4f}{m['solve_time_median_ms']:>13.1f}"
+                f"{m['solve_time_p90_ms']:>8.1f}{m['fallbacks']:>10d}{m['realtime_factor']:>6.2f}")
+        line += "".join(f"{m.get(k, float('nan')):>26.4f}" for k in extra)
+        lines.append(line)
+    return "\n".join(lines)
+
+
+def write_plots(runs: List[Run], folder: str, experiment: str) -> List[str]:
+    """trajectory vs reference, position error over time, a_hat over time (one PNG each)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    os.makedirs(folder, exist_ok=True)
+    paths = []
+    fig, ax = plt.subplots(figsize=(7, 5))
+    vertical = experiment != "obstacles"
+    i, j = (0, 2) if vertical else (0, 1)
+    seen = set()
+    for r in runs:
+        if r.scenario.name not in seen:
+            ax.plot(r.result.references[:, i], r.result.references[:, j], "k--", lw=1)
+            seen.add(r.scenario.name)
+        ax.plot(r.result.states[:, i], r.result.states[:, j],
+                label=f"{r.configuration}:{r.scenario.name} (RMSE {r.metrics['rmse']:.3f} m)")
+    for o in (runs[0].scenario.obstacles if runs else ()):
+        ax.add_patch(plt.Circle((o.centre[i], o.centre[j]), o.radius, color="r", alpha=0.3))
+    ax.set(xlabel="x [m]", ylabel="z [m]" if vertical else "y [m]",
+           title=f"{experiment}: trajectory against the reference (dashed)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
+    paths.append(os.path.join(folder, f"{experiment}_trajectory.png"))
+    fig.savefig(paths[-1], dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for r in runs:
+        err = np.linalg.norm(r.result.states[:, 0:3] - r.result.references[:, 0:3], axis=1)
+        ax.plot(r.result.times, err, label=f"{r.configuration}:{r.scenario.name}")
+    ax.set(xlabel="t [s]", ylabel="|p - p_r| [m]", title=f"{experiment}: position error")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
+    paths.append(os.path.join(folder, f"{experiment}_error.png"))
+    fig.savefig(paths[-1], dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for r in runs:
+        a = r.result.signals.get("adaptation")
+        if a is not None:
+            ax.plot(r.result.times, np.linalg.norm(a, axis=1), label=f"{r.configuration}:{r.scenario.name}")
+    ax.set(xlabel="t [s]", ylabel="|a_hat|", title=f"{experiment}: online adaptation")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
+    paths.append(os.path.join(folder, f"{experiment}_adaptation.png"))
+    fig.savefig(paths[-1], dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return paths
+
+
+def write_json(runs: List[Run], path: str, experiment: str, backend: str) -> None:
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    with open(path, "w") as f:
+        json.dump(results_json(runs, experiment, backend), f, indent=2, sort_keys=True)

@@ -1,0 +1,29 @@
+"""The paper's soft landing (Fig. 4): descend to the ground and onto a moving platform.
+
+Reports the final height error and the vertical speed at touchdown for each
+configuration, nominal against the full method.
+
+    python examples/soft_landing.py [--config all] [--backend ipopt] [--plots out]
+"""
+
+import argparse
+
+from drake_mlmpc.runner import CONFIGS, format_table, run_experiment, write_json
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--config", default="all", choices=[*CONFIGS, "all"])
+    parser.add_argument("--backend", default="ipopt", choices=["ipopt", "sqp", "rti"])
+    parser.add_argument("--plots", default=None)
+    parser.add_argument("--json", default=None)
+    args = parser.parse_args(argv)
+    configs = CONFIGS if args.config == "all" else (args.config,)
+    runs = run_experiment("landing", configs, args.backend, plots=args.plots)
+    print(format_table(runs))
+    if args.json:
+        write_json(runs, args.json, "landing", args.backend)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,37 @@
+"""The saved Meshcat replay renders in a real browser (headless Chromium).
+
+Skipped, with the reason, where Chromium is not installed; .ci/run installs it.
+"""
+
+import os
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from drake_mlmpc.experiments import run_figure8_comparison
+
+CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="Chromium is not installed (apt-get install chromium)")
+def test_meshcat_replay_renders_in_headless_chromium(tmp_path):
+    out = run_figure8_comparison(wind_speeds=(12.0,), duration=0.5, out_dir=str(tmp_path),
+                                 configurations=("nominal",))
+    html = out.html_files[0]
+    shot = tmp_path / "shot.png"
+    cmd = [CHROMIUM, "--headless=new", "--no-sandbox", "--disable-gpu",
+           "--enable-unsafe-swiftshader", "--disable-background-networking", "--disable-quic",
+           "--no-first-run", "--disable-component-update", "--disable-sync",
+           f"--user-data-dir={tmp_path / 'profile'}", "--window-size=800,600",
+           "--timeout=15000", f"--screenshot={shot}", f"file://{html}"]
+    subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=120)
+    assert shot.exists() and os.path.getsize(shot) > 0, "Chromium wrote no screenshot"
+    import matplotlib.image as mpimg
+    img = mpimg.imread(str(shot))[:, :, :3]
+    # A rendered scene: many distinct colours (sky gradient, ground, vehicle, lines), not a
+    # blank page or an error page.
+    colours = np.unique((img * 255).astype(np.uint8).reshape(-1, 3), axis=0)
+    assert len(colours) > 200, f"only {len(colours)} colours: the scene did not render"
+    assert img.std() > 0.05
