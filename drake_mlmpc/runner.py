@@ -176,33 +176,33 @@ def write_plots(runs: List[Run], folder: str, experiment: str) -> List[str]:
     ax.set(xlabel="x [m]", ylabel="z [m]" if vertical else "y [m]",
            title=f"{experiment}: trajectory against the reference (dashed)")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7)
-    paths.append(os.path.join(folder, f"{experiment}_trajectory.png"))
-    fig.savefig(paths[-1], dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    fig, ax = plt.subplots(figsize=(8, 4))
-    for r in runs:
-        err = np.linalg.norm(r.result.states[:, 0:3] - r.result.references[:, 0:3], axis=1)
-        ax.plot(r.result.times, err, label=f"{r.configuration}:{r.scenario.name}")
-    ax.set(xlabel="t [s]", ylabel="|p - p_r| [m]", title=f"{experiment}: position error")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7)
-    paths.append(os.path.join(folder, f"{experiment}_error.png"))
-    fig.savefig(paths[-1], dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    fig, ax = plt.subplots(figsize=(8, 4))
-    for r in runs:
-        a = r.result.signals.get("adaptation")
-        if a is not None:
-            ax.plot(r.result.times, np.linalg.norm(a, axis=1), label=f"{r.configuration}:{r.scenario.name}")
-    ax.set(xlabel="t [s]", ylabel="|a_hat|", title=f"{experiment}: online adaptation")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7)
-    paths.append(os.path.join(folder, f"{experiment}_adaptation.png"))
-    fig.savefig(paths[-1], dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    paths.append(_save(fig, ax, folder, f"{experiment}_trajectory.png"))
+    for kind, ylabel, title in (("error", "|p - p_r| [m]", "position error"),
+                                ("adaptation", "|a_hat|", "online adaptation")):
+        fig, ax = plt.subplots(figsize=(8, 4))
+        for r in runs:
+            if kind == "error":
+                y = np.linalg.norm(r.result.states[:, 0:3] - r.result.references[:, 0:3], axis=1)
+            else:
+                a = r.result.signals.get("adaptation")
+                if a is None:
+                    continue
+                y = np.linalg.norm(a, axis=1)
+            ax.plot(r.result.times, y, label=f"{r.configuration}:{r.scenario.name}")
+        ax.set(xlabel="t [s]", ylabel=ylabel, title=f"{experiment}: {title}")
+        paths.append(_save(fig, ax, folder, f"{experiment}_{kind}.png"))
     return paths
+
+
+def _save(fig, ax, folder: str, name: str) -> str:
+    import matplotlib.pyplot as plt
+    ax.grid(True, alpha=0.3)
+    if ax.get_lines():
+        ax.legend(fontsize=7)
+    path = os.path.join(folder, name)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path
 
 
 def write_json(runs: List[Run], path: str, experiment: str, backend: str) -> None:

@@ -1,4 +1,4 @@
-"""Configuration 2 of the paper: the nominal (disturbance-unaware) MPC with the ML-CBAC below it."""
+"""Configurations 2 and 3 of the paper: a planner with the ML-CBAC and the estimator below it."""
 
 from __future__ import annotations
 
@@ -11,19 +11,12 @@ from pydrake.systems.primitives import LogVectorOutput
 from ..planning import MpcProblem
 from ..scenarios import Scenario
 from ..systems.cbac import Cbac
-from ..systems.mpc import NominalMpc
+from ..systems.mpc import MlMpc, NominalMpc
 from .nominal import (BuiltDiagram, add_estimator, add_loggers, add_plant_loop, add_reference,
                       add_visualization)
 
 
-def build_mpc_ml_cbac(scenario: Scenario, meshcat: Optional[Meshcat] = None, basis=None,
-                      metric=None, obstacles=None) -> BuiltDiagram:
-    """reference -> NominalMpc -> Cbac (M from ``metric``, a_hat from the estimator) ->
-    geometric attitude loop -> plant. The AdaptiveEstimator ("estimator") gets the
-    plan's desired_state and the same metric for its tracking term.
-    ``basis``/``metric``: default to the shipped model and metric. The Cbac is named
-    "cbac"; the other names are as in :func:`build_nominal_mpc`. ``obstacles``: kept out
-    of the plan without inflation (the nominal planner has no tube)."""
+def _defaults(scenario, basis, metric, obstacles):
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario must be a Scenario, got {type(scenario).__name__}")
     if basis is None:
@@ -33,12 +26,19 @@ def build_mpc_ml_cbac(scenario: Scenario, meshcat: Optional[Meshcat] = None, bas
         from ..ccm import load_shipped_metric
         metric = load_shipped_metric()
     obstacles = scenario.obstacles if obstacles is None else tuple(obstacles)
+    return basis, metric, obstacles
+
+
+def build_adaptive_configuration(scenario: Scenario, planner, basis, metric, label: str,
+                                 meshcat: Optional[Meshcat] = None) -> BuiltDiagram:
+    """Wires ``planner`` (a NominalMpc or an MlMpc) above the Cbac ("cbac"), with the
+    AdaptiveEstimator ("estimator") feeding a_hat to the Cbac (and, for an MlMpc, a_hat
+    and P to the planner) and using the plan's desired_state and ``metric`` for its
+    tracking term. Logs desired_state, adaptation, covariance and control."""
     builder = DiagramBuilder()
     reference = add_reference(builder, scenario)
     surface = reference.GetOutputPort("surface_state") if scenario.is_landing else None
-    planner = builder.AddSystem(NominalMpc(
-        scenario.quadrotor, scenario.mpc,
-        MpcProblem(scenario.quadrotor, scenario.mpc, None, obstacles) if obstacles else None))
+    builder.AddSystem(planner)
     planner.set_name("planner")
     vehicle = add_plant_loop(builder, scenario.quadrotor, scenario.wind, scenario.aero,
                              scenario.ground_effect, scenario.attitude, surface)
@@ -49,6 +49,10 @@ def build_mpc_ml_cbac(scenario: Scenario, meshcat: Optional[Meshcat] = None, bas
     estimator, force_logger, estimate_logger = add_estimator(
         builder, scenario, basis, plant, vehicle.attitude, reference, vehicle.disturbance,
         planner.GetOutputPort("desired_state"), metric)
+    learned = isinstance(planner, MlMpc)
+    if learned:
+        builder.Connect(estimator.GetOutputPort("adaptation"), planner.GetInputPort("adaptation"))
+        builder.Connect(estimator.GetOutputPort("covariance"), planner.GetInputPort("covariance"))
     cbac = builder.AddSystem(Cbac(metric, basis, scenario.quadrotor, scenario.cbac))
     cbac.set_name("cbac")
     builder.Connect(plant.get_output_port(), cbac.GetInputPort("state"))
@@ -57,6 +61,8 @@ def build_mpc_ml_cbac(scenario: Scenario, meshcat: Optional[Meshcat] = None, bas
     builder.Connect(estimator.GetOutputPort("adaptation"), cbac.GetInputPort("adaptation"))
     if surface is not None:
         builder.Connect(surface, cbac.GetInputPort("surface_state"))
+        if learned:
+            builder.Connect(surface, planner.GetInputPort("surface_state"))
     builder.Connect(cbac.GetOutputPort("attitude_command"),
                     vehicle.attitude.GetInputPort("attitude_command"))
     loggers = add_loggers(builder, scenario, plant, reference, planner)
@@ -70,5 +76,29 @@ def build_mpc_ml_cbac(scenario: Scenario, meshcat: Optional[Meshcat] = None, bas
     if meshcat is not None:
         add_visualization(builder, scenario, meshcat, plant, planner, reference)
     diagram = builder.Build()
-    diagram.set_name(f"mpc_ml_cbac:{scenario.name}")
+    diagram.set_name(f"{label}:{scenario.name}")
     return BuiltDiagram(diagram, scenario, *loggers, force_logger, estimate_logger, extra)
+
+
+def build_mpc_ml_cbac(scenario: Scenario, meshcat: Optional[Meshcat] = None, basis=None,
+                      metric=None, obstacles=None) -> BuiltDiagram:
+    """Configuration 2: reference -> NominalMpc -> Cbac (M from ``metric``, a_hat from the
+    estimator) -> geometric attitude loop -> plant. ``basis``/``metric`` default to the
+    shipped model and metric; ``obstacles`` (default: the scenario's) are kept out of the
+    plan without inflation (the nominal planner has no tube). Systems are named as in
+    :func:`build_adaptive_configuration` and :func:`build_nominal_mpc`."""
+    basis, metric, obstacles = _defaults(scenario, basis, metric, obstacles)
+    planner = NominalMpc(scenario.quadrotor, scenario.mpc,
+                         MpcProblem(scenario.quadrotor, scenario.mpc, None, obstacles)
+                         if obstacles else None)
+    return build_adaptive_configuration(scenario, planner, basis, metric, "mpc_ml_cbac", meshcat)
+
+
+def build_ml_mpc(scenario: Scenario, meshcat: Optional[Meshcat] = None, basis=None, metric=None,
+                 obstacles=None, tube=None) -> BuiltDiagram:
+    """Configuration 3, the full method: MlMpc (phi a_hat in the prediction, obstacles
+    inflated by ``tube``) -> Cbac -> geometric attitude loop -> plant, with the estimator
+    feeding a_hat and P to both the planner and the CBAC."""
+    basis, metric, obstacles = _defaults(scenario, basis, metric, obstacles)
+    planner = MlMpc(scenario.quadrotor, scenario.mpc, basis, obstacles, tube)
+    return build_adaptive_configuration(scenario, planner, basis, metric, "ml_mpc", meshcat)

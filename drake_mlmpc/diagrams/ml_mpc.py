@@ -1,72 +1,7 @@
-"""Configuration 3 of the paper, the full method: ML-MPC + CBAC + adaptive estimator."""
+"""Configuration 3 of the paper, the full method: ML-MPC + CBAC + adaptive estimator
+(built by :func:`drake_mlmpc.diagrams.ml_cbac.build_ml_mpc`, which shares its wiring with
+configuration 2)."""
 
-from __future__ import annotations
+from .ml_cbac import build_ml_mpc
 
-from typing import Optional
-
-from pydrake.geometry import Meshcat
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput
-
-from ..scenarios import Scenario
-from ..systems.cbac import Cbac
-from ..systems.mpc import MlMpc
-from .nominal import (BuiltDiagram, add_estimator, add_loggers, add_plant_loop, add_reference,
-                      add_visualization)
-
-
-def build_ml_mpc(scenario: Scenario, meshcat: Optional[Meshcat] = None, basis=None, metric=None,
-                 obstacles=None, tube=None) -> BuiltDiagram:
-    """reference -> MlMpc (phi a_hat in the prediction, obstacles inflated by ``tube``) ->
-    Cbac -> geometric attitude loop -> plant, with the estimator feeding a_hat and P to
-    both the planner and the CBAC. ``basis``/``metric`` default to the shipped ones.
-    Systems are named as in :func:`build_mpc_ml_cbac`."""
-    if not isinstance(scenario, Scenario):
-        raise TypeError(f"scenario must be a Scenario, got {type(scenario).__name__}")
-    if basis is None:
-        from ..learning import load_shipped_model
-        basis = load_shipped_model()
-    if metric is None:
-        from ..ccm import load_shipped_metric
-        metric = load_shipped_metric()
-    obstacles = scenario.obstacles if obstacles is None else tuple(obstacles)
-    builder = DiagramBuilder()
-    reference = add_reference(builder, scenario)
-    surface = reference.GetOutputPort("surface_state") if scenario.is_landing else None
-    planner = builder.AddSystem(MlMpc(scenario.quadrotor, scenario.mpc, basis, obstacles, tube))
-    planner.set_name("planner")
-    vehicle = add_plant_loop(builder, scenario.quadrotor, scenario.wind, scenario.aero,
-                             scenario.ground_effect, scenario.attitude, surface)
-    plant = vehicle.plant
-    builder.Connect(plant.get_output_port(), planner.GetInputPort("state"))
-    builder.Connect(reference.GetOutputPort("reference_horizon"),
-                    planner.GetInputPort("reference_horizon"))
-    estimator, force_logger, estimate_logger = add_estimator(
-        builder, scenario, basis, plant, vehicle.attitude, reference, vehicle.disturbance,
-        planner.GetOutputPort("desired_state"), metric)
-    builder.Connect(estimator.GetOutputPort("adaptation"), planner.GetInputPort("adaptation"))
-    builder.Connect(estimator.GetOutputPort("covariance"), planner.GetInputPort("covariance"))
-    cbac = builder.AddSystem(Cbac(metric, basis, scenario.quadrotor, scenario.cbac))
-    cbac.set_name("cbac")
-    builder.Connect(plant.get_output_port(), cbac.GetInputPort("state"))
-    builder.Connect(planner.GetOutputPort("desired_state"), cbac.GetInputPort("desired_state"))
-    builder.Connect(planner.GetOutputPort("desired_input"), cbac.GetInputPort("desired_input"))
-    builder.Connect(estimator.GetOutputPort("adaptation"), cbac.GetInputPort("adaptation"))
-    if surface is not None:
-        builder.Connect(surface, cbac.GetInputPort("surface_state"))
-        builder.Connect(surface, planner.GetInputPort("surface_state"))
-    builder.Connect(cbac.GetOutputPort("attitude_command"),
-                    vehicle.attitude.GetInputPort("attitude_command"))
-    loggers = add_loggers(builder, scenario, plant, reference, planner)
-    extra = {}
-    for name, port in (("desired_state", planner.GetOutputPort("desired_state")),
-                       ("adaptation", estimator.GetOutputPort("adaptation")),
-                       ("covariance", estimator.GetOutputPort("covariance")),
-                       ("control", cbac.GetOutputPort("control"))):
-        extra[name] = LogVectorOutput(port, builder, scenario.log_period)
-        extra[name].set_name(f"{name}_logger")
-    if meshcat is not None:
-        add_visualization(builder, scenario, meshcat, plant, planner, reference)
-    diagram = builder.Build()
-    diagram.set_name(f"ml_mpc:{scenario.name}")
-    return BuiltDiagram(diagram, scenario, *loggers, force_logger, estimate_logger, extra)
+__all__ = ["build_ml_mpc"]

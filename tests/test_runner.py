@@ -1,0 +1,45 @@
+"""The user-facing run: its JSON layout is stable, and the command writes what it says."""
+
+import json
+import os
+
+import numpy as np
+import pytest
+
+from drake_mlmpc.cli import main
+from drake_mlmpc.runner import JSON_SCHEMA, RUN_KEYS, results_json, run_experiment
+
+
+def test_json_schema_is_stable(tmp_path, capsys):
+    path = tmp_path / "landing.json"
+    assert main(["run", "landing", "--config", "nominal", "--duration", "0.6",
+                 "--json", str(path), "--plots", str(tmp_path / "plots")]) == 0
+    data = json.loads(path.read_text())
+    # The layout of drake-mlmpc/run/1: changing it must change JSON_SCHEMA.
+    assert JSON_SCHEMA == "drake-mlmpc/run/1"
+    assert set(data) == {"schema", "experiment", "backend", "runs"}
+    assert data["schema"] == JSON_SCHEMA and data["experiment"] == "landing"
+    assert data["backend"] == "ipopt"
+    assert [r["scenario"] for r in data["runs"]] == ["landing_ground", "landing_platform"]
+    for run in data["runs"]:
+        assert set(run) == set(RUN_KEYS) | {"final_height_error", "touchdown_vertical_speed"}
+        assert run["configuration"] == "nominal"
+        assert isinstance(run["fallbacks"], int) and run["fallbacks"] == 0
+        assert run["rmse"] >= 0 and run["solve_time_p90_ms"] >= run["solve_time_median_ms"] > 0
+    for name in ("landing_trajectory.png", "landing_error.png", "landing_adaptation.png"):
+        assert os.path.getsize(tmp_path / "plots" / name) > 0
+    out = capsys.readouterr().out
+    assert "landing_ground" in out and "wrote" in out
+
+
+def test_obstacle_runs_report_clearances():
+    runs = run_experiment("obstacles", ("nominal",), duration=0.4, progress=False)
+    data = results_json(runs, "obstacles", "ipopt")
+    run = data["runs"][0]
+    assert {"min_clearance_0", "min_clearance_1"} <= set(run)
+    assert all(np.isfinite(run[k]) for k in ("min_clearance_0", "min_clearance_1"))
+
+
+def test_unknown_configuration_is_rejected():
+    with pytest.raises(ValueError, match="ml-magic"):
+        run_experiment("figure8", ("ml-magic",), duration=0.2)
