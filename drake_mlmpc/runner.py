@@ -140,13 +140,13 @@ def results_json(runs: List[Run], experiment: str, backend: str) -> dict:
 
 def format_table(runs: List[Run]) -> str:
     extra = sorted({k for r in runs for k in r.metrics} - set(RUN_KEYS))
-    head = (f"{'configuration':<10}{'scenario':<22}{'RMSE m':>9}{'max m':>8}{'final m':>9}"
+    head = (f"{'configuration':<14}{'scenario':<20}{'RMSE m':>9}{'max m':>8}{'final m':>9}"
             f"{'solve med ms':>13}{'p90 ms':>8}{'fallbacks':>10}{'RTF':>6}")
     head += "".join(f"{k:>26}" for k in extra)
     lines = [head]
     for r in runs:
         m = r.metrics
-        line = (f"{r.configuration:<10}{r.scenario.name:<22}{m['rmse']:>9.4f}{m['max_error']:>8.3f}"
+        line = (f"{r.configuration:<14}{r.scenario.name:<20}{m['rmse']:>9.4f}{m['max_error']:>8.3f}"
                 f"{m['final_error']:>9.4f}{m['solve_time_median_ms']:>13.1f}"
                 f"{m['solve_time_p90_ms']:>8.1f}{m['fallbacks']:>10d}{m['realtime_factor']:>6.2f}")
         line += "".join(f"{m.get(k, float('nan')):>26.4f}" for k in extra)
