@@ -402,12 +402,14 @@ class CbacParams:
         period: control period [s].
         attitude_lead: the commanded attitude is eta + attitude_lead * eta_u, with
             eta_u as the rate feed-forward: the geometric loop then realises the
-            commanded Euler rate, which is the reduced model's input [s].
+            commanded Euler rate, which is the reduced model's input [s]. Default 0,
+            a pure rate command: with the synthesised gains a lead of 0.05 s drove a
+            small limit cycle through the torque limits (measured).
         max_euler_rate: clip of the commanded Euler rates [rad/s].
     """
 
     period: float = 0.01
-    attitude_lead: float = 0.05
+    attitude_lead: float = 0.0
     max_euler_rate: float = 6.0
 
     def __post_init__(self):

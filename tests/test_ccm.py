@@ -189,8 +189,9 @@ def test_small_grid_constant_metric_satisfies_the_condition_on_the_grid(small_me
 def test_small_grid_metric_is_well_conditioned_and_positive_definite(small_metric):
     assert small_metric.omega_chi >= 1.0
     eig = np.linalg.eigvalsh(small_metric.w_bar.reshape(-1, 9, 9))
-    assert np.all(eig >= 1.0 - 1e-6)  # W_bar >= I
-    assert np.all(small_metric.nu > 0) and np.all(small_metric.nu <= 60.0 + 1e-6)
+    assert np.all(eig >= 1.0 - 1e-5)  # W_bar >= I, to the solvers' accuracy (SCS ~1e-6)
+    nu_max = small_metric.metadata["config"]["nu_max"]
+    assert np.all(small_metric.nu > 0) and np.all(small_metric.nu <= nu_max * (1 + 1e-6))
     rng = np.random.default_rng(6)
     for _ in range(10):
         x, x_d = _random_pair(rng)

@@ -50,7 +50,10 @@ class SynthesisConfig:
         nu_max: bound on nu (and so on the gain) [-].
         input_weight: diagonal of R in K = R^-1 B^T M [-].
         margin: relative margin on alpha used in the synthesis [-].
-        smoothing: weight pulling each pointwise W_bar towards the hover point's [-].
+        smoothing: weight pulling each pointwise W_bar towards the reference metric [-].
+        score_tolerance: the line search takes the fastest alpha whose score
+            alpha / sqrt(omega_chi) is within this fraction of the best: when the tube
+            hardly changes, a faster certified rate is worth more [-].
         solver: cvxpy solver name (an open one: CLARABEL or SCS).
         verify_points: held-out random points for the verification [-].
         seed: seed of the held-out points.
@@ -60,11 +63,12 @@ class SynthesisConfig:
     pitch_d: Tuple[float, ...] = (-0.3, 0.0, 0.3)
     attitude_error: Tuple[float, ...] = (-0.15, 0.0, 0.15)
     thrust_scale: Tuple[float, ...] = (0.7, 1.0, 1.3)
-    alphas: Tuple[float, ...] = (0.6, 0.8, 1.0, 1.2, 1.5)
-    nu_max: float = 60.0
+    alphas: Tuple[float, ...] = (1.0, 1.3, 1.6, 2.0)
+    nu_max: float = 150.0
     input_weight: Tuple[float, ...] = (1.0, 1.0, 1.0, 1.0)
     margin: float = 0.1
     smoothing: float = 10.0
+    score_tolerance: float = 0.1
     solver: str = "CLARABEL"
     verify_points: int = 2000
     seed: int = 0
@@ -90,6 +94,8 @@ class SynthesisConfig:
             raise ValueError(f"input_weight must be 4 positive values, got {self.input_weight!r}")
         if not self.margin >= 0:
             raise ValueError(f"margin must be non-negative, got {self.margin!r}")
+        if not 0 <= self.score_tolerance < 1:
+            raise ValueError(f"score_tolerance must lie in [0, 1), got {self.score_tolerance!r}")
 
     def axes(self, params: QuadrotorParams) -> Tuple[np.ndarray, ...]:
         e = np.array(sorted(self.attitude_error))
@@ -149,10 +155,12 @@ class Problem1:
         G = B @ np.linalg.solve(R, B.T)
         self.G.value = 0.5 * (G + G.T)
         self.alpha.value = alpha
+        # SCS (the fallback) is first-order: ask for accuracy comparable to Clarabel's.
+        kwargs = {"eps_abs": 1e-7, "eps_rel": 1e-7, "max_iters": 20000} if self.solver == "SCS" else {}
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # inaccurate solutions count as failures
-                self.problem.solve(solver=self.solver)
+                self.problem.solve(solver=self.solver, **kwargs)
         except cp.error.SolverError:
             return None
         if self.problem.status != cp.OPTIMAL or self.W.value is None:
@@ -241,7 +249,12 @@ def synthesize(config: SynthesisConfig = SynthesisConfig(),
         return _synthesize_at(config, params, float(alpha), [], start, progress)
     _, table = line_search_alpha(config, params, progress)
     error, rejected = None, []
-    for a, _, score in sorted(table, key=lambda row: -row[2]):
+    best = max(row[2] for row in table)
+    near = [row for row in table if row[2] >= (1 - config.score_tolerance) * best > 0]
+    rest = [row for row in table if row not in near]
+    # Fastest rate among the near-best scores first, then the others by score.
+    order = sorted(near, key=lambda row: -row[0]) + sorted(rest, key=lambda row: -row[2])
+    for a, _, score in order:
         if score == 0.0:
             break
         try:
@@ -282,6 +295,13 @@ def _synthesize_at(config, params, alpha, table, start, progress) -> Contraction
     t0 = time.perf_counter()
     for count, (index, c, (A, B)) in enumerate(zip(indices, coords, systems)):
         sol = solver.solve(A, B, R, a_syn)
+        if sol is None:  # re-solving a parametrised problem can fail where a fresh one does not
+            for name in dict.fromkeys((config.solver, "SCS")):  # then the other open solver
+                fresh = Problem1(config.nu_max, name, config.smoothing)
+                fresh.W_ref.value = w_ref
+                sol = fresh.solve(A, B, R, a_syn)
+                if sol is not None:
+                    break
         if sol is None:
             failed.append(dict(zip(GRID_AXES, map(float, c))))
         else:
