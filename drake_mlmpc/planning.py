@@ -233,7 +233,8 @@ class MpcProblem:
         tilt = np.full(2 * N, mpc.max_tilt)
         prog.AddBoundingBoxConstraint(-tilt, tilt, self._X[1:, 6:8].ravel())
 
-        # Obstacles inflated by the tube (eq. ch6_p_2): |S_j (p_k - o_j)|^2 >= (r_j + e_k)^2.
+        # Obstacles inflated by the tube (eq. ch6_p_2): |S_j (p_k - o_j)| >= r_j + e_k (the
+        # distance itself, not its square: unit gradients keep Ipopt well scaled).
         self._obstacle_constraint = None
         if self._obstacles:
             positions = self._X[1:, 0:3].ravel()
@@ -274,7 +275,7 @@ class MpcProblem:
         margins = np.asarray(margins, dtype=float).reshape(self._N)
         self._margins = margins.copy()
         radii = np.array([o.radius for o in self._obstacles])
-        lb = ((radii[None, :] + np.maximum(margins, 0.0)[:, None]) ** 2).ravel()
+        lb = (radii[None, :] + np.maximum(margins, 0.0)[:, None]).ravel()
         self._obstacle_constraint.evaluator().UpdateLowerBound(lb)
 
     def _eval_obstacles(self, p):
@@ -285,8 +286,9 @@ class MpcProblem:
         jac = np.zeros((self._N, len(self._obstacles), self._N, 3))
         for j, o in enumerate(self._obstacles):
             d = (P - np.asarray(o.centre)) * o.selector()
-            out[:, j] = np.sum(d * d, axis=1)
-            jac[np.arange(self._N), j, np.arange(self._N), :] = 2.0 * d
+            dist = np.maximum(np.linalg.norm(d, axis=1), 1e-9)
+            out[:, j] = dist
+            jac[np.arange(self._N), j, np.arange(self._N), :] = d / dist[:, None]
         if not autodiff:
             return out.ravel()
         J = jac.reshape(self._N * len(self._obstacles), 3 * self._N) @ ExtractGradient(p)

@@ -64,14 +64,23 @@ def build(configuration: str, scenario: Scenario, meshcat=None, basis=None, metr
     if configuration == "ml-cbac":
         return build_mpc_ml_cbac(scenario, meshcat=meshcat, basis=basis, metric=metric)
     if configuration == "ml-mpc":
-        from .ccm.tube import planning_tube
-        tube = planning_tube(metric, basis) if scenario.obstacles else None
-        return build_ml_mpc(scenario, meshcat=meshcat, basis=basis, metric=metric, tube=tube)
+        return build_ml_mpc(scenario, meshcat=meshcat, basis=basis, metric=metric,
+                            tube=experiment_tube(scenario, basis, metric))
     raise ValueError(f"unknown configuration {configuration!r}; choose from {CONFIGS}")
 
 
-def run_metrics(result: RunResult, scenario: Scenario) -> Dict[str, float]:
-    """The numbers reported for one run."""
+def experiment_tube(scenario: Scenario, basis, metric):
+    """The ML-MPC's obstacle tube for a scenario (None without obstacles)."""
+    if not scenario.obstacles:
+        return None
+    from .ccm.tube import planning_tube
+    return planning_tube(metric, basis, mass=scenario.quadrotor.mass)
+
+
+def run_metrics(result: RunResult, scenario: Scenario, tube=None, basis=None) -> Dict[str, float]:
+    """The numbers reported for one run; with the planner's ``tube``, also the fraction of
+    samples where the position error to the plan, |p - p_d|, left the tube e_bar(tau)
+    at the time tau since the last replan."""
     err = np.linalg.norm(result.states[:, 0:3] - result.references[:, 0:3], axis=1)
     last = result.times >= result.times[-1] - 1.0
     ms = 1000 * np.asarray(result.solve_times)
@@ -92,6 +101,13 @@ def run_metrics(result: RunResult, scenario: Scenario) -> Dict[str, float]:
     if scenario.obstacles:
         for i, o in enumerate(scenario.obstacles):
             m[f"min_clearance_{i}"] = float(o.clearance(result.states[:, 0:3]).min())
+    if tube is not None and "desired_state" in result.signals:
+        h = basis.h
+        tau = np.mod(result.times, scenario.mpc.period)
+        radius = np.array([tube(np.array([t]), a, P.reshape(h, h))[0] for t, a, P in zip(
+            tau, result.signals["adaptation"], result.signals["covariance"])])
+        off = np.linalg.norm(result.states[:, 0:3] - result.signals["desired_state"][:, 0:3], axis=1)
+        m["tube_violation_fraction"] = float(np.mean(off > radius))
     return m
 
 
@@ -119,7 +135,8 @@ def run_experiment(name: str, configurations: Sequence[str] = CONFIGS, backend: 
             named = replace(scenario, name=f"{config}:{scenario.name}")
             built = build(config, named, meshcat if record else None, basis, metric)
             result = simulate(built, meshcat=meshcat if record else None, progress=progress)
-            runs.append(Run(config, scenario, result, run_metrics(result, scenario)))
+            tube = experiment_tube(scenario, basis, metric) if config == "ml-mpc" else None
+            runs.append(Run(config, scenario, result, run_metrics(result, scenario, tube, basis)))
             if record:
                 meshcat.Delete("/drake/mlmpc/plan")
                 os.makedirs(os.path.dirname(os.path.abspath(html)), exist_ok=True)

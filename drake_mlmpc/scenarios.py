@@ -112,12 +112,21 @@ def landing_on(surface: str = "ground", wind_speed: float = 0.0, duration: float
                     **kwargs)
 
 
-def obstacle_course(wind_speed: float = 12.0, duration: float = 10.0, **kwargs) -> Scenario:
-    """A rest-to-rest transit at 1 m height past a vertical cylinder on the straight
-    line and a sphere beside it, in a crosswind along +y."""
-    obstacles = (Obstacle((0.0, 0.1, 1.0), 0.3, "cylinder"),
-                 Obstacle((1.2, -0.35, 1.0), 0.2, "sphere"))
+def obstacle_course(wind_speed: float = 12.0, duration: float = 12.0, **kwargs) -> Scenario:
+    """A rest-to-rest transit at 1 m height in a crosswind along +y, past a vertical
+    cylinder just downwind of the straight line (a planner that ignores the wind drifts
+    into it) and a sphere upwind of it.
+
+    The estimator's process noise is lowered to 0.05 (a steady wind): its force
+    covariance, and so the tube that inflates the obstacles, shrinks with it. Ipopt may
+    take up to 150 iterations.
+    """
+    obstacles = (Obstacle((0.0, 0.35, 1.0), 0.2, "cylinder"),
+                 Obstacle((1.5, -1.6, 1.0), 0.25, "sphere"))
+    kwargs.setdefault("estimator", EstimatorParams(process_noise=0.05))
+    # Obstacles make the problem non-convex: Ipopt needs more than the default 40 iterations.
+    kwargs.setdefault("mpc", MpcParams(max_iterations=150))
     return Scenario(name=f"obstacles_wind{wind_speed:g}", duration=duration,
-                    reference=Transit((-2.0, 0.0, 1.0), (2.0, 0.0, 1.0), 8.0),
+                    reference=Transit((-2.5, 0.0, 1.0), (2.5, 0.0, 1.0), 10.0),
                     wind=WindProfile(kind="constant", speed=wind_speed, direction=(0.0, 1.0, 0.0)),
                     obstacles=obstacles, **kwargs)

@@ -43,3 +43,13 @@ def test_obstacle_runs_report_clearances():
 def test_unknown_configuration_is_rejected():
     with pytest.raises(ValueError, match="ml-magic"):
         run_experiment("figure8", ("ml-magic",), duration=0.2)
+
+
+@pytest.mark.slow
+def test_full_method_clears_the_obstacles_and_stays_in_its_tube():
+    runs = run_experiment("obstacles", ("ml-mpc",), progress=False)
+    m = runs[0].metrics
+    assert m["min_clearance_0"] > 0.1 and m["min_clearance_1"] > 0.1
+    assert m["tube_violation_fraction"] <= 0.05  # delta = 0.05
+    assert m["final_error"] < 0.05  # it reached the goal
+    assert m["fallbacks"] <= 0.1 * m["solves"]
