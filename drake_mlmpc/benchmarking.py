@@ -7,7 +7,6 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
-from .diagrams.nominal import build_nominal_mpc
 from .params import MpcParams, QuadrotorParams
 from .planning import MpcProblem
 from .references import Figure8

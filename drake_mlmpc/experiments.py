@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, replace
-from typing import Dict, Iterable, List, Optional
+from typing import Iterable, List, Optional
 
 import numpy as np
 
-from .diagrams.ml_cbac import build_mpc_ml_cbac
-from .diagrams.ml_mpc import build_ml_mpc
-from .diagrams.nominal import build_nominal_mpc
+from .runner import build
 from .scenarios import Scenario, figure8
 from .simulation import RunResult, simulate
 
@@ -125,12 +123,7 @@ def run_figure8_comparison(wind_speeds=(0.0, 12.0), duration: float = 16.0,
             if meshcat is not None:
                 meshcat.Delete()
                 meshcat.DeleteRecording()
-            if name == "nominal":
-                built = build_nominal_mpc(scenario, meshcat=meshcat, estimator_basis=estimator_basis)
-            elif name == "ml_cbac":
-                built = build_mpc_ml_cbac(scenario, meshcat=meshcat, basis=estimator_basis)
-            else:
-                built = build_ml_mpc(scenario, meshcat=meshcat, basis=estimator_basis)
+            built = build(name.replace("_", "-"), scenario, meshcat, estimator_basis)
             result = simulate(built, meshcat=meshcat)
             results.append(result)
             if meshcat is None:

@@ -11,7 +11,7 @@ Defaults describe a ~1 kg quadrotor with 10-inch propellers (rotor radius
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Tuple
 
 import numpy as np

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
@@ -333,6 +333,10 @@ class MpcProblem:
         self._cache_key, self._cache = key, (d, values)
         return d, values
 
+    def defects(self, z: np.ndarray) -> np.ndarray:
+        """Dynamics defects (9N) at the decision vector z (the cached RK4 rollout)."""
+        return self._rollout_defects(np.asarray(z, dtype=float))[0].copy()
+
     def defects_and_jacobian(self, z: np.ndarray):
         """Dynamics defects (9N) and their dense Jacobian (9N x nz) at the decision vector z."""
         d, values = self._rollout_defects(np.asarray(z, dtype=float))
@@ -342,7 +346,7 @@ class MpcProblem:
 
     def _eval_defects(self, z):
         if z.dtype != object:
-            return self._rollout_defects(z)[0].copy()
+            return self.defects(z)
         value = ExtractValue(z).ravel()
         d, J = self.defects_and_jacobian(value)
         grad = ExtractGradient(z)
@@ -388,7 +392,7 @@ class MpcProblem:
         states = z[: (N + 1) * NX].reshape(N + 1, NX)
         inputs = z[(N + 1) * NX:].reshape(N, NU)
         finite = bool(np.all(np.isfinite(z)))
-        defect = float(np.max(np.abs(self._eval_defects(z)))) if finite else math.inf
+        defect = float(np.max(np.abs(self.defects(z)))) if finite else math.inf
         status = str(result.get_solution_result())
         details = result.get_solver_details()
         status_code = getattr(details, "status", None)

@@ -14,7 +14,6 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
-from .params import MpcParams
 from .scenarios import Scenario, figure8, landing_on, obstacle_course
 from .simulation import RunResult, simulate
 

@@ -180,7 +180,7 @@ class SqpSolver:
             defect = float("nan")
             ok = bool(np.all(np.isfinite(z)))
         else:
-            defect = float(np.max(np.abs(self._p.defects_and_jacobian(z)[0])))
+            defect = float(np.max(np.abs(self._p.defects(z))))
             ok = bool(np.all(np.isfinite(z))) and defect <= self.defect_tolerance
         cost = float(np.sum(self._w * (z - target) ** 2))
         return (X, Ub, SolveInfo(ok, f"sqp {status} after {iterations} QP(s), last step {step:.2e}",

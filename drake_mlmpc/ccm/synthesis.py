@@ -31,7 +31,7 @@ import numpy as np
 
 from ..dynamics import reduced_input_matrix, sdc_matrix
 from ..params import QuadrotorParams
-from .metric import GRID_AXES, ContractionMetric, yaw_rotation_9
+from .metric import GRID_AXES, ContractionMetric
 
 
 class SynthesisError(RuntimeError):

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from ..dynamics import reduced_state
+from ..dynamics import reduced_input_matrix, reduced_state
 from ..params import QuadrotorParams
 from .bounds import (corollary1_bound, corollary2_error_bound, parameter_bound,
                      projection_bound, theorem1_rate)
@@ -56,7 +56,7 @@ def tube_along_flight(result, metric, basis, scenario, delta: float, t_converged
     stride = max(1, len(x) // 200)
     rates, bounds = [], []
     a_sup = parameter_bound(a_hat[-1], P_all[-1], delta)
-    b_bar = max(projection_bound(np.eye(9)[:, :4]), 1.0)
+    b_bar = projection_bound(reduced_input_matrix(x[0], params))
     for k in range(0, len(x), stride):
         M = metric.metric(x[k], x_d[k], None, params)
         rates.append(theorem1_rate(M, P_all[k], Q, R_est, phi[k], params.mass, metric.rate))

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import LeafSystem
 
 from ..ccm.metric import ContractionMetric
 from ..dynamics import reduced_input_matrix, reduced_input_pseudoinverse, reduced_state
