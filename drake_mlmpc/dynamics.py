@@ -82,20 +82,31 @@ def thrust_direction(eta: np.ndarray) -> np.ndarray:
 
 def thrust_direction_jacobian(eta: np.ndarray) -> np.ndarray:
     """J(eta) = d r3 / d eta, shape (..., 3, 3) (the Jacobian of section IV)."""
+    return thrust_direction_and_jacobian(eta)[1]
+
+
+def thrust_direction_and_jacobian(eta: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """(r3(eta) (..., 3), J(eta) (..., 3, 3)) from one evaluation of the sines and cosines."""
     eta = np.asarray(eta, dtype=float)
     cr, sr = np.cos(eta[..., 0]), np.sin(eta[..., 0])
     cp, sp = np.cos(eta[..., 1]), np.sin(eta[..., 1])
     cy, sy = np.cos(eta[..., 2]), np.sin(eta[..., 2])
-    J = np.zeros(eta.shape[:-1] + (3, 3))
-    J[..., 0, 0] = -cy * sp * sr + sy * cr
-    J[..., 1, 0] = -sy * sp * sr - cy * cr
+    spcr, spsr = sp * cr, sp * sr
+    r3 = np.empty(eta.shape[:-1] + (3,))
+    r3[..., 0] = cy * spcr + sy * sr
+    r3[..., 1] = sy * spcr - cy * sr
+    r3[..., 2] = cp * cr
+    J = np.empty(eta.shape[:-1] + (3, 3))
+    J[..., 0, 0] = -cy * spsr + sy * cr
+    J[..., 1, 0] = -sy * spsr - cy * cr
     J[..., 2, 0] = -cp * sr
     J[..., 0, 1] = cy * cp * cr
     J[..., 1, 1] = sy * cp * cr
-    J[..., 2, 1] = -sp * cr
-    J[..., 0, 2] = -sy * sp * cr + cy * sr
-    J[..., 1, 2] = cy * sp * cr + sy * sr
-    return J
+    J[..., 2, 1] = -spcr
+    J[..., 0, 2] = -r3[..., 1]
+    J[..., 1, 2] = r3[..., 0]
+    J[..., 2, 2] = 0.0
+    return r3, J
 
 
 def thrust_direction_hessian(eta: np.ndarray) -> np.ndarray:
@@ -248,21 +259,29 @@ def reduced_drift(x: np.ndarray, params: QuadrotorParams) -> np.ndarray:
     return f
 
 
-def reduced_input_matrix(x: np.ndarray, params: QuadrotorParams) -> np.ndarray:
-    """B(x) = [[0, 0], [R(eta) e3 / m, 0], [0, I3]] of the reduced model (section IV), shape (..., 9, 4)."""
+def reduced_input_matrix(x: np.ndarray, params: QuadrotorParams,
+                         r3: Optional[np.ndarray] = None) -> np.ndarray:
+    """B(x) = [[0, 0], [R(eta) e3 / m, 0], [0, I3]] of the reduced model (section IV), shape (..., 9, 4).
+
+    ``r3`` is R(eta) e3 where the caller has it already."""
     x = np.asarray(x, dtype=float)
     B = np.zeros(x.shape[:-1] + (9, 4))
-    B[..., 3:6, 0] = thrust_direction(x[..., 6:9]) / params.mass
+    B[..., 3:6, 0] = (thrust_direction(x[..., 6:9]) if r3 is None else r3) / params.mass
     B[..., 6:9, 1:4] = np.eye(3)
     return B
 
 
 def reduced_dynamics(x: np.ndarray, u: np.ndarray, params: QuadrotorParams,
-                     f_dist: Optional[np.ndarray] = None) -> np.ndarray:
-    """x_dot = f(x) + B(x) u + [0, f_dist/m, 0] (eq. system_input_affine, reduced), batched."""
+                     f_dist: Optional[np.ndarray] = None,
+                     B: Optional[np.ndarray] = None) -> np.ndarray:
+    """x_dot = f(x) + B(x) u + [0, f_dist/m, 0] (eq. system_input_affine, reduced), batched.
+
+    ``B`` is :func:`reduced_input_matrix` at ``x`` where the caller has it already."""
     x = np.asarray(x, dtype=float)
     u = np.asarray(u, dtype=float)
-    xdot = reduced_drift(x, params) + np.einsum("...ij,...j->...i", reduced_input_matrix(x, params), u)
+    if B is None:
+        B = reduced_input_matrix(x, params)
+    xdot = reduced_drift(x, params) + np.einsum("...ij,...j->...i", B, u)
     if f_dist is not None:
         xdot[..., 3:6] += np.asarray(f_dist, dtype=float) / params.mass
     return xdot
@@ -276,25 +295,36 @@ def reduced_dynamics_jacobian(x: np.ndarray, u: np.ndarray, params: QuadrotorPar
     ``f_dist_jacobian`` (..., 3, 9) is the Jacobian of a state-dependent
     disturbance force, added to the velocity rows.
     """
+    _, A, B = reduced_dynamics_with_jacobians(x, u, params, None, f_dist_jacobian)
+    return A, B
+
+
+def reduced_dynamics_with_jacobians(x: np.ndarray, u: np.ndarray, params: QuadrotorParams,
+                                    f_dist: Optional[np.ndarray] = None,
+                                    f_dist_jacobian: Optional[np.ndarray] = None):
+    """(:func:`reduced_dynamics`, and its Jacobians d/dx and d/du) in one pass, batched.
+
+    The Jacobian d/dx is [[0, I, 0], [d f_dist/dp / m, d f_dist/dv / m, (f_u/m) J(eta)
+    + d f_dist/d eta / m], [0, 0, 0]]; d/du is B(x).
+    """
     x = np.asarray(x, dtype=float)
     u = np.asarray(u, dtype=float)
+    r3, J = thrust_direction_and_jacobian(x[..., 6:9])
+    B = reduced_input_matrix(x, params, r3)
+    xdot = reduced_dynamics(x, u, params, f_dist, B)
     A = np.zeros(x.shape[:-1] + (9, 9))
     A[..., 0:3, 3:6] = np.eye(3)
-    A[..., 3:6, 6:9] = thrust_direction_jacobian(x[..., 6:9]) * (u[..., 0] / params.mass)[..., None, None]
+    A[..., 3:6, 6:9] = J * (u[..., 0] / params.mass)[..., None, None]
     if f_dist_jacobian is not None:
         A[..., 3:6, :] += np.asarray(f_dist_jacobian) / params.mass
-    return A, reduced_input_matrix(x, params)
+    return xdot, A, B
 
 
 def _reduced_rhs(x, u, params, disturbance):
     if disturbance is None:
-        xdot = reduced_dynamics(x, u, params)
-        A, B = reduced_dynamics_jacobian(x, u, params)
-    else:
-        force, dforce = disturbance(x)
-        xdot = reduced_dynamics(x, u, params, force)
-        A, B = reduced_dynamics_jacobian(x, u, params, dforce)
-    return xdot, A, B
+        return reduced_dynamics_with_jacobians(x, u, params)
+    force, dforce = disturbance(x)
+    return reduced_dynamics_with_jacobians(x, u, params, force, dforce)
 
 
 def rk4_step(x: np.ndarray, u: np.ndarray, dt: float, params: QuadrotorParams,

@@ -28,6 +28,15 @@ from .dynamics import hover_input, rk4_step
 from .planning import NX, NU, MpcProblem, SolveInfo
 
 
+#: OSQP settings of the QP. A small rho with termination checked every 10 iterations
+#: (adapting rho every 50) halves the ADMM iterations against OSQP's defaults (rho 0.1,
+#: checks every 25) on this problem; polishing then recovers the exact active-set
+#: solution (``benchmarks/planner_benchmark.py`` and ``tests/test_ml_mpc.py`` measure both).
+DEFAULT_OSQP_OPTIONS = {"eps_abs": 1e-4, "eps_rel": 1e-4, "max_iter": 4000, "verbose": 0,
+                        "rho": 0.01, "check_termination": 10, "adaptive_rho_interval": 50,
+                        "polishing": 1}
+
+
 class SqpSolver:
     """Gauss-Newton SQP on an :class:`MpcProblem` (same ``solve`` signature).
 
@@ -41,11 +50,13 @@ class SqpSolver:
             problem's ``accept_tolerance``. RTI does not check it (its single
             linearization leaves a defect of the order of the step; the next call's
             linearization starts from the nonlinear model again).
+        osqp_options: OSQP settings overriding :data:`DEFAULT_OSQP_OPTIONS`.
     """
 
     def __init__(self, problem: MpcProblem, max_iterations: int = 5,
                  step_tolerance: float = 1e-3, rti: bool = False,
-                 defect_tolerance: Optional[float] = None):
+                 defect_tolerance: Optional[float] = None,
+                 osqp_options: Optional[dict] = None):
         if max_iterations < 1:
             raise ValueError(f"max_iterations must be >= 1, got {max_iterations!r}")
         self._p = problem
@@ -67,8 +78,16 @@ class SqpSolver:
         w = np.concatenate([problem._state_weights.ravel(),
                             np.tile(problem._input_weight, N)])
         self._w = w
-        self._cost = qp.AddQuadraticCost(2.0 * np.diag(w), np.zeros(nz), 0.0, self._vars,
-                                         is_convex=True)
+        # sum w (z - target)^2: the constant Hessian as small per-knot blocks (one dense
+        # nz x nz Hessian costs Drake a pass over all its entries at every Solve) and the
+        # reference-dependent linear term as one linear cost, updated per solve.
+        for k in range(N + 1):
+            qp.AddQuadraticCost(2.0 * np.diag(problem._state_weights[k]), np.zeros(NX), 0.0,
+                                X[k], is_convex=True)
+        for k in range(N):
+            qp.AddQuadraticCost(2.0 * np.diag(problem._input_weight), np.zeros(NU), 0.0, U[k],
+                                is_convex=True)
+        self._cost = qp.AddLinearCost(np.zeros(nz), 0.0, self._vars)
         # Dynamics rows: x_{k+1} - A_k x_k - B_k u_k = f(xb, ub) - A_k xb - B_k ub.
         rows, cols = [], []
         for k in range(N):
@@ -77,8 +96,13 @@ class SqpSolver:
             rr, cc = np.meshgrid(r, block, indexing="ij")  # row-major, as blocks.ravel()
             rows.append(rr.ravel())
             cols.append(cc.ravel())
-        self._rows, self._cols = np.concatenate(rows), np.concatenate(cols)
-        A0 = sp.csc_matrix((np.ones(len(self._rows)), (self._rows, self._cols)), shape=(N * NX, nz))
+        rows, cols = np.concatenate(rows), np.concatenate(cols)
+        # The pattern is fixed: build the CSC structure once and keep the permutation
+        # that takes the blocks' values (row-major) to CSC order.
+        A0 = sp.csc_matrix((np.arange(1, len(rows) + 1, dtype=float), (rows, cols)),
+                           shape=(N * NX, nz))
+        self._csc_order = A0.data.astype(int) - 1
+        self._csc_indices, self._csc_indptr = A0.indices.copy(), A0.indptr.copy()
         self._dyn = qp.AddLinearEqualityConstraint(A0, np.zeros(N * NX), self._vars)
         self._initial = qp.AddBoundingBoxConstraint(np.zeros(NX), np.zeros(NX), X[0])
         u_lo = np.array([params.min_thrust] + [-mpc.max_euler_rate] * 3)
@@ -92,11 +116,13 @@ class SqpSolver:
             self._obs = qp.AddLinearConstraint(np.zeros((N * J, 3 * N)), np.full(N * J, -np.inf),
                                                np.full(N * J, np.inf), X[1:, 0:3].ravel())
         self._qp = qp
+        # Where each of _vars sits in the program's decision vector: get_x_val()[_order] is
+        # the solution in _vars' order, much cheaper than GetSolution(_vars).
+        self._order = np.asarray(qp.FindDecisionVariableIndices(self._vars))
         self._solver = OsqpSolver()
         self._options = SolverOptions()
         sid = OsqpSolver.id()
-        for name, value in (("eps_abs", 1e-4), ("eps_rel", 1e-4), ("max_iter", 4000),
-                            ("verbose", 0)):
+        for name, value in dict(DEFAULT_OSQP_OPTIONS, **dict(osqp_options or {})).items():
             self._options.SetOption(sid, name, value)
 
     def _rollout(self, x0: np.ndarray, U: np.ndarray) -> np.ndarray:
@@ -112,7 +138,8 @@ class SqpSolver:
         x_next, A, B = rk4_step(Xb[:-1], Ub, self._p._mpc.time_step, self._p._params,
                                 self._p.disturbance)
         blocks = np.concatenate([-A, -B, np.broadcast_to(np.eye(NX), (N, NX, NX))], axis=2)
-        Aeq = sp.csc_matrix((blocks.ravel(), (self._rows, self._cols)), shape=(N * NX, self._nz))
+        Aeq = sp.csc_matrix((blocks.ravel()[self._csc_order], self._csc_indices, self._csc_indptr),
+                            shape=(N * NX, self._nz))
         beq = (x_next - np.einsum("kij,kj->ki", A, Xb[:-1]) - np.einsum("kij,kj->ki", B, Ub)).ravel()
         self._dyn.evaluator().UpdateCoefficients(Aeq, beq)
         if self._obs is not None:
@@ -142,9 +169,8 @@ class SqpSolver:
             return None, None, SolveInfo(False, "non-finite input", time.perf_counter() - start,
                                          math.inf, math.inf)
         target = np.concatenate([reference.ravel(), np.tile(self._p._u_ref, N)])
-        self._cost.evaluator().UpdateCoefficients(
-            2.0 * np.diag(self._w), -2.0 * self._w * target, float(target @ (self._w * target)),
-            is_convex=True)
+        self._cost.evaluator().UpdateCoefficients(-2.0 * self._w * target,
+                                                  float(target @ (self._w * target)))
         self._initial.evaluator().set_bounds(x0, x0)
         Ub = (np.tile(hover_input(self._p._params), (N, 1)) if guess_inputs is None
               else np.array(guess_inputs, dtype=float))
@@ -156,13 +182,14 @@ class SqpSolver:
         try:
             for iterations in range(1, self._max_iter + 1):
                 self._linearize(Xb, Ub, margins)
-                guess = np.concatenate([Xb.ravel(), Ub.ravel()])
+                guess = np.empty(self._nz)  # in the program's variable order
+                guess[self._order] = np.concatenate([Xb.ravel(), Ub.ravel()])
                 result = self._solver.Solve(self._qp, guess, self._options)
                 if not result.is_success():
                     status = f"QP failed: {result.get_solution_result()}"
                     return None, None, SolveInfo(False, status, time.perf_counter() - start,
                                                  math.inf, math.inf)
-                z = result.GetSolution(self._vars)
+                z = result.get_x_val()[self._order]
                 U_new = z[(N + 1) * NX:].reshape(N, NU)
                 step = float(np.max(np.abs(U_new - Ub)))
                 Ub, Xb = U_new, z[:(N + 1) * NX].reshape(N + 1, NX)

@@ -112,6 +112,10 @@ def test_thrust_direction_jacobian_finite_differences():
     J = dyn.thrust_direction_jacobian(etas)
     for k in range(4):
         assert_allclose(J[k], dyn.thrust_direction_jacobian(etas[k]), atol=1e-15)
+    # The fused pass the planner uses returns the same r3 as the rotation's third column.
+    r3, J2 = dyn.thrust_direction_and_jacobian(etas)
+    assert_allclose(r3, dyn.rotation(etas)[:, :, 2], atol=1e-15)
+    assert_allclose(J2, J, atol=0)
 
 
 # --------------------------------------------------------------------------- Euler rates

@@ -88,6 +88,18 @@ def test_jacobian_matches_finite_differences(shipped):
     np.testing.assert_allclose(jac[..., 5], (model(x + e)[0] - model(x - e)[0]) / (2 * h), atol=1e-5)
 
 
+def test_force_jacobian_carried_backwards_equals_phi_jacobian_times_a(shipped):
+    # force_and_jacobian folds a into the last layer and runs the chain rule backwards;
+    # it must equal phi a and (d phi / dx) a from the forward-mode pass for any a.
+    rng = np.random.default_rng(4)
+    x, s = random_states(rng, 25, low_heights=True), random_surfaces(rng, 25)
+    a = rng.normal(size=shipped.h)
+    phi, dphi = shipped.evaluate_with_jacobian(x, s)
+    force, jac = shipped.force_and_jacobian(x, s, a)
+    np.testing.assert_allclose(force, np.einsum("kij,j->ki", phi, a), atol=1e-12)
+    np.testing.assert_allclose(jac, np.einsum("kijn,j->kin", dphi, a), atol=1e-12)
+
+
 def test_features_and_their_jacobian():
     rng = np.random.default_rng(3)
     x, s = random_states(rng, 20), random_surfaces(rng, 20)

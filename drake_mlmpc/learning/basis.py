@@ -109,6 +109,33 @@ class DisturbanceBasis:
         """f_d = phi a (eq. f_d_estimate) [N], (K, 3)."""
         return np.einsum("kij,j->ki", self.evaluate(x, surface), np.asarray(a, dtype=float))
 
+    def force_and_jacobian(self, x: np.ndarray, surface: np.ndarray, a: np.ndarray):
+        """(f_d = phi a (K, 3) [N], d f_d / d x (K, 3, 9)) for a fixed ``a``.
+
+        What the planner needs, at a fraction of :meth:`evaluate_with_jacobian`'s cost:
+        ``a`` is folded into the last layer first, so the network has 3 outputs, and
+        the Jacobian is carried backwards (3 rows per sample instead of 9 forward
+        directions) through the hidden layers, then through the feature map.
+        """
+        a = np.asarray(a, dtype=float)
+        z, dz = features_and_jacobian(x, surface)
+        K = z.shape[0]
+        h_net = self.h_net
+        W_out = np.einsum("ijn,j->in", self.weights[-1].reshape(3, h_net, -1), a[:h_net])
+        b_out = self.biases[-1].reshape(3, h_net) @ a[:h_net] + a[h_net:]
+        act = z.T
+        masks = []
+        for W, b in zip(self.weights[:-1], self.biases[:-1]):
+            act = W @ act + b[:, None]
+            active = act > 0
+            act = act * active
+            masks.append(active.T)  # (K, units)
+        force = (W_out @ act).T + b_out
+        G = np.broadcast_to(W_out, (K, 3, W_out.shape[1]))
+        for W, active in zip(reversed(self.weights[:-1]), reversed(masks)):
+            G = ((G * active[:, None, :]).reshape(3 * K, -1) @ W).reshape(K, 3, -1)
+        return force, G @ dz
+
     def lipschitz_bound(self) -> float:
         """Product of the layers' spectral norms times the feature map's bound: a certified
         Lipschitz constant of phi with respect to x (<= gamma after training)."""
@@ -194,5 +221,4 @@ class LearnedDisturbance:
     surface: np.ndarray = field(default_factory=lambda: np.zeros(6))
 
     def __call__(self, x: np.ndarray):
-        phi, dphi = self.basis.evaluate_with_jacobian(x, self.surface)
-        return (np.einsum("kij,j->ki", phi, self.a), np.einsum("kijn,j->kin", dphi, self.a))
+        return self.basis.force_and_jacobian(x, self.surface, self.a)

@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from ..dynamics import thrust_direction, thrust_direction_jacobian
+from ..dynamics import thrust_direction, thrust_direction_and_jacobian
 
 NUM_FEATURES = 7
 #: Heights above this carry no ground effect [m]; the feature is clipped there.
@@ -51,13 +51,14 @@ def features_and_jacobian(x: np.ndarray, surface: np.ndarray):
     x = np.atleast_2d(np.asarray(x, dtype=float))
     s = np.broadcast_to(np.asarray(surface, dtype=float), (x.shape[0], 6))
     K = x.shape[0]
+    r3, dr3 = thrust_direction_and_jacobian(x[:, 6:9])
     J = np.zeros((K, NUM_FEATURES, 9))
     J[:, 0:3, 3:6] = np.eye(3)
-    J[:, 3:6, 6:9] = thrust_direction_jacobian(x[:, 6:9])
+    J[:, 3:6, 6:9] = dr3
     height = x[:, 2] - s[:, 2]
     J[:, 6, 2] = height < MAX_HEIGHT
     z = np.empty((K, NUM_FEATURES))
     z[:, 0:3] = x[:, 3:6]
-    z[:, 3:6] = thrust_direction(x[:, 6:9])
+    z[:, 3:6] = r3
     z[:, 6] = np.minimum(height, MAX_HEIGHT)
     return z, J
