@@ -44,6 +44,12 @@ def skew(w: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b for two 3-vectors (numpy's general ``cross`` costs ~15 us a call)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
 def vee(S: np.ndarray) -> np.ndarray:
     """Inverse of :func:`skew` for a skew-symmetric matrix."""
     return np.array([S[2, 1], S[0, 2], S[1, 0]])
@@ -77,7 +83,11 @@ def thrust_direction(eta: np.ndarray) -> np.ndarray:
     cr, sr = np.cos(eta[..., 0]), np.sin(eta[..., 0])
     cp, sp = np.cos(eta[..., 1]), np.sin(eta[..., 1])
     cy, sy = np.cos(eta[..., 2]), np.sin(eta[..., 2])
-    return np.stack([cy * sp * cr + sy * sr, sy * sp * cr - cy * sr, cp * cr], axis=-1)
+    r3 = np.empty(eta.shape[:-1] + (3,))
+    r3[..., 0] = cy * sp * cr + sy * sr
+    r3[..., 1] = sy * sp * cr - cy * sr
+    r3[..., 2] = cp * cr
+    return r3
 
 
 def thrust_direction_jacobian(eta: np.ndarray) -> np.ndarray:
@@ -216,7 +226,7 @@ def full_dynamics(x: np.ndarray, u: np.ndarray, f_dist: np.ndarray,
     xdot[0:3] = v
     xdot[3:6] = (thrust_direction(eta) * f_u + f_dist) / m - g * E3
     xdot[6:9] = euler_rate_matrix(eta) @ omega
-    xdot[9:12] = np.linalg.solve(J, np.cross(J @ omega, omega) + tau)
+    xdot[9:12] = np.linalg.solve(J, cross3(J @ omega, omega) + tau)
     return xdot
 
 

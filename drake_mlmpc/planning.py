@@ -70,8 +70,8 @@ class Plan:
 
     def _locate(self, t: float):
         s = (t - self.start_time) / self.time_step
-        k = int(np.clip(np.floor(s), 0, len(self.inputs) - 1))
-        tau = float(np.clip(s - k, 0.0, 1.0))
+        k = min(max(math.floor(s), 0), len(self.inputs) - 1)
+        tau = min(max(s - k, 0.0), 1.0)
         return k, tau
 
     def state_at(self, t: float) -> np.ndarray:
@@ -81,12 +81,18 @@ class Plan:
         if t >= self.end_time:
             return self.states[-1].copy()
         k, s = self._locate(t)
+        return self._interpolate(k, s)
+
+    def _interpolate(self, k, s) -> np.ndarray:
+        """state_at on step(s) k at fraction(s) s of the step (scalars or arrays)."""
         x0, x1 = self.states[k], self.states[k + 1]
+        s = np.asarray(s, dtype=float)[..., None]
         h = self.time_step
         h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
         h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
         out = (1 - s) * x0 + s * x1
-        out[0:3] = h00 * x0[0:3] + h10 * h * x0[3:6] + h01 * x1[0:3] + h11 * h * x1[3:6]
+        out[..., 0:3] = (h00 * x0[..., 0:3] + h10 * h * x0[..., 3:6] + h01 * x1[..., 0:3]
+                         + h11 * h * x1[..., 3:6])
         return out
 
     def input_at(self, t: float) -> np.ndarray:
@@ -95,10 +101,14 @@ class Plan:
         return self.inputs[k].copy()
 
     def shifted(self, t: float, mpc: MpcParams) -> "tuple[np.ndarray, np.ndarray]":
-        """The plan re-sampled on the grid t + k dt: the warm start of the next solve."""
-        X = np.array([self.state_at(t + k * mpc.time_step) for k in range(mpc.horizon + 1)])
-        U = np.array([self.input_at(t + k * mpc.time_step) for k in range(mpc.horizon)])
-        return X, U
+        """The plan re-sampled on the grid t + k dt: the warm start of the next solve
+        (:meth:`state_at` and :meth:`input_at` at each grid time, in one pass)."""
+        times = t + mpc.time_step * np.arange(mpc.horizon + 1)
+        s = (times - self.start_time) / self.time_step
+        k = np.clip(np.floor(s), 0, len(self.inputs) - 1).astype(int)
+        X = self._interpolate(k, np.clip(s - k, 0.0, 1.0))
+        X[times >= self.end_time] = self.states[-1]
+        return X, self.inputs[k[:-1]].copy()
 
 
 @dataclass(frozen=True)

@@ -103,6 +103,14 @@ def test_plan_interpolation():
     # Outside the plan: held.
     np.testing.assert_allclose(plan.state_at(5.0), states[-1])
     np.testing.assert_allclose(plan.state_at(0.0), states[0])
+    # The warm start re-samples in one pass what state_at/input_at give one time at a time,
+    # off the grid and past the plan's end.
+    mpc = MpcParams(horizon=N, time_step=dt)
+    for t0 in (1.0, 1.13, 1.37):
+        X, U = plan.shifted(t0, mpc)
+        np.testing.assert_allclose(X, [plan.state_at(t0 + k * dt) for k in range(N + 1)],
+                                   atol=1e-12)
+        np.testing.assert_allclose(U, [plan.input_at(t0 + k * dt) for k in range(N)], atol=0)
 
 
 def make_planner_context(mpc_params, state):

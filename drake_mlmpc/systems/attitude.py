@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from ..dynamics import euler_rate_matrix_inverse, rotation, vee
+from ..dynamics import cross3, euler_rate_matrix_inverse, rotation, vee
 from ..params import AttitudeGains, QuadrotorParams
 
 #: Layout of the attitude command: [f_u, roll, pitch, yaw, roll_rate, pitch_rate, yaw_rate].
@@ -26,7 +26,7 @@ def attitude_control_torque(R: np.ndarray, omega: np.ndarray, R_c: np.ndarray,
     omega_c_body = R.T @ R_c @ omega_c
     e_W = omega - omega_c_body
     return (-np.asarray(gains.k_rotation) * e_R - np.asarray(gains.k_rate) * e_W
-            + np.cross(omega, J @ omega) - J @ np.cross(omega, omega_c_body))
+            + cross3(omega, J @ omega) - J @ cross3(omega, omega_c_body))
 
 
 class GeometricAttitudeController(LeafSystem):
@@ -54,6 +54,7 @@ class GeometricAttitudeController(LeafSystem):
                  gains: AttitudeGains = AttitudeGains()):
         super().__init__()
         self._params, self._gains = params, gains
+        self._max_torque = np.asarray(params.max_torque, dtype=float)
         self._state = self.DeclareVectorInputPort("state", 12)
         self._command = self.DeclareVectorInputPort("attitude_command", ATTITUDE_COMMAND_SIZE)
         self.DeclareVectorOutputPort("thrust_torque", 4, self._calc)
@@ -66,6 +67,7 @@ class GeometricAttitudeController(LeafSystem):
         omega_c = euler_rate_matrix_inverse(cmd[1:4]) @ cmd[4:7]
         tau = attitude_control_torque(R, x[9:12], R_c, omega_c, self._params, self._gains)
         p = self._params
-        tau = np.clip(tau, -np.asarray(p.max_torque), np.asarray(p.max_torque))
-        thrust = float(np.clip(cmd[0], p.min_thrust, p.max_thrust))
+        limit = self._max_torque
+        tau = np.minimum(np.maximum(tau, -limit), limit)
+        thrust = min(max(float(cmd[0]), p.min_thrust), p.max_thrust)
         output.SetFromVector(np.concatenate([[thrust], tau]))
