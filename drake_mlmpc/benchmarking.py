@@ -100,7 +100,7 @@ def print_planner_benchmark(duration: float = 16.0, closed_loop: bool = True,
         from .learning import load_shipped_model
         basis, metric = load_shipped_model(), load_shipped_metric()
         cases = [("nominal", "ipopt", 0.2), ("ml-cbac", "ipopt", 0.2), ("ml-mpc", "ipopt", 0.2),
-                 ("ml-mpc", "sqp", 0.2), ("ml-mpc", "rti", 0.02)]
+                 ("ml-mpc", "sqp", 0.2), ("ml-mpc", "sqp", 0.02), ("ml-mpc", "rti", 0.02)]
         for config, backend, period in cases:
             sc = figure8(12.0, duration=duration)
             sc = replace(sc, name=f"{config}/{backend}@{1 / period:g}Hz",

@@ -225,3 +225,19 @@ def write_json(runs: List[Run], path: str, experiment: str, backend: str) -> Non
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     with open(path, "w") as f:
         json.dump(results_json(runs, experiment, backend), f, indent=2, sort_keys=True)
+
+
+def nominal_landing_gain_sweep(omegas: Sequence[float] = (4.0, 3.0, 2.5, 2.0),
+                               surface: str = "ground", damping: float = 0.9,
+                               basis=None) -> List[Dict[str, float]]:
+    """The nominal configuration's soft landing with its position feedback at natural
+    frequencies ``omegas`` [rad/s] (k_p = omega^2, k_v = 2 damping omega): how much of the
+    final height error the tracking gains set (the re-planning MPC sets the rest)."""
+    from .params import TrackingGains
+    rows = []
+    for w in omegas:
+        gains = TrackingGains(k_position=(w * w,) * 3, k_velocity=(2 * damping * w,) * 3)
+        sc = replace(landing_on(surface), tracking=gains)
+        m = run_metrics(simulate(build("nominal", sc, None, basis)), sc)
+        rows.append({"omega": float(w), **m})
+    return rows

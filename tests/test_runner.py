@@ -46,8 +46,9 @@ def test_unknown_configuration_is_rejected():
 
 
 @pytest.mark.slow
-def test_full_method_clears_the_obstacles_and_stays_in_its_tube():
-    runs = run_experiment("obstacles", ("ml-mpc",), progress=False)
+@pytest.mark.parametrize("backend", ["ipopt", "rti"])
+def test_full_method_clears_the_obstacles_and_stays_in_its_tube(backend):
+    runs = run_experiment("obstacles", ("ml-mpc",), backend, progress=False)
     m = runs[0].metrics
     assert m["min_clearance_0"] > 0.1 and m["min_clearance_1"] > 0.1
     assert m["tube_violation_fraction"] <= 0.05  # delta = 0.05
