@@ -133,6 +133,8 @@ def print_learning_benchmark(horizon: int = 20, train: bool = False) -> List[str
              f"{'call':<40}{'time per call [ms]':>20}"]
     for name, fn in (("phi", lambda: basis.evaluate(x, surface)),
                      ("phi and d phi / dx", lambda: basis.evaluate_with_jacobian(x, surface)),
+                     ("planner: phi a and d(phi a)/dx",
+                      lambda: basis.force_and_jacobian(x, surface, basis.a_init)),
                      ("estimator: phi of one state", lambda: basis.evaluate(x[:1], surface))):
         lines.append(f"{name:<40}{1000 * _best_time(fn):>20.4f}")
     for line in lines:
