@@ -42,7 +42,34 @@ def main(argv=None) -> int:
     run.add_argument("--html", default=None, help="write a Meshcat replay (last configuration)")
     run.add_argument("--plots", default=None, help="folder for the PNG plots")
     run.add_argument("--duration", type=float, default=None, help="override the flight time [s]")
+    camp = sub.add_parser("campaign", help="a Monte-Carlo campaign from a YAML spec "
+                          "(scenarios x winds x seeds x configurations)")
+    camp.add_argument("spec", help="campaign spec (YAML)")
+    camp.add_argument("--output", default=None,
+                      help="results table (CSV; default: the spec's 'output', else "
+                           "out/<name>.csv); runs already in it are not rerun")
+    camp.add_argument("--workers", type=int, default=None,
+                      help="local worker processes (default: one per CPU)")
+    camp.add_argument("--scheduler", default=None,
+                      help="run on a Dask distributed cluster at tcp://HOST:PORT instead")
+    camp.add_argument("--limit", type=int, default=None, help="run at most this many new runs")
     args = parser.parse_args(argv)
+    if args.command == "campaign":
+        from .campaign import (DaskExecutor, LocalExecutor, format_summary, load_campaign,
+                               run_campaign, summarize)
+        spec = load_campaign(args.spec)
+        output = args.output or spec.get("output") or \
+            f"out/{spec.get('name', 'campaign')}.csv"
+        executor = DaskExecutor(args.scheduler) if args.scheduler else \
+            LocalExecutor(args.workers)
+        try:
+            rows = run_campaign(spec, output, executor, limit=args.limit)
+        finally:
+            if isinstance(executor, DaskExecutor):
+                executor.close()
+        print(format_summary(summarize(rows)))
+        print(f"wrote {output} ({len(rows)} runs)")
+        return 0
     if args.command == "run":
         from .runner import CONFIGS, format_table, run_experiment, write_json
         configs = CONFIGS if args.config == "all" else (args.config,)

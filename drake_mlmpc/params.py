@@ -178,6 +178,11 @@ class GroundEffectParams:
 WIND_KINDS = ("constant", "step", "gust", "sinusoid")
 
 
+#: The declared range of wind speeds [m/s]: the aerodynamic model's coefficients are
+#: meant for winds up to about a strong gale on a small vehicle (D_meta spans 0-14 m/s).
+MAX_WIND_SPEED = 30.0
+
+
 @dataclass(frozen=True)
 class WindProfile:
     """Inertial wind velocity w(t) as data.
@@ -214,6 +219,16 @@ class WindProfile:
             raise ValueError(f"wind kind must be one of {WIND_KINDS}, got {self.kind!r}")
         for name in ("speed", "speed_before", "start_time", "amplitude"):
             _check_finite(name, getattr(self, name))
+        for name in ("speed", "speed_before"):
+            value = getattr(self, name)
+            if not 0.0 <= value <= MAX_WIND_SPEED:
+                raise ValueError(f"wind {name} must lie in [0, {MAX_WIND_SPEED:g}] m/s, "
+                                 f"got {value!r}")
+        _check_nonnegative("amplitude", self.amplitude)
+        if self.kind == "sinusoid" and not (0.0 <= self.speed - self.amplitude and
+                                            self.speed + self.amplitude <= MAX_WIND_SPEED):
+            raise ValueError(f"wind speed +- amplitude must stay in [0, {MAX_WIND_SPEED:g}] m/s, "
+                             f"got speed={self.speed!r}, amplitude={self.amplitude!r}")
         _check_positive("duration", self.duration)
         _check_nonnegative("frequency", self.frequency)
         d = _as_tuple("direction", self.direction, 3)
@@ -416,3 +431,58 @@ class CbacParams:
         _check_positive("period", self.period)
         _check_nonnegative("attitude_lead", self.attitude_lead)
         _check_positive("max_euler_rate", self.max_euler_rate)
+
+
+@dataclass(frozen=True)
+class FaultParams:
+    """Faults injected into a simulation; the defaults inject none.
+
+    Wind faults (steps 0 -> 12 m/s, gusts, winds stronger than any in D_meta) are
+    :class:`WindProfile` s, and actuator saturation comes from the limits of
+    :class:`QuadrotorParams`; both are counted whatever these fields are.
+
+    Fields:
+        position_noise: standard deviation of zero-mean Gaussian noise on the
+            measured position [m].
+        velocity_noise: ... on the measured velocity [m/s].
+        attitude_noise: ... on the measured Euler angles [rad].
+        rate_noise: ... on the measured body rates [rad/s].
+        noise_period: the noise is redrawn every noise_period and held [s].
+        seed: seed of the noise (the sample at step k is drawn from (seed, k)) [-].
+        planner_delay: modelled computation time of a solve [s]: a plan solved at t
+            takes effect at the first re-planning instant at or after t +
+            planner_delay; re-planning instants that fall while a solve is in flight
+            are skipped and counted as overruns.
+        fail_every: every fail_every-th solve is discarded as if the solver had
+            failed (0: never) [-].
+    """
+
+    position_noise: float = 0.0
+    velocity_noise: float = 0.0
+    attitude_noise: float = 0.0
+    rate_noise: float = 0.0
+    noise_period: float = 0.01
+    seed: int = 0
+    planner_delay: float = 0.0
+    fail_every: int = 0
+
+    def __post_init__(self):
+        for name in ("position_noise", "velocity_noise", "attitude_noise", "rate_noise",
+                     "planner_delay"):
+            _check_nonnegative(name, getattr(self, name))
+        _check_positive("noise_period", self.noise_period)
+        for name in ("seed", "fail_every"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+                raise ValueError(f"{name} must be a non-negative integer, got {value!r}")
+
+    @property
+    def noisy(self) -> bool:
+        """Whether the measured state carries noise."""
+        return max(self.position_noise, self.velocity_noise, self.attitude_noise,
+                   self.rate_noise) > 0
+
+    def noise_std(self) -> np.ndarray:
+        """Per-component standard deviation over the 12-state [p, v, eta, omega]."""
+        return np.repeat([self.position_noise, self.velocity_noise, self.attitude_noise,
+                          self.rate_noise], 3)

@@ -18,11 +18,12 @@ from .scenarios import Scenario, figure8, landing_on, obstacle_course
 from .simulation import RunResult, simulate
 
 #: Identifier of the JSON layout written by :func:`results_json`; bump on any change.
-JSON_SCHEMA = "drake-mlmpc/run/1"
-#: The keys every run carries in the JSON (landing and obstacle runs add their own).
+JSON_SCHEMA = "drake-mlmpc/run/2"
+#: The keys every run carries in the JSON (landing and obstacle runs add their own, and
+#: runs with an estimator "skipped_estimator_updates").
 RUN_KEYS = ("configuration", "scenario", "rmse", "max_error", "final_error",
             "solve_time_median_ms", "solve_time_p90_ms", "fallbacks", "solves",
-            "realtime_factor")
+            "realtime_factor", "overruns", "saturated_samples")
 EXPERIMENTS = ("figure8", "landing", "obstacles")
 CONFIGS = ("nominal", "ml-cbac", "ml-mpc")
 
@@ -89,6 +90,9 @@ def run_metrics(result: RunResult, scenario: Scenario, tube=None, basis=None) ->
          "solve_time_p90_ms": float(np.percentile(ms, 90)) if len(ms) else float("nan"),
          "fallbacks": int(result.failures), "solves": int(result.solves),
          "realtime_factor": float(result.realtime_factor)}
+    for name in ("overruns", "skipped_estimator_updates", "saturated_samples"):
+        if name in result.counters:
+            m[name] = int(result.counters[name])
     if scenario.is_landing:
         motion = scenario.reference
         dz = result.states[:, 2] - result.references[:, 2]

@@ -7,8 +7,9 @@ from typing import Optional, Union
 
 import numpy as np
 
-from .params import (AeroParams, AttitudeGains, CbacParams, EstimatorParams, GroundEffectParams, MpcParams,
-                     QuadrotorParams, TrackingGains, WindProfile, check_vector)
+from .params import (AeroParams, AttitudeGains, CbacParams, EstimatorParams, FaultParams,
+                     GroundEffectParams, MpcParams, QuadrotorParams, TrackingGains, WindProfile,
+                     check_vector)
 from .planning import Obstacle
 from .references import Figure8, PlatformMotion, Transit
 
@@ -26,6 +27,7 @@ class Scenario:
         estimator: the online adaptation law's settings.
         cbac: the contraction-based adaptive controller's settings.
         obstacles: :class:`~drake_mlmpc.planning.Obstacle` s the planners keep out of.
+        faults: injected faults (sensor noise, planner delay, failed solves).
         initial_state: full 12-state at t = 0, or None to start on the
             reference (its position, velocity and attitude, at rest in rotation).
         log_period: state logging period [s].
@@ -44,6 +46,7 @@ class Scenario:
     estimator: EstimatorParams = field(default_factory=EstimatorParams)
     cbac: CbacParams = field(default_factory=CbacParams)
     obstacles: tuple = ()
+    faults: FaultParams = field(default_factory=FaultParams)
     initial_state: Optional[tuple] = None
     log_period: float = 0.01
 

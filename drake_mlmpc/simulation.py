@@ -32,6 +32,12 @@ class RunResult:
         true_force, estimate: (T, 3) the true disturbance force and the
             estimator's disturbance_estimate [N], when the diagram has an estimator.
         signals: data of the diagram's further named loggers, (T, n) each.
+        counters: the fault counters at the end of the run: "fallbacks" (failed or
+            injected-failure solves, the previous plan flown), "overruns" (re-planning
+            instants skipped while a delayed solve was in flight),
+            "skipped_estimator_updates" (non-finite samples; absent without an
+            estimator) and "saturated_samples" (100 Hz samples with the attitude
+            loop's output clipped to the actuator limits).
     """
 
     name: str
@@ -48,6 +54,7 @@ class RunResult:
     true_force: Optional[np.ndarray] = None
     estimate: Optional[np.ndarray] = None
     signals: dict = field(default_factory=dict)
+    counters: dict = field(default_factory=dict)
 
 
 def _progress_monitor(name: str, duration: float, start: float):
@@ -114,6 +121,24 @@ def simulate(built: BuiltDiagram, duration: float | None = None, meshcat=None,
         extra["true_force"] = built.force_logger.FindLog(context).data().T[:n]
         extra["estimate"] = built.estimate_logger.FindLog(context).data().T[:n]
     extra["signals"] = {k: log.FindLog(context).data().T[:n] for k, log in built.loggers.items()}
+    extra["counters"] = fault_counters(built, context)
     return RunResult(scenario.name, states.sample_times()[:n], X, R, position_rmse(X, R),
                      float(err.max()), final.solves, final.failures,
                      S[:, 2] if len(S) else np.zeros(0), wall, duration / wall, **extra)
+
+
+def fault_counters(built: BuiltDiagram, context) -> dict:
+    """The fault counters (see :class:`RunResult`) of ``built`` in the root ``context``."""
+    planner = built.system("planner")
+    state = planner.planner_state(planner.GetMyContextFromRoot(context))
+    counters = {"fallbacks": int(state.failures), "overruns": int(state.overruns)}
+    diagram = built.diagram
+    if diagram.HasSubsystemNamed("estimator"):
+        est = built.system("estimator")
+        counters["skipped_estimator_updates"] = int(est.GetOutputPort("skipped_updates").Eval(
+            est.GetMyContextFromRoot(context))[0])
+    if diagram.HasSubsystemNamed("saturation_counter"):
+        sat = built.system("saturation_counter")
+        counters["saturated_samples"] = int(sat.GetOutputPort("count").Eval(
+            sat.GetMyContextFromRoot(context))[0])
+    return counters

@@ -15,8 +15,8 @@ def test_json_schema_is_stable(tmp_path, capsys):
     assert main(["run", "landing", "--config", "nominal", "--duration", "0.6",
                  "--json", str(path), "--plots", str(tmp_path / "plots")]) == 0
     data = json.loads(path.read_text())
-    # The layout of drake-mlmpc/run/1: changing it must change JSON_SCHEMA.
-    assert JSON_SCHEMA == "drake-mlmpc/run/1"
+    # The layout of drake-mlmpc/run/2: changing it must change JSON_SCHEMA.
+    assert JSON_SCHEMA == "drake-mlmpc/run/2"
     assert set(data) == {"schema", "experiment", "backend", "runs"}
     assert data["schema"] == JSON_SCHEMA and data["experiment"] == "landing"
     assert data["backend"] == "ipopt"
@@ -25,6 +25,7 @@ def test_json_schema_is_stable(tmp_path, capsys):
         assert set(run) == set(RUN_KEYS) | {"final_height_error", "touchdown_vertical_speed"}
         assert run["configuration"] == "nominal"
         assert isinstance(run["fallbacks"], int) and run["fallbacks"] == 0
+        assert run["overruns"] == 0 and isinstance(run["saturated_samples"], int)
         assert run["rmse"] >= 0 and run["solve_time_p90_ms"] >= run["solve_time_median_ms"] > 0
     for name in ("landing_trajectory.png", "landing_error.png", "landing_adaptation.png"):
         assert os.path.getsize(tmp_path / "plots" / name) > 0

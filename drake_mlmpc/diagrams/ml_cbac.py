@@ -41,13 +41,13 @@ def build_adaptive_configuration(scenario: Scenario, planner, basis, metric, lab
     builder.AddSystem(planner)
     planner.set_name("planner")
     vehicle = add_plant_loop(builder, scenario.quadrotor, scenario.wind, scenario.aero,
-                             scenario.ground_effect, scenario.attitude, surface)
-    plant = vehicle.plant
-    builder.Connect(plant.get_output_port(), planner.GetInputPort("state"))
+                             scenario.ground_effect, scenario.attitude, surface, scenario.faults)
+    plant, measured = vehicle.plant, vehicle.measured
+    builder.Connect(measured, planner.GetInputPort("state"))
     builder.Connect(reference.GetOutputPort("reference_horizon"),
                     planner.GetInputPort("reference_horizon"))
     estimator, force_logger, estimate_logger = add_estimator(
-        builder, scenario, basis, plant, vehicle.attitude, reference, vehicle.disturbance,
+        builder, scenario, basis, measured, vehicle.attitude, reference, vehicle.disturbance,
         planner.GetOutputPort("desired_state"), metric)
     learned = isinstance(planner, MlMpc)
     if learned:
@@ -55,7 +55,7 @@ def build_adaptive_configuration(scenario: Scenario, planner, basis, metric, lab
         builder.Connect(estimator.GetOutputPort("covariance"), planner.GetInputPort("covariance"))
     cbac = builder.AddSystem(Cbac(metric, basis, scenario.quadrotor, scenario.cbac))
     cbac.set_name("cbac")
-    builder.Connect(plant.get_output_port(), cbac.GetInputPort("state"))
+    builder.Connect(measured, cbac.GetInputPort("state"))
     builder.Connect(planner.GetOutputPort("desired_state"), cbac.GetInputPort("desired_state"))
     builder.Connect(planner.GetOutputPort("desired_input"), cbac.GetInputPort("desired_input"))
     builder.Connect(estimator.GetOutputPort("adaptation"), cbac.GetInputPort("adaptation"))
@@ -90,7 +90,7 @@ def build_mpc_ml_cbac(scenario: Scenario, meshcat: Optional[Meshcat] = None, bas
     basis, metric, obstacles = _defaults(scenario, basis, metric, obstacles)
     planner = NominalMpc(scenario.quadrotor, scenario.mpc,
                          MpcProblem(scenario.quadrotor, scenario.mpc, None, obstacles)
-                         if obstacles else None)
+                         if obstacles else None, scenario.faults)
     return build_adaptive_configuration(scenario, planner, basis, metric, "mpc_ml_cbac", meshcat)
 
 
@@ -100,5 +100,5 @@ def build_ml_mpc(scenario: Scenario, meshcat: Optional[Meshcat] = None, basis=No
     inflated by ``tube``) -> Cbac -> geometric attitude loop -> plant, with the estimator
     feeding a_hat and P to both the planner and the CBAC."""
     basis, metric, obstacles = _defaults(scenario, basis, metric, obstacles)
-    planner = MlMpc(scenario.quadrotor, scenario.mpc, basis, obstacles, tube)
+    planner = MlMpc(scenario.quadrotor, scenario.mpc, basis, obstacles, tube, scenario.faults)
     return build_adaptive_configuration(scenario, planner, basis, metric, "ml_mpc", meshcat)

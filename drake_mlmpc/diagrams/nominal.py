@@ -10,10 +10,12 @@ from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
+from ..params import FaultParams
 from ..planning import MpcProblem
 from ..scenarios import Scenario
 from ..systems.attitude import GeometricAttitudeController
 from ..systems.disturbance import WindGroundEffectSource
+from ..systems.faults import SampleCounter, StateSensor
 from ..systems.mpc import NominalMpc
 from ..systems.plant import QuadrotorPlant
 from ..systems.references import Figure8Reference, MovingPlatform, ReferenceSource
@@ -64,21 +66,31 @@ def add_reference(builder: DiagramBuilder, scenario: Scenario) -> ReferenceSourc
 @dataclass
 class Vehicle:
     """The flying part of every configuration: plant, disturbance source, position
-    feedback and attitude loop, wired together."""
+    feedback and attitude loop, wired together. ``measured`` is the output port the
+    controllers read the state from: the plant's, or a noisy "sensor"'s."""
 
     plant: QuadrotorPlant
     disturbance: WindGroundEffectSource
     tracking: TrackingController
     attitude: GeometricAttitudeController
+    measured: object = None
 
 
 def add_plant_loop(builder: DiagramBuilder, params, wind, aero, ground_effect, attitude_gains,
-                   surface_state=None) -> Vehicle:
-    """Adds plant ("plant"), wind and ground-effect source ("disturbance") and attitude loop
-    ("attitude"); the attitude loop's ``attitude_command`` input is left for the caller's
+                   surface_state=None, faults: FaultParams = FaultParams()) -> Vehicle:
+    """Adds plant ("plant"), wind and ground-effect source ("disturbance"), attitude loop
+    ("attitude") and the count of samples at which it saturated ("saturation_counter",
+    100 Hz); with a noisy ``faults``, a StateSensor ("sensor") between the plant and every
+    controller. The attitude loop's ``attitude_command`` input is left for the caller's
     position controller (``Vehicle.tracking`` is None)."""
     plant = builder.AddSystem(QuadrotorPlant(params))
     plant.set_name("plant")
+    measured = plant.get_output_port()
+    if faults.noisy:
+        sensor = builder.AddSystem(StateSensor(faults))
+        sensor.set_name("sensor")
+        builder.Connect(plant.get_output_port(), sensor.GetInputPort("state"))
+        measured = sensor.GetOutputPort("measured_state")
     dist = builder.AddSystem(WindGroundEffectSource(params, wind, aero, ground_effect))
     dist.set_name("disturbance")
     attitude = builder.AddSystem(GeometricAttitudeController(params, attitude_gains))
@@ -87,22 +99,26 @@ def add_plant_loop(builder: DiagramBuilder, params, wind, aero, ground_effect, a
     builder.Connect(dist.GetOutputPort("disturbance_force"), plant.GetInputPort("disturbance_force"))
     if surface_state is not None:
         builder.Connect(surface_state, dist.GetInputPort("surface_state"))
-    builder.Connect(plant.get_output_port(), attitude.GetInputPort("state"))
-    builder.Connect(attitude.get_output_port(), plant.GetInputPort("thrust_torque"))
-    builder.Connect(attitude.get_output_port(), dist.GetInputPort("thrust_torque"))
-    return Vehicle(plant, dist, None, attitude)
+    builder.Connect(measured, attitude.GetInputPort("state"))
+    builder.Connect(attitude.GetOutputPort("thrust_torque"), plant.GetInputPort("thrust_torque"))
+    builder.Connect(attitude.GetOutputPort("thrust_torque"), dist.GetInputPort("thrust_torque"))
+    counter = builder.AddSystem(SampleCounter(0.01))
+    counter.set_name("saturation_counter")
+    builder.Connect(attitude.GetOutputPort("saturated"), counter.GetInputPort("flag"))
+    return Vehicle(plant, dist, None, attitude, measured)
 
 
 def add_vehicle(builder: DiagramBuilder, params, wind, aero, ground_effect, tracking_gains,
-                attitude_gains, desired_state, desired_input, surface_state=None) -> Vehicle:
+                attitude_gains, desired_state, desired_input, surface_state=None,
+                faults: FaultParams = FaultParams()) -> Vehicle:
     """:func:`add_plant_loop` plus the position feedback ("tracking") of the nominal
     configuration, driven by the output ports ``desired_state`` and ``desired_input``;
     ``surface_state``: the output port of the surface under the vehicle (None: ground)."""
     vehicle = add_plant_loop(builder, params, wind, aero, ground_effect, attitude_gains,
-                             surface_state)
+                             surface_state, faults)
     tracking = builder.AddSystem(TrackingController(params, tracking_gains))
     tracking.set_name("tracking")
-    builder.Connect(vehicle.plant.get_output_port(), tracking.GetInputPort("state"))
+    builder.Connect(vehicle.measured, tracking.GetInputPort("state"))
     builder.Connect(desired_state, tracking.GetInputPort("desired_state"))
     builder.Connect(desired_input, tracking.GetInputPort("desired_input"))
     builder.Connect(tracking.get_output_port(), vehicle.attitude.GetInputPort("attitude_command"))
@@ -164,17 +180,18 @@ def add_loggers(builder: DiagramBuilder, scenario: Scenario, plant, reference, p
     return state_logger, reference_logger, stats_logger
 
 
-def add_estimator(builder: DiagramBuilder, scenario: Scenario, basis, plant, attitude, reference,
-                  dist, desired=None, metric=None):
-    """Adds an AdaptiveEstimator ("estimator") fed by the plant, the applied input and the
-    surface (and ``desired``, an x_d output port, for the tracking term with ``metric``);
-    returns it with loggers of the true force and of its estimate."""
+def add_estimator(builder: DiagramBuilder, scenario: Scenario, basis, measured, attitude,
+                  reference, dist, desired=None, metric=None):
+    """Adds an AdaptiveEstimator ("estimator") fed by the ``measured`` state (an output
+    port), the applied input and the surface (and ``desired``, an x_d output port, for the
+    tracking term with ``metric``); returns it with loggers of the true force and of its
+    estimate."""
     from ..systems.estimator import AdaptiveEstimator
     est = builder.AddSystem(AdaptiveEstimator(basis, scenario.quadrotor, scenario.estimator,
                                               metric=metric))
     est.set_name("estimator")
-    builder.Connect(plant.get_output_port(), est.GetInputPort("state"))
-    builder.Connect(attitude.get_output_port(), est.GetInputPort("thrust_torque"))
+    builder.Connect(measured, est.GetInputPort("state"))
+    builder.Connect(attitude.GetOutputPort("thrust_torque"), est.GetInputPort("thrust_torque"))
     if scenario.is_landing:
         builder.Connect(reference.GetOutputPort("surface_state"), est.GetInputPort("surface_state"))
     if desired is not None:
@@ -203,22 +220,24 @@ def build_nominal_mpc(scenario: Scenario, meshcat: Optional[Meshcat] = None,
     reference = add_reference(builder, scenario)
     planner = builder.AddSystem(NominalMpc(
         scenario.quadrotor, scenario.mpc,
-        MpcProblem(scenario.quadrotor, scenario.mpc, None, obstacles) if obstacles else None))
+        MpcProblem(scenario.quadrotor, scenario.mpc, None, obstacles) if obstacles else None,
+        scenario.faults))
     planner.set_name("planner")
     vehicle = add_vehicle(
         builder, scenario.quadrotor, scenario.wind, scenario.aero, scenario.ground_effect,
         scenario.tracking, scenario.attitude, planner.GetOutputPort("desired_state"),
         planner.GetOutputPort("desired_input"),
-        reference.GetOutputPort("surface_state") if scenario.is_landing else None)
+        reference.GetOutputPort("surface_state") if scenario.is_landing else None,
+        scenario.faults)
     plant, dist, attitude = vehicle.plant, vehicle.disturbance, vehicle.attitude
-    builder.Connect(plant.get_output_port(), planner.GetInputPort("state"))
+    builder.Connect(vehicle.measured, planner.GetInputPort("state"))
     builder.Connect(reference.GetOutputPort("reference_horizon"),
                     planner.GetInputPort("reference_horizon"))
     loggers = add_loggers(builder, scenario, plant, reference, planner)
     extra = (None, None)
     if estimator_basis is not None:
-        _, *extra = add_estimator(builder, scenario, estimator_basis, plant, attitude, reference,
-                                  dist)
+        _, *extra = add_estimator(builder, scenario, estimator_basis, vehicle.measured, attitude,
+                                  reference, dist)
     if meshcat is not None:
         add_visualization(builder, scenario, meshcat, plant, planner, reference)
     diagram = builder.Build()

@@ -170,7 +170,7 @@ def fly_segment(trajectory, wind: WindProfile, duration: float, params: Quadroto
                           surface.GetOutputPort("surface_state") if platform is not None else None)
     plant = vehicle.plant
     logs = {"state": LogVectorOutput(plant.get_output_port(), builder, sample_period),
-            "input": LogVectorOutput(vehicle.attitude.get_output_port(), builder, sample_period),
+            "input": LogVectorOutput(vehicle.attitude.GetOutputPort("thrust_torque"), builder, sample_period),
             "true_force": LogVectorOutput(vehicle.disturbance.GetOutputPort("disturbance_force"),
                                           builder, sample_period)}
     if platform is not None:

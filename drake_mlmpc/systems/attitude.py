@@ -40,6 +40,7 @@ class GeometricAttitudeController(LeafSystem):
         - attitude_command
         output_ports:
         - thrust_torque
+        - saturated
 
     Ports:
         state (12): measured full state.
@@ -48,6 +49,7 @@ class GeometricAttitudeController(LeafSystem):
             (the reduced model's input eta_u serves as eta_c_dot).
         thrust_torque (4): [f_u, tau_u], clipped to the actuator limits of
             :class:`QuadrotorParams`.
+        saturated (1): 1 while the clipping is active (thrust or any torque), else 0.
     """
 
     def __init__(self, params: QuadrotorParams = QuadrotorParams(),
@@ -58,8 +60,10 @@ class GeometricAttitudeController(LeafSystem):
         self._state = self.DeclareVectorInputPort("state", 12)
         self._command = self.DeclareVectorInputPort("attitude_command", ATTITUDE_COMMAND_SIZE)
         self.DeclareVectorOutputPort("thrust_torque", 4, self._calc)
+        self.DeclareVectorOutputPort("saturated", 1, self._calc_saturated)
 
-    def _calc(self, context, output: BasicVector) -> None:
+    def _clipped_output(self, context):
+        """(the clipped [f_u, tau_u], whether anything was clipped)."""
         x = self._state.Eval(context)
         cmd = self._command.Eval(context)
         R = rotation(x[6:9])
@@ -68,6 +72,13 @@ class GeometricAttitudeController(LeafSystem):
         tau = attitude_control_torque(R, x[9:12], R_c, omega_c, self._params, self._gains)
         p = self._params
         limit = self._max_torque
-        tau = np.minimum(np.maximum(tau, -limit), limit)
+        clipped = np.minimum(np.maximum(tau, -limit), limit)
         thrust = min(max(float(cmd[0]), p.min_thrust), p.max_thrust)
-        output.SetFromVector(np.concatenate([[thrust], tau]))
+        saturated = thrust != cmd[0] or bool(np.any(clipped != tau))
+        return np.concatenate([[thrust], clipped]), saturated
+
+    def _calc(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self._clipped_output(context)[0])
+
+    def _calc_saturated(self, context, output: BasicVector) -> None:
+        output.SetAtIndex(0, 1.0 if self._clipped_output(context)[1] else 0.0)

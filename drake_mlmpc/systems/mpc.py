@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, replace
 from typing import Optional
@@ -11,11 +12,11 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from ..dynamics import reduced_state
-from ..params import MpcParams, QuadrotorParams
+from ..params import FaultParams, MpcParams, QuadrotorParams
 from ..planning import MpcProblem, Plan
 
 #: Layout of the ``solver_stats`` output.
-SOLVER_STATS = ("solves", "failures", "last_solve_time", "last_defect")
+SOLVER_STATS = ("solves", "failures", "last_solve_time", "last_defect", "overruns")
 
 
 @dataclass(frozen=True)
@@ -29,6 +30,10 @@ class PlannerState:
             previous plan was kept [-].
         last_solve_time: wall-clock time of the last solve [s].
         last_defect: dynamics defect of the last solve's iterate [-].
+        pending: with a modelled computation delay, the plan being "computed",
+            flown from ``pending_from`` [s] on; None when no solve is in flight.
+        overruns: re-planning instants skipped because a solve was in flight [-].
+        last_start: simulated time of the last solve [s].
     """
 
     plan: Plan
@@ -36,6 +41,10 @@ class PlannerState:
     failures: int = 0
     last_solve_time: float = 0.0
     last_defect: float = 0.0
+    pending: Optional[Plan] = None
+    pending_from: float = 0.0
+    overruns: int = 0
+    last_start: float = -math.inf
 
 
 class NominalMpc(LeafSystem):
@@ -67,15 +76,23 @@ class NominalMpc(LeafSystem):
         desired_state (9): x_d(t) interpolated from the plan.
         desired_input (4): u_d(t) = [f_u, eta_u] from the plan.
         plan (abstract :class:`~drake_mlmpc.planning.Plan`): the current plan.
-        solver_stats (4): [solves, failures, last_solve_time [s], last_defect].
+        solver_stats (5): [solves, failures, last_solve_time [s], last_defect, overruns].
 
     The outputs depend only on time and the plan: no direct feedthrough.
+
+    ``faults`` (:class:`~drake_mlmpc.params.FaultParams`) models a computation delay
+    (``planner_delay``: a plan takes effect that long after the state it was solved
+    from; re-planning instants while a solve is in flight are skipped and counted in
+    ``overruns``) and injected solver failures (``fail_every``).
     """
 
     def __init__(self, params: QuadrotorParams = QuadrotorParams(),
-                 mpc: MpcParams = MpcParams(), problem: Optional[MpcProblem] = None):
+                 mpc: MpcParams = MpcParams(), problem: Optional[MpcProblem] = None,
+                 faults: FaultParams = FaultParams()):
         super().__init__()
-        self._params, self._mpc = params, mpc
+        if not isinstance(faults, FaultParams):
+            raise TypeError(f"faults must be FaultParams, got {type(faults).__name__}")
+        self._params, self._mpc, self._faults = params, mpc, faults
         self._problem = problem if problem is not None else MpcProblem(params, mpc)
         self._solver = self._problem
         if mpc.backend != "ipopt":
@@ -114,8 +131,14 @@ class NominalMpc(LeafSystem):
     def _replan(self, context, state) -> None:
         t = context.get_time()
         previous: PlannerState = context.get_abstract_state(self._plan_index).get_value()
-        if previous.solves > 0 and previous.plan.start_time == t:
+        if previous.solves > 0 and previous.last_start == t:
             return  # the initialization event already planned at this instant
+        if previous.pending is not None and t >= previous.pending_from - 1e-9:
+            previous = replace(previous, plan=previous.pending, pending=None)
+        if previous.pending is not None:  # the last solve is still "running"
+            state.get_mutable_abstract_state(self._plan_index).set_value(
+                replace(previous, overruns=previous.overruns + 1))
+            return
         x = reduced_state(self._state.Eval(context))
         reference = self._reference.Eval(context).reshape(-1, 9)
         first = previous.solves == 0
@@ -123,29 +146,36 @@ class NominalMpc(LeafSystem):
             guess_x, guess_u = reference.copy(), None
         else:
             guess_x, guess_u = previous.plan.shifted(t, self._mpc)
+        every = self._faults.fail_every
+        injected = every > 0 and (previous.solves + 1) % every == 0
         start = time.perf_counter()
-        try:
-            self._before_solve(context, t)
-            X, U, info = self._solver.solve(x, reference, guess_x, guess_u)
-            ok = info.success
-            defect = info.defect
-        except Exception:  # never raise inside a simulation
-            ok, defect = False, float("inf")
+        ok, defect = False, float("inf")
+        if not injected:
+            try:
+                self._before_solve(context, t)
+                X, U, info = self._solver.solve(x, reference, guess_x, guess_u)
+                ok, defect = info.success, info.defect
+            except Exception:  # never raise inside a simulation
+                ok, defect = False, float("inf")
         elapsed = time.perf_counter() - start
         ok = ok and elapsed <= self._mpc.max_solve_time
+        counters = dict(solves=previous.solves + 1, last_solve_time=elapsed, last_defect=defect,
+                        last_start=t)
+        flown = previous.plan
+        if first:  # nothing to fly yet: hover where we are (or at the reference)
+            anchor = x if np.all(np.isfinite(x)) else reference[0]
+            if not np.all(np.isfinite(anchor)):
+                anchor = np.zeros(9)
+            flown = Plan.hold(anchor, self._params, self._mpc, t)
         if ok:
-            new = PlannerState(Plan(t, self._mpc.time_step, X, U), previous.solves + 1,
-                               previous.failures, elapsed, defect)
+            plan = Plan(t, self._mpc.time_step, X, U)
+            if self._faults.planner_delay > 0:
+                new = replace(previous, plan=flown, pending=plan,
+                              pending_from=t + self._faults.planner_delay, **counters)
+            else:
+                new = replace(previous, plan=plan, **counters)
         else:
-            plan = previous.plan
-            if first:  # nothing to shift yet: hover where we are (or at the reference)
-                anchor = x if np.all(np.isfinite(x)) else reference[0]
-                if not np.all(np.isfinite(anchor)):
-                    anchor = np.zeros(9)
-                plan = Plan.hold(anchor, self._params, self._mpc, t)
-            new = replace(previous, plan=plan, solves=previous.solves + 1,
-                          failures=previous.failures + 1, last_solve_time=elapsed,
-                          last_defect=defect)
+            new = replace(previous, plan=flown, failures=previous.failures + 1, **counters)
         state.get_mutable_abstract_state(self._plan_index).set_value(new)
 
     def _before_solve(self, context, t: float) -> None:
@@ -162,7 +192,7 @@ class NominalMpc(LeafSystem):
 
     def _calc_stats(self, context, output: BasicVector) -> None:
         s = self.planner_state(context)
-        output.SetFromVector([s.solves, s.failures, s.last_solve_time, s.last_defect])
+        output.SetFromVector([s.solves, s.failures, s.last_solve_time, s.last_defect, s.overruns])
 
 
 class MlMpc(NominalMpc):
@@ -201,11 +231,11 @@ class MlMpc(NominalMpc):
     """
 
     def __init__(self, params: QuadrotorParams, mpc: MpcParams, basis, obstacles=(),
-                 tube=None):
+                 tube=None, faults: FaultParams = FaultParams()):
         from ..learning.basis import LearnedDisturbance
         disturbance = LearnedDisturbance(basis, np.array(basis.a_init, dtype=float), np.zeros(6))
         problem = MpcProblem(params, mpc, disturbance, obstacles)
-        super().__init__(params, mpc, problem)
+        super().__init__(params, mpc, problem, faults)
         self._basis, self._tube = basis, tube
         h = basis.h
         self._adaptation = self.DeclareVectorInputPort("adaptation", h)

@@ -1,0 +1,394 @@
+"""Monte-Carlo campaigns: a grid of scenarios x wind conditions x seeds x configurations.
+
+A campaign spec (YAML, or the same dict)::
+
+    name: reliability
+    configurations: [ml-mpc]          # nominal | ml-cbac | ml-mpc
+    backend: rti                      # ipopt | sqp | rti (rti re-plans at 50 Hz)
+    seeds: 50                         # 0..49, or an explicit list
+    scenarios:                        # scenario files' contents (see drake_mlmpc.config)
+      - {preset: figure8}
+      - {preset: obstacles}
+    winds:                            # one grid axis; drawn per seed where a range is given
+      - {speed: [0.0, 12.0], direction: random}
+    noise: {position_noise: 0.005, velocity_noise: 0.02, attitude_noise: 0.003, rate_noise: 0.02}
+
+Each run draws its wind (a speed uniform in a ``[lo, hi]`` range, a ``random``
+horizontal direction) and its sensor noise from its seed only, so a run's numbers do
+not depend on which worker ran it or in what order. Runs go through an executor (a local
+process pool, or Dask distributed for a cluster) and stream into one CSV row each as they
+finish; a rerun with the same output skips the runs already in it.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import sys
+import time
+import traceback
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, replace
+from typing import Callable, Dict, Iterable, Iterator, List, Mapping, Optional, Sequence
+
+import numpy as np
+
+from .config import ScenarioFileError, scenario_from_dict
+
+#: Columns of the results table, in order.
+COLUMNS = ("run_id", "scenario", "configuration", "backend", "wind_index", "seed",
+           "wind_speed", "wind_direction_x", "wind_direction_y", "wind_direction_z",
+           "duration", "crashed", "error", "nan_state", "rmse", "max_error", "final_error",
+           "min_clearance", "obstacle_contacts", "bound_coverage", "fallbacks", "overruns",
+           "saturated_samples", "skipped_estimator_updates", "solves",
+           "solve_time_median_ms", "wall_time", "realtime_factor")
+#: Columns that depend on the machine, not on the run's inputs.
+TIMING_COLUMNS = ("solve_time_median_ms", "wall_time", "realtime_factor")
+CONFIGURATIONS = ("nominal", "ml-cbac", "ml-mpc")
+BACKENDS = ("ipopt", "sqp", "rti")
+NOISE_KEYS = ("position_noise", "velocity_noise", "attitude_noise", "rate_noise", "noise_period")
+
+
+class CampaignSpecError(ValueError):
+    """A campaign spec that cannot be run; the message names the offending key."""
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a campaign: plain data, so that it can be sent to any worker."""
+
+    run_id: str
+    scenario: dict
+    scenario_name: str
+    configuration: str
+    backend: str
+    wind_index: int
+    wind: dict
+    seed: int
+    noise: dict
+
+
+def _check(condition: bool, message: str) -> None:
+    if not condition:
+        raise CampaignSpecError(message)
+
+
+def expand_campaign(spec: Mapping) -> List[RunSpec]:
+    """The runs of a campaign spec, validated (every scenario is built once here)."""
+    _check(isinstance(spec, Mapping), f"campaign: expected a mapping, got {spec!r}")
+    known = {"name", "configurations", "backend", "seeds", "scenarios", "winds", "noise",
+             "output"}
+    for key in spec:
+        _check(key in known, f"campaign: unknown key {key!r}; expected one of {sorted(known)}")
+    configs = spec.get("configurations", ["ml-mpc"])
+    _check(isinstance(configs, (list, tuple)) and len(configs) > 0,
+           f"campaign.configurations: expected a non-empty list, got {configs!r}")
+    for c in configs:
+        _check(c in CONFIGURATIONS, f"campaign.configurations: unknown configuration {c!r}; "
+                                    f"expected one of {list(CONFIGURATIONS)}")
+    backend = spec.get("backend", "rti")
+    _check(backend in BACKENDS, f"campaign.backend: expected one of {list(BACKENDS)}, "
+                                f"got {backend!r}")
+    seeds = spec.get("seeds", 1)
+    if isinstance(seeds, int) and not isinstance(seeds, bool):
+        _check(seeds >= 1, f"campaign.seeds: expected a positive count, got {seeds!r}")
+        seeds = list(range(seeds))
+    _check(isinstance(seeds, (list, tuple)) and len(seeds) > 0 and
+           all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in seeds),
+           f"campaign.seeds: expected a count or a list of non-negative integers, got {seeds!r}")
+    scenarios = spec.get("scenarios")
+    _check(isinstance(scenarios, (list, tuple)) and len(scenarios) > 0,
+           f"campaign.scenarios: expected a non-empty list of scenarios, got {scenarios!r}")
+    built = []
+    for i, sc in enumerate(scenarios):
+        try:
+            built.append(scenario_from_dict(sc, f"campaign.scenarios[{i}]"))
+        except ScenarioFileError as err:
+            raise CampaignSpecError(str(err)) from err
+    names = [b.name for b in built]
+    _check(len(set(names)) == len(names),
+           f"campaign.scenarios: scenario names must differ, got {names}; set 'name'")
+    winds = spec.get("winds", [{}])
+    _check(isinstance(winds, (list, tuple)) and len(winds) > 0,
+           f"campaign.winds: expected a non-empty list, got {winds!r}")
+    for i, w in enumerate(winds):
+        _check(isinstance(w, Mapping), f"campaign.winds[{i}]: expected a mapping, got {w!r}")
+        draw_wind(w, 0, f"campaign.winds[{i}]")  # validates
+    noise = dict(spec.get("noise", {}) or {})
+    for key in noise:
+        _check(key in NOISE_KEYS, f"campaign.noise: unknown key {key!r}; expected one of "
+                                  f"{list(NOISE_KEYS)}")
+    runs = []
+    for sc, name in zip(scenarios, names):
+        for wi, w in enumerate(winds):
+            for seed in seeds:
+                for config in configs:
+                    runs.append(RunSpec(f"{name}|{config}|{backend}|wind{wi}|seed{seed}",
+                                        dict(sc), name, config, backend, wi, dict(w), int(seed),
+                                        noise))
+    return runs
+
+
+def draw_wind(wind: Mapping, seed: int, path: str = "wind") -> dict:
+    """A WindProfile dict for a run: ``speed: [lo, hi]`` drawn uniformly and
+    ``direction: random`` drawn uniformly in the horizontal plane, from ``seed``."""
+    rng = np.random.default_rng((int(seed), 7))
+    out = dict(wind)
+    speed = out.get("speed")
+    if isinstance(speed, (list, tuple)):
+        _check(len(speed) == 2 and all(isinstance(v, (int, float)) for v in speed)
+               and 0 <= speed[0] <= speed[1], f"{path}.speed: expected [lo, hi] with "
+                                               f"0 <= lo <= hi, got {speed!r}")
+        out["speed"] = float(rng.uniform(speed[0], speed[1]))
+    else:
+        rng.uniform()  # keep the direction's draw independent of how the speed is given
+    if out.get("direction") == "random":
+        angle = rng.uniform(0.0, 2.0 * math.pi)
+        out["direction"] = [math.cos(angle), math.sin(angle), 0.0]
+    try:
+        from .params import WindProfile
+        WindProfile(**{k: tuple(v) if isinstance(v, list) else v for k, v in out.items()})
+    except (TypeError, ValueError) as err:
+        raise CampaignSpecError(f"{path}: {err}") from err
+    return out
+
+
+def run_scenario(run: RunSpec):
+    """The validated Scenario of a run (its wind, noise seed and back end applied)."""
+    wind = draw_wind(run.wind, run.seed)
+    data = dict(run.scenario)
+    data["wind"] = wind
+    faults = dict(data.get("faults", {}) or {})
+    faults.update(run.noise)
+    faults["seed"] = run.seed
+    data["faults"] = faults
+    scenario = scenario_from_dict(data, f"run {run.run_id}")
+    mpc = replace(scenario.mpc, backend=run.backend)
+    if run.backend == "rti":
+        mpc = replace(mpc, period=0.02)
+    return replace(scenario, mpc=mpc), wind
+
+
+_ARTEFACTS: dict = {}
+
+
+def _artefacts():
+    """The shipped model and metric, loaded once per worker process."""
+    if not _ARTEFACTS:
+        from .ccm import load_shipped_metric
+        from .learning import load_shipped_model
+        _ARTEFACTS["basis"], _ARTEFACTS["metric"] = load_shipped_model(), load_shipped_metric()
+    return _ARTEFACTS["basis"], _ARTEFACTS["metric"]
+
+
+def execute_run(run: RunSpec) -> Dict[str, object]:
+    """Runs one campaign run and returns its table row; never raises (a crash is a row)."""
+    row: Dict[str, object] = {c: float("nan") for c in COLUMNS}
+    row.update(run_id=run.run_id, scenario=run.scenario_name, configuration=run.configuration,
+               backend=run.backend, wind_index=run.wind_index, seed=run.seed, crashed=0,
+               error="", nan_state=0, obstacle_contacts=0)
+    start = time.perf_counter()
+    try:
+        scenario, wind = run_scenario(run)
+        direction = np.asarray(scenario.wind.direction, dtype=float)
+        direction = direction / np.linalg.norm(direction)
+        row.update(wind_speed=scenario.wind.speed, wind_direction_x=direction[0],
+                   wind_direction_y=direction[1], wind_direction_z=direction[2],
+                   duration=scenario.duration)
+        from .ccm.tube import planning_tube
+        from .runner import build, run_metrics
+        from .simulation import simulate
+        basis, metric = _artefacts()
+        result = simulate(build(run.configuration, scenario, None, basis, metric))
+        tube = None
+        if run.configuration != "nominal":
+            tube = planning_tube(metric, basis, mass=scenario.quadrotor.mass)
+        m = run_metrics(result, scenario, tube, basis)
+        nan_state = not np.all(np.isfinite(result.states))
+        clearances = [m[k] for k in m if k.startswith("min_clearance_")]
+        row.update(nan_state=int(nan_state), crashed=int(nan_state),
+                   error="non-finite state" if nan_state else "",
+                   rmse=m["rmse"], max_error=m["max_error"], final_error=m["final_error"],
+                   min_clearance=min(clearances) if clearances else float("nan"),
+                   obstacle_contacts=int(sum(c < 0 for c in clearances)),
+                   bound_coverage=(1.0 - m["tube_violation_fraction"]
+                                   if "tube_violation_fraction" in m else float("nan")),
+                   fallbacks=m["fallbacks"], overruns=m.get("overruns", 0),
+                   saturated_samples=m.get("saturated_samples", 0),
+                   skipped_estimator_updates=m.get("skipped_estimator_updates", float("nan")),
+                   solves=m["solves"], solve_time_median_ms=m["solve_time_median_ms"],
+                   realtime_factor=m["realtime_factor"])
+    except Exception as err:  # a crash is a result, not the end of the campaign
+        row.update(crashed=1, error=f"{type(err).__name__}: {err}".replace("\n", " ")[:300])
+        traceback.print_exc(file=sys.stderr)
+    row["wall_time"] = time.perf_counter() - start
+    return row
+
+
+# -- executors -------------------------------------------------------------------------------
+
+class LocalExecutor:
+    """A pool of local worker processes (spawned: each loads Drake on its own)."""
+
+    def __init__(self, workers: Optional[int] = None):
+        if workers is not None and workers < 1:
+            raise ValueError(f"workers must be >= 1, got {workers!r}")
+        self.workers = workers or max(1, (os.cpu_count() or 1))
+
+    def map_unordered(self, fn: Callable, items: Sequence) -> Iterator:
+        if self.workers == 1:
+            for item in items:
+                yield fn(item)
+            return
+        import multiprocessing
+        with ProcessPoolExecutor(self.workers,
+                                 mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = [pool.submit(fn, item) for item in items]
+            for future in as_completed(futures):
+                yield future.result()
+
+
+class DaskExecutor:
+    """Dask distributed: ``address`` is a scheduler (``tcp://HOST:PORT``) or a Client."""
+
+    def __init__(self, address):
+        try:
+            from distributed import Client
+        except ImportError as err:  # pragma: no cover - depends on the install
+            raise RuntimeError("the Dask executor needs 'distributed' "
+                               "(pip install 'drake-mlmpc[cluster]')") from err
+        self._own = not hasattr(address, "submit")
+        self.client = Client(address) if self._own else address
+
+    def map_unordered(self, fn: Callable, items: Sequence) -> Iterator:
+        from distributed import as_completed as dask_completed
+        futures = [self.client.submit(fn, item, pure=False) for item in items]
+        for future in dask_completed(futures):
+            yield future.result()
+
+    def close(self) -> None:
+        if self._own:
+            self.client.close()
+
+
+# -- the table ---------------------------------------------------------------------------------
+
+def read_table(path: str) -> List[Dict[str, object]]:
+    """The rows of a campaign CSV, numbers as floats (empty list when there is no file)."""
+    if not os.path.exists(path):
+        return []
+    with open(path, newline="", encoding="utf-8") as f:
+        rows = []
+        for row in csv.DictReader(f):
+            for key, value in row.items():
+                if key in ("run_id", "scenario", "configuration", "backend", "error"):
+                    continue
+                try:
+                    row[key] = float(value)
+                except (TypeError, ValueError):
+                    pass
+            rows.append(row)
+    return rows
+
+
+def run_campaign(spec: Mapping, output: str, executor=None, progress: bool = True,
+                 limit: Optional[int] = None) -> List[Dict[str, object]]:
+    """Runs the campaign's runs not yet in ``output`` (CSV), appending a row per run as it
+    finishes; returns all rows of the table. ``limit``: run at most that many new runs."""
+    runs = expand_campaign(spec)
+    done = {row["run_id"] for row in read_table(output)}
+    todo = [r for r in runs if r.run_id not in done]
+    if limit is not None:
+        todo = todo[:limit]
+    executor = executor or LocalExecutor()
+    folder = os.path.dirname(os.path.abspath(output))
+    os.makedirs(folder, exist_ok=True)
+    new_file = not os.path.exists(output) or os.path.getsize(output) == 0
+    start = time.perf_counter()
+    crashed = 0
+    with open(output, "a", newline="", encoding="utf-8") as f:
+        writer = csv.DictWriter(f, fieldnames=COLUMNS)
+        if new_file:
+            writer.writeheader()
+        if progress:
+            _progress(0, len(todo), len(done), 0, start)
+        for i, row in enumerate(executor.map_unordered(execute_run, todo), start=1):
+            writer.writerow({k: row.get(k, "") for k in COLUMNS})
+            f.flush()
+            crashed += int(row["crashed"])
+            if progress:
+                _progress(i, len(todo), len(done), crashed, start)
+    if progress:
+        sys.stderr.write("\n")
+    return read_table(output)
+
+
+def _progress(i: int, n: int, skipped: int, crashed: int, start: float) -> None:
+    done = int(40 * i / n) if n else 40
+    sys.stderr.write(f"\rcampaign [{'#' * done}{'.' * (40 - done)}] {i}/{n} runs "
+                     f"({skipped} already done), {crashed} crashed, "
+                     f"{time.perf_counter() - start:6.0f} s")
+    sys.stderr.flush()
+
+
+def summarize(rows: Iterable[Mapping]) -> List[Dict[str, object]]:
+    """Per (scenario, configuration): counts and mean/percentiles of the table's numbers."""
+    groups: Dict[tuple, List[Mapping]] = {}
+    for row in rows:
+        groups.setdefault((row["scenario"], row["configuration"]), []).append(row)
+    out = []
+    for (scenario, config), group in sorted(groups.items()):
+        def col(name):
+            v = np.array([float(r[name]) for r in group], dtype=float)
+            return v[np.isfinite(v)]
+        rmse, clear, fb, cov = col("rmse"), col("min_clearance"), col("fallbacks"), \
+            col("bound_coverage")
+        out.append({
+            "scenario": scenario, "configuration": config, "runs": len(group),
+            "crashes": int(sum(float(r["crashed"]) > 0 for r in group)),
+            "contacts": int(sum(float(r["obstacle_contacts"]) > 0 for r in group)),
+            "rmse_mean": _stat(np.mean, rmse), "rmse_p50": _stat(np.median, rmse),
+            "rmse_p90": _stat(lambda v: np.percentile(v, 90), rmse),
+            "rmse_max": _stat(np.max, rmse),
+            "clearance_min": _stat(np.min, clear),
+            "clearance_p10": _stat(lambda v: np.percentile(v, 10), clear),
+            "fallbacks_mean": _stat(np.mean, fb), "fallbacks_max": _stat(np.max, fb),
+            "coverage_mean": _stat(np.mean, cov), "coverage_min": _stat(np.min, cov),
+        })
+    return out
+
+
+def _stat(fn, values: np.ndarray) -> float:
+    return float(fn(values)) if len(values) else float("nan")
+
+
+def format_summary(summary: Sequence[Mapping]) -> str:
+    """The summary as a fixed-width table."""
+    head = (f"{'scenario':<22}{'configuration':<14}{'runs':>5}{'crashes':>8}{'contacts':>9}"
+            f"{'RMSE mean':>10}{'p50':>8}{'p90':>8}{'max':>8}{'clear min':>10}{'p10':>8}"
+            f"{'fallb mean':>11}{'max':>6}{'cover mean':>11}{'min':>7}")
+    lines = [head]
+    for s in summary:
+        lines.append(
+            f"{s['scenario']:<22}{s['configuration']:<14}{s['runs']:>5d}{s['crashes']:>8d}"
+            f"{s['contacts']:>9d}{s['rmse_mean']:>10.4f}{s['rmse_p50']:>8.4f}{s['rmse_p90']:>8.4f}"
+            f"{s['rmse_max']:>8.4f}{s['clearance_min']:>10.3f}{s['clearance_p10']:>8.3f}"
+            f"{s['fallbacks_mean']:>11.2f}{s['fallbacks_max']:>6.0f}{s['coverage_mean']:>11.4f}"
+            f"{s['coverage_min']:>7.4f}")
+    return "\n".join(lines)
+
+
+def load_campaign(path: str) -> dict:
+    """Reads a campaign spec file (YAML)."""
+    import yaml
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = yaml.safe_load(f)
+    except OSError as err:
+        raise CampaignSpecError(f"{path}: cannot read ({err})") from err
+    except yaml.YAMLError as err:
+        raise CampaignSpecError(f"{path}: not valid YAML ({err})") from err
+    if not isinstance(data, Mapping):
+        raise CampaignSpecError(f"{path}: expected a mapping, got {data!r}")
+    return dict(data)
