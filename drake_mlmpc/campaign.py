@@ -137,9 +137,11 @@ def draw_wind(wind: Mapping, seed: int, path: str = "wind") -> dict:
     out = dict(wind)
     speed = out.get("speed")
     if isinstance(speed, (list, tuple)):
+        from .params import MAX_WIND_SPEED
         _check(len(speed) == 2 and all(isinstance(v, (int, float)) for v in speed)
-               and 0 <= speed[0] <= speed[1], f"{path}.speed: expected [lo, hi] with "
-                                               f"0 <= lo <= hi, got {speed!r}")
+               and 0 <= speed[0] <= speed[1] <= MAX_WIND_SPEED,
+               f"{path}.speed: expected [lo, hi] with 0 <= lo <= hi <= {MAX_WIND_SPEED:g} "
+               f"m/s, got {speed!r}")
         out["speed"] = float(rng.uniform(speed[0], speed[1]))
     else:
         rng.uniform()  # keep the direction's draw independent of how the speed is given

@@ -89,6 +89,13 @@ def planning_tube(metric, basis, delta: float = 0.05, d_bar: float = 0.1, e0: fl
     which would forbid any obstacle. Returns a callable (offsets (N,) [s], a_hat, P) -> (N,).
     """
     from scipy.stats import chi2
+    if not 0 < delta < 1:
+        raise ValueError(f"delta must lie in (0, 1), got {delta!r}")
+    for name, value in (("d_bar", d_bar), ("e0", e0)):
+        if not (math.isfinite(value) and value >= 0):
+            raise ValueError(f"{name} must be finite and non-negative, got {value!r}")
+    if not mass > 0:
+        raise ValueError(f"mass must be positive, got {mass!r}")
     x_hover = np.zeros(9)
     x_hover[2] = 1.0
     phi = basis.evaluate(x_hover, np.zeros(6))[0]

@@ -1,0 +1,140 @@
+"""Campaigns: the spec is validated, runs are reproducible on any executor, tables resume."""
+
+import math
+
+import numpy as np
+import pytest
+
+from drake_mlmpc.campaign import (COLUMNS, TIMING_COLUMNS, CampaignSpecError, DaskExecutor,
+                                  LocalExecutor, RunSpec, draw_wind, execute_run,
+                                  expand_campaign, format_summary, read_table, run_campaign,
+                                  summarize)
+from drake_mlmpc.cli import main
+
+SPEC = {
+    "name": "four",
+    "configurations": ["nominal", "ml-mpc"],
+    "backend": "rti",
+    "seeds": [3, 8],
+    "scenarios": [{"preset": "figure8", "name": "figure8", "duration": 0.6}],
+    "winds": [{"speed": [0.0, 12.0], "direction": "random"}],
+    "noise": {"position_noise": 0.005, "velocity_noise": 0.02},
+}
+
+
+def same_numbers(a, b):
+    by_id = {r["run_id"]: r for r in b}
+    assert sorted(by_id) == sorted(r["run_id"] for r in a)
+    for row in a:
+        other = by_id[row["run_id"]]
+        for key in COLUMNS:
+            if key in TIMING_COLUMNS:
+                continue
+            x, y = row[key], other[key]
+            if isinstance(x, float) and math.isnan(x):
+                assert isinstance(y, float) and math.isnan(y), (row["run_id"], key, y)
+            else:
+                assert x == y, (row["run_id"], key, x, y)
+
+
+def test_the_grid_is_scenarios_by_winds_by_seeds_by_configurations():
+    spec = dict(SPEC, winds=[{"speed": 4.0}, {"speed": [0.0, 12.0], "direction": "random"}],
+                seeds=3)
+    runs = expand_campaign(spec)
+    assert len(runs) == 1 * 2 * 3 * 2
+    assert len({r.run_id for r in runs}) == len(runs)
+    assert {r.configuration for r in runs} == {"nominal", "ml-mpc"}
+    assert {r.seed for r in runs} == {0, 1, 2}
+
+
+def test_winds_are_drawn_from_the_seed_only():
+    w = {"speed": [2.0, 10.0], "direction": "random", "kind": "constant"}
+    a, b = draw_wind(w, 5), draw_wind(w, 5)
+    assert a == b and a != draw_wind(w, 6)
+    speeds = [draw_wind(w, s)["speed"] for s in range(200)]
+    assert 2.0 <= min(speeds) and max(speeds) <= 10.0 and np.std(speeds) > 1.5
+    for s in range(20):
+        d = np.array(draw_wind(w, s)["direction"])
+        assert d[2] == 0.0 and np.linalg.norm(d) == pytest.approx(1.0)
+    assert draw_wind({"speed": 4.0, "direction": [1, 0, 0]}, 3) == {"speed": 4.0,
+                                                                      "direction": [1, 0, 0]}
+
+
+@pytest.mark.parametrize("change, match", [
+    ({"colour": 1}, "unknown key 'colour'"),
+    ({"configurations": ["ml-magic"]}, "campaign.configurations.*ml-magic"),
+    ({"configurations": []}, "campaign.configurations"),
+    ({"backend": "snopt"}, "campaign.backend"),
+    ({"seeds": 0}, "campaign.seeds"),
+    ({"seeds": [1, -2]}, "campaign.seeds"),
+    ({"scenarios": []}, "campaign.scenarios"),
+    ({"scenarios": [{"preset": "figure8", "wind": {"sped": 1}}]},
+     r"campaign.scenarios\[0\].wind.*'sped'"),
+    ({"scenarios": [{"preset": "figure8"}, {"preset": "figure8"}]}, "names must differ"),
+    ({"winds": [{"speed": [5.0, 1.0]}]}, r"campaign.winds\[0\].speed"),
+    ({"winds": [{"speed": [0.0, 45.0]}]}, r"campaign.winds\[0\]"),
+    ({"winds": [{"gustiness": 2}]}, r"campaign.winds\[0\]"),
+    ({"noise": {"seed": 3}}, "campaign.noise.*'seed'"),
+])
+def test_bad_specs_name_the_key(change, match):
+    with pytest.raises(CampaignSpecError, match=match):
+        expand_campaign(dict(SPEC, **change))
+
+
+def test_a_crashing_run_is_a_row_not_an_exception():
+    run = RunSpec("bad|nominal|rti|wind0|seed0", {"preset": "figure8", "quadrotor": {"mass": -1}},
+                  "bad", "nominal", "rti", 0, {}, 0, {})
+    row = execute_run(run)
+    assert row["crashed"] == 1 and "mass" in row["error"]
+    assert set(COLUMNS) <= set(row)
+
+
+class CountingExecutor(LocalExecutor):
+    def __init__(self):
+        super().__init__(1)
+        self.calls = 0
+
+    def map_unordered(self, fn, items):
+        self.calls += len(items)
+        return super().map_unordered(fn, items)
+
+
+@pytest.mark.slow
+def test_dask_and_the_local_pool_give_the_same_table_and_tables_resume(tmp_path, capsys):
+    from distributed import Client, LocalCluster
+    local = run_campaign(SPEC, str(tmp_path / "local.csv"), LocalExecutor(2), progress=False)
+    assert len(local) == 4 and all(r["crashed"] == 0 for r in local)
+    assert len({r["wind_speed"] for r in local}) == 2  # one wind per seed
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        dask = run_campaign(SPEC, str(tmp_path / "dask.csv"), DaskExecutor(client),
+                            progress=False)
+    same_numbers(local, dask)
+    # Resuming: nothing left to run; the table is unchanged.
+    counting = CountingExecutor()
+    again = run_campaign(SPEC, str(tmp_path / "local.csv"), counting, progress=False)
+    assert counting.calls == 0
+    same_numbers(local, again)
+    # A larger spec runs only the new runs.
+    bigger = dict(SPEC, seeds=[3, 8, 11])
+    counting = CountingExecutor()
+    rows = run_campaign(bigger, str(tmp_path / "local.csv"), counting, progress=False)
+    assert counting.calls == 2 and len(rows) == 6
+    summary = summarize(rows)
+    assert [(s["configuration"], s["runs"]) for s in summary] == [("ml-mpc", 3), ("nominal", 3)]
+    assert all(s["crashes"] == 0 for s in summary)
+    assert "ml-mpc" in format_summary(summary)
+
+
+def test_the_campaign_command_writes_the_table_and_the_summary(tmp_path, capsys):
+    import yaml
+    spec = dict(SPEC, configurations=["nominal"], seeds=1,
+                scenarios=[{"preset": "figure8", "name": "figure8", "duration": 0.3}])
+    path = tmp_path / "spec.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    out = tmp_path / "table.csv"
+    assert main(["campaign", str(path), "--output", str(out), "--workers", "1"]) == 0
+    rows = read_table(str(out))
+    assert len(rows) == 1 and rows[0]["configuration"] == "nominal"
+    printed = capsys.readouterr().out
+    assert "figure8" in printed and f"wrote {out}" in printed
