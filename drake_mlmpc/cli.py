@@ -37,7 +37,11 @@ def main(argv=None) -> int:
     run = sub.add_parser("run", help="the paper's experiments: figure8, landing, obstacles")
     run.add_argument("experiment", choices=["figure8", "landing", "obstacles"])
     run.add_argument("--config", default="all", choices=["nominal", "ml-cbac", "ml-mpc", "all"])
-    run.add_argument("--backend", default="ipopt", choices=["ipopt", "sqp", "rti"])
+    run.add_argument("--backend", default=None, choices=["ipopt", "sqp", "rti"],
+                     help="planner back end (default: ipopt; with --scenario, the file's)")
+    run.add_argument("--scenario", default=None,
+                     help="fly this scenario file (YAML, see drake_mlmpc.config) instead of "
+                          "the experiment's scenarios; the experiment names the outputs")
     run.add_argument("--json", default=None, help="write the results as JSON here")
     run.add_argument("--html", default=None, help="write a Meshcat replay (last configuration)")
     run.add_argument("--plots", default=None, help="folder for the PNG plots")
@@ -73,11 +77,17 @@ def main(argv=None) -> int:
     if args.command == "run":
         from .runner import CONFIGS, format_table, run_experiment, write_json
         configs = CONFIGS if args.config == "all" else (args.config,)
-        runs = run_experiment(args.experiment, configs, args.backend, args.html, args.plots,
-                              duration=args.duration)
+        scenarios = None
+        backend = args.backend or "ipopt"
+        if args.scenario is not None:
+            from .config import load_scenario
+            scenarios = [load_scenario(args.scenario)]
+            backend = args.backend or scenarios[0].mpc.backend
+        runs = run_experiment(args.experiment, configs, backend, args.html, args.plots,
+                              duration=args.duration, scenarios=scenarios)
         print(format_table(runs))
         if args.json:
-            write_json(runs, args.json, args.experiment, args.backend)
+            write_json(runs, args.json, args.experiment, backend)
             print(f"wrote {args.json}")
         if args.html:
             print(f"wrote {args.html}")

@@ -19,11 +19,10 @@ from .simulation import RunResult, simulate
 
 #: Identifier of the JSON layout written by :func:`results_json`; bump on any change.
 JSON_SCHEMA = "drake-mlmpc/run/2"
-#: The keys every run carries in the JSON (landing and obstacle runs add their own, and
-#: runs with an estimator "skipped_estimator_updates").
+#: The keys every run carries in the JSON (landing and obstacle runs add their own).
 RUN_KEYS = ("configuration", "scenario", "rmse", "max_error", "final_error",
             "solve_time_median_ms", "solve_time_p90_ms", "fallbacks", "solves",
-            "realtime_factor", "overruns", "saturated_samples")
+            "realtime_factor", "overruns", "saturated_samples", "skipped_estimator_updates")
 EXPERIMENTS = ("figure8", "landing", "obstacles")
 CONFIGS = ("nominal", "ml-cbac", "ml-mpc")
 
@@ -39,13 +38,16 @@ def experiment_scenarios(name: str, backend: str = "ipopt",
         scenarios = [obstacle_course(12.0)]
     else:
         raise ValueError(f"unknown experiment {name!r}; choose from {EXPERIMENTS}")
-    out = []
-    for s in scenarios:
-        mpc = replace(s.mpc, backend=backend)
-        if backend == "rti":
-            mpc = replace(mpc, period=0.02)
-        out.append(replace(s, mpc=mpc, duration=duration or s.duration))
-    return out
+    return [with_backend(s, backend, duration) for s in scenarios]
+
+
+def with_backend(scenario: Scenario, backend: str, duration: Optional[float] = None) -> Scenario:
+    """``scenario`` with the planner back end set (RTI re-plans at 50 Hz) and, if given,
+    the flight time."""
+    mpc = replace(scenario.mpc, backend=backend)
+    if backend == "rti":
+        mpc = replace(mpc, period=0.02)
+    return replace(scenario, mpc=mpc, duration=duration or scenario.duration)
 
 
 @dataclass(frozen=True)
@@ -116,17 +118,23 @@ def run_metrics(result: RunResult, scenario: Scenario, tube=None, basis=None) ->
 
 def run_experiment(name: str, configurations: Sequence[str] = CONFIGS, backend: str = "ipopt",
                    html: Optional[str] = None, plots: Optional[str] = None,
-                   progress: bool = True, duration: Optional[float] = None) -> List[Run]:
+                   progress: bool = True, duration: Optional[float] = None,
+                   scenarios: Optional[Sequence[Scenario]] = None) -> List[Run]:
     """Flies every scenario of ``name`` with every configuration (same learned model and
     metric throughout, as in the paper). ``html``: write the replay of the last
-    configuration's first scenario there; ``plots``: a folder for the PNGs."""
+    configuration's first scenario there; ``plots``: a folder for the PNGs.
+    ``scenarios``: fly these (e.g. from a scenario file) instead of the experiment's,
+    with ``backend`` applied."""
     from .ccm import load_shipped_metric
     from .learning import load_shipped_model
     for c in configurations:
         if c not in CONFIGS:
             raise ValueError(f"unknown configuration {c!r}; choose from {CONFIGS}")
     basis, metric = load_shipped_model(), load_shipped_metric()
-    scenarios = experiment_scenarios(name, backend, duration)
+    if scenarios is None:
+        scenarios = experiment_scenarios(name, backend, duration)
+    else:
+        scenarios = [with_backend(s, backend, duration) for s in scenarios]
     meshcat = None
     if html is not None:
         from pydrake.geometry import Meshcat
@@ -161,14 +169,16 @@ def results_json(runs: List[Run], experiment: str, backend: str) -> dict:
 def format_table(runs: List[Run]) -> str:
     extra = sorted({k for r in runs for k in r.metrics} - set(RUN_KEYS))
     head = (f"{'configuration':<14}{'scenario':<20}{'RMSE m':>9}{'max m':>8}{'final m':>9}"
-            f"{'solve med ms':>13}{'p90 ms':>8}{'fallbacks':>10}{'RTF':>6}")
+            f"{'solve med ms':>13}{'p90 ms':>8}{'fallbacks':>10}{'overruns':>9}{'saturated':>10}"
+            f"{'RTF':>6}")
     head += "".join(f"{k:>26}" for k in extra)
     lines = [head]
     for r in runs:
         m = r.metrics
         line = (f"{r.configuration:<14}{r.scenario.name:<20}{m['rmse']:>9.4f}{m['max_error']:>8.3f}"
                 f"{m['final_error']:>9.4f}{m['solve_time_median_ms']:>13.1f}"
-                f"{m['solve_time_p90_ms']:>8.1f}{m['fallbacks']:>10d}{m['realtime_factor']:>6.2f}")
+                f"{m['solve_time_p90_ms']:>8.1f}{m['fallbacks']:>10d}{m['overruns']:>9d}"
+                f"{m['saturated_samples']:>10d}{m['realtime_factor']:>6.2f}")
         line += "".join(f"{m.get(k, float('nan')):>26.4f}" for k in extra)
         lines.append(line)
     return "\n".join(lines)

@@ -5,10 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from drake_mlmpc.campaign import (COLUMNS, TIMING_COLUMNS, CampaignSpecError, DaskExecutor,
-                                  LocalExecutor, RunSpec, draw_wind, execute_run,
-                                  expand_campaign, format_summary, read_table, run_campaign,
-                                  summarize)
+from drake_mlmpc.campaign import (COLUMNS, TIMING_COLUMNS, CampaignSpecError, LocalExecutor,
+                                  RunSpec, draw_wind, execute_run, expand_campaign,
+                                  format_summary, read_table, run_campaign, summarize)
 from drake_mlmpc.cli import main
 
 SPEC = {
@@ -101,14 +100,20 @@ class CountingExecutor(LocalExecutor):
 
 @pytest.mark.slow
 def test_dask_and_the_local_pool_give_the_same_table_and_tables_resume(tmp_path, capsys):
-    from distributed import Client, LocalCluster
+    import yaml
+    from distributed import LocalCluster
     local = run_campaign(SPEC, str(tmp_path / "local.csv"), LocalExecutor(2), progress=False)
     assert len(local) == 4 and all(r["crashed"] == 0 for r in local)
     assert len({r["wind_speed"] for r in local}) == 2  # one wind per seed
+    spec_file = tmp_path / "four.yaml"
+    spec_file.write_text(yaml.safe_dump(SPEC))
+    # A scheduler on loopback with two worker processes, reached as a cluster would be.
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None) as cluster, Client(cluster) as client:
-        dask = run_campaign(SPEC, str(tmp_path / "dask.csv"), DaskExecutor(client),
-                            progress=False)
+                      dashboard_address=None) as cluster:
+        assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+        assert main(["campaign", str(spec_file), "--output", str(tmp_path / "dask.csv"),
+                     "--scheduler", cluster.scheduler_address]) == 0
+    dask = read_table(str(tmp_path / "dask.csv"))
     same_numbers(local, dask)
     # Resuming: nothing left to run; the table is unchanged.
     counting = CountingExecutor()

@@ -55,3 +55,21 @@ def test_full_method_clears_the_obstacles_and_stays_in_its_tube(backend):
     assert m["tube_violation_fraction"] <= 0.05  # delta = 0.05
     assert m["final_error"] < 0.05  # it reached the goal
     assert m["fallbacks"] <= 0.1 * m["solves"]
+
+
+def test_run_flies_a_scenario_file(tmp_path, capsys):
+    path = tmp_path / "short.yaml"
+    path.write_text("preset: figure8\nname: short_noisy\nduration: 0.4\n"
+                    "mpc: {backend: rti}\nfaults: {position_noise: 0.01, fail_every: 4}\n")
+    out = tmp_path / "short.json"
+    assert main(["run", "figure8", "--scenario", str(path), "--config", "nominal",
+                 "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data["backend"] == "rti"  # the file's
+    run, = data["runs"]
+    assert run["scenario"] == "short_noisy"
+    assert run["fallbacks"] == run["solves"] // 4 > 0
+    assert "short_noisy" in capsys.readouterr().out
+    path.write_text("preset: figure8\nwnid: {speed: 3}\n")
+    with pytest.raises(ValueError, match="unknown key 'wnid'"):
+        main(["run", "figure8", "--scenario", str(path)])
