@@ -34,7 +34,7 @@ from typing import Callable, Dict, Iterable, Iterator, List, Mapping, Optional, 
 
 import numpy as np
 
-from .config import ScenarioFileError, scenario_from_dict
+from .config import ScenarioFileError, read_yaml, scenario_from_dict
 
 #: Columns of the results table, in order.
 COLUMNS = ("run_id", "scenario", "configuration", "backend", "wind_index", "seed",
@@ -383,14 +383,7 @@ def format_summary(summary: Sequence[Mapping]) -> str:
 
 def load_campaign(path: str) -> dict:
     """Reads a campaign spec file (YAML)."""
-    import yaml
-    try:
-        with open(path, encoding="utf-8") as f:
-            data = yaml.safe_load(f)
-    except OSError as err:
-        raise CampaignSpecError(f"{path}: cannot read ({err})") from err
-    except yaml.YAMLError as err:
-        raise CampaignSpecError(f"{path}: not valid YAML ({err})") from err
+    data = read_yaml(path, CampaignSpecError)
     if not isinstance(data, Mapping):
         raise CampaignSpecError(f"{path}: expected a mapping, got {data!r}")
     return dict(data)

@@ -142,14 +142,20 @@ def scenario_from_dict(data: Mapping, path: str = "scenario") -> Scenario:
     return _merge(PRESETS[preset](), data, path)
 
 
-def load_scenario(path: str) -> Scenario:
-    """Reads and validates a YAML scenario file; errors name the file and the key."""
+def read_yaml(path: str, error=ScenarioFileError):
+    """The contents of a YAML file; ``error`` (a ValueError subclass) names the file when it
+    cannot be read or parsed."""
     import yaml
     try:
         with open(path, encoding="utf-8") as f:
-            data = yaml.safe_load(f)
+            return yaml.safe_load(f)
     except OSError as err:
-        raise ScenarioFileError(f"{path}: cannot read ({err})") from err
+        raise error(f"{path}: cannot read ({err})") from err
     except yaml.YAMLError as err:
-        raise ScenarioFileError(f"{path}: not valid YAML ({err})") from err
+        raise error(f"{path}: not valid YAML ({err})") from err
+
+
+def load_scenario(path: str) -> Scenario:
+    """Reads and validates a YAML scenario file; errors name the file and the key."""
+    data = read_yaml(path)
     return scenario_from_dict(data if data is not None else {}, path)

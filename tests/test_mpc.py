@@ -1,7 +1,5 @@
 """The planner: one solve, its constraint Jacobian, the plan interpolation and the fallback."""
 
-import math
-
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator

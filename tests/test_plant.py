@@ -1,7 +1,5 @@
 """Tests of the QuadrotorPlant LeafSystem and of parameter validation."""
 
-import math
-
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
