@@ -35,18 +35,22 @@ def survived(result, rmse_limit):
 def test_sensor_noise_is_reproducible_held_and_has_the_requested_spread():
     faults = FaultParams(position_noise=0.01, velocity_noise=0.02, attitude_noise=0.003,
                          rate_noise=0.05, seed=5)
+    from pydrake.systems.analysis import Simulator
     sensor = StateSensor(faults)
-    ctx = sensor.CreateDefaultContext()
+    sim = Simulator(sensor)
+    ctx = sim.get_mutable_context()
     x = np.arange(12.0)
     sensor.GetInputPort("state").FixValue(ctx, x)
     port = sensor.GetOutputPort("measured_state")
-    ctx.SetTime(0.0131)
+    np.testing.assert_allclose(port.Eval(ctx) - x, sensor_noise(faults, 0))
+    sim.AdvanceTo(0.0131)
     a = port.Eval(ctx).copy()
-    ctx.SetTime(0.0199)  # same 10 ms sample: held
+    sim.AdvanceTo(0.0199)  # same 10 ms sample: held
     np.testing.assert_array_equal(port.Eval(ctx), a)
     np.testing.assert_allclose(a - x, sensor_noise(faults, 1))
-    ctx.SetTime(0.0201)
+    sim.AdvanceTo(0.0201)
     assert not np.allclose(port.Eval(ctx), a)
+    np.testing.assert_allclose(port.Eval(ctx) - x, sensor_noise(faults, 2))
     samples = np.array([sensor_noise(faults, k) for k in range(4000)])
     np.testing.assert_allclose(samples.std(axis=0), faults.noise_std(), rtol=0.05)
     assert np.all(np.abs(samples.mean(axis=0)) < 0.1 * faults.noise_std())

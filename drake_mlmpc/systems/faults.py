@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
@@ -32,6 +30,8 @@ class StateSensor(LeafSystem):
         state (12): the plant's true state.
         measured_state (12): state + n_k, n_k ~ N(0, diag(std^2)) drawn from
             (seed, k) for t in [k T, (k + 1) T), T = ``faults.noise_period``.
+
+    The sample n_k is discrete state, drawn by a periodic update at k T.
     """
 
     def __init__(self, faults: FaultParams):
@@ -40,13 +40,19 @@ class StateSensor(LeafSystem):
             raise TypeError(f"faults must be FaultParams, got {type(faults).__name__}")
         self._faults = faults
         self._state = self.DeclareVectorInputPort("state", 12)
+        self._noise = self.DeclareDiscreteState(sensor_noise(faults, 0))
+        self.DeclarePeriodicDiscreteUpdateEvent(faults.noise_period, 0.0, self._draw)
         self.DeclareVectorOutputPort("measured_state", 12, self._calc,
-                                     prerequisites_of_calc={self.time_ticket(),
+                                     prerequisites_of_calc={self.xd_ticket(),
                                                             self._state.ticket()})
 
+    def _draw(self, context, values) -> None:
+        step = round(context.get_time() / self._faults.noise_period)
+        values.get_mutable_vector(0).SetFromVector(sensor_noise(self._faults, step))
+
     def _calc(self, context, output: BasicVector) -> None:
-        step = math.floor(context.get_time() / self._faults.noise_period + 1e-9)
-        output.SetFromVector(self._state.Eval(context) + sensor_noise(self._faults, step))
+        output.SetFromVector(self._state.Eval(context)
+                             + context.get_discrete_state(0).get_value())
 
 
 class SampleCounter(LeafSystem):
