@@ -16,7 +16,7 @@ from .params import AeroParams, GroundEffectParams, QuadrotorParams, WindProfile
 
 def wind_velocity(profile: WindProfile, t: float) -> np.ndarray:
     """Inertial wind velocity w(t) [m/s] of a :class:`WindProfile`."""
-    direction = np.asarray(profile.direction) / np.linalg.norm(profile.direction)
+    direction = profile.unit_direction
     if profile.kind == "constant":
         speed = profile.speed
     elif profile.kind == "step":

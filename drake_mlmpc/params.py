@@ -236,6 +236,12 @@ class WindProfile:
             raise ValueError(f"wind direction must be non-zero, got {self.direction!r}")
         object.__setattr__(self, "direction", d)
 
+    @property
+    def unit_direction(self) -> np.ndarray:
+        """direction / |direction|."""
+        d = np.array(self.direction)
+        return d / math.sqrt(float(d @ d))
+
     @staticmethod
     def calm() -> "WindProfile":
         return WindProfile(kind="constant", speed=0.0)

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from ..dynamics import cross3, euler_rate_matrix_inverse, rotation, vee
 from ..params import AttitudeGains, QuadrotorParams
@@ -59,8 +60,20 @@ class GeometricAttitudeController(LeafSystem):
         self._max_torque = np.asarray(params.max_torque, dtype=float)
         self._state = self.DeclareVectorInputPort("state", 12)
         self._command = self.DeclareVectorInputPort("attitude_command", ATTITUDE_COMMAND_SIZE)
-        self.DeclareVectorOutputPort("thrust_torque", 4, self._calc)
-        self.DeclareVectorOutputPort("saturated", 1, self._calc_saturated)
+        # Both outputs come from one computation, cached: [f_u, tau_u (3), saturated].
+        self._result = self.DeclareCacheEntry(
+            "clipped thrust, torque and saturation flag",
+            ValueProducer(allocate=lambda: AbstractValue.Make(np.zeros(5)),
+                          calc=self._calc_result),
+            {self._state.ticket(), self._command.ticket()})
+        self.DeclareVectorOutputPort("thrust_torque", 4, self._calc,
+                                     prerequisites_of_calc={self._result.ticket()})
+        self.DeclareVectorOutputPort("saturated", 1, self._calc_saturated,
+                                     prerequisites_of_calc={self._result.ticket()})
+
+    def _calc_result(self, context, value) -> None:
+        thrust_torque, saturated = self._clipped_output(context)
+        value.set_value(np.append(thrust_torque, 1.0 if saturated else 0.0))
 
     def _clipped_output(self, context):
         """(the clipped [f_u, tau_u], whether anything was clipped)."""
@@ -78,7 +91,7 @@ class GeometricAttitudeController(LeafSystem):
         return np.concatenate([[thrust], clipped]), saturated
 
     def _calc(self, context, output: BasicVector) -> None:
-        output.SetFromVector(self._clipped_output(context)[0])
+        output.SetFromVector(self._result.Eval(context)[:4])
 
     def _calc_saturated(self, context, output: BasicVector) -> None:
-        output.SetAtIndex(0, 1.0 if self._clipped_output(context)[1] else 0.0)
+        output.SetAtIndex(0, self._result.Eval(context)[4])
