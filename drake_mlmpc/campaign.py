@@ -29,7 +29,7 @@ import sys
 import time
 import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Callable, Dict, Iterable, Iterator, List, Mapping, Optional, Sequence
 
 import numpy as np
@@ -158,18 +158,14 @@ def draw_wind(wind: Mapping, seed: int, path: str = "wind") -> dict:
 
 def run_scenario(run: RunSpec):
     """The validated Scenario of a run (its wind, noise seed and back end applied)."""
-    wind = draw_wind(run.wind, run.seed)
+    from .runner import with_backend
     data = dict(run.scenario)
-    data["wind"] = wind
+    data["wind"] = draw_wind(run.wind, run.seed)
     faults = dict(data.get("faults", {}) or {})
     faults.update(run.noise)
     faults["seed"] = run.seed
     data["faults"] = faults
-    scenario = scenario_from_dict(data, f"run {run.run_id}")
-    mpc = replace(scenario.mpc, backend=run.backend)
-    if run.backend == "rti":
-        mpc = replace(mpc, period=0.02)
-    return replace(scenario, mpc=mpc), wind
+    return with_backend(scenario_from_dict(data, f"run {run.run_id}"), run.backend)
 
 
 _ARTEFACTS: dict = {}
@@ -192,9 +188,8 @@ def execute_run(run: RunSpec) -> Dict[str, object]:
                error="", nan_state=0, obstacle_contacts=0)
     start = time.perf_counter()
     try:
-        scenario, wind = run_scenario(run)
-        direction = np.asarray(scenario.wind.direction, dtype=float)
-        direction = direction / np.linalg.norm(direction)
+        scenario = run_scenario(run)
+        direction = scenario.wind.unit_direction
         row.update(wind_speed=scenario.wind.speed, wind_direction_x=direction[0],
                    wind_direction_y=direction[1], wind_direction_z=direction[2],
                    duration=scenario.duration)

@@ -80,10 +80,18 @@ def rotation(eta: np.ndarray) -> np.ndarray:
 def thrust_direction(eta: np.ndarray) -> np.ndarray:
     """The body z axis in the inertial frame, r3(eta) = R(eta) e3, shape (..., 3)."""
     eta = np.asarray(eta, dtype=float)
-    cr, sr = np.cos(eta[..., 0]), np.sin(eta[..., 0])
-    cp, sp = np.cos(eta[..., 1]), np.sin(eta[..., 1])
-    cy, sy = np.cos(eta[..., 2]), np.sin(eta[..., 2])
-    r3 = np.empty(eta.shape[:-1] + (3,))
+    return _thrust_direction_from(*_euler_trig(eta))
+
+
+def _euler_trig(eta: np.ndarray):
+    """(cos, sin) of roll, pitch and yaw: cr, sr, cp, sp, cy, sy."""
+    return (np.cos(eta[..., 0]), np.sin(eta[..., 0]), np.cos(eta[..., 1]),
+            np.sin(eta[..., 1]), np.cos(eta[..., 2]), np.sin(eta[..., 2]))
+
+
+def _thrust_direction_from(cr, sr, cp, sp, cy, sy) -> np.ndarray:
+    """r3 = R(eta) e3 from the Euler angles' cosines and sines."""
+    r3 = np.empty(np.shape(cr) + (3,))
     r3[..., 0] = cy * sp * cr + sy * sr
     r3[..., 1] = sy * sp * cr - cy * sr
     r3[..., 2] = cp * cr
@@ -98,14 +106,9 @@ def thrust_direction_jacobian(eta: np.ndarray) -> np.ndarray:
 def thrust_direction_and_jacobian(eta: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     """(r3(eta) (..., 3), J(eta) (..., 3, 3)) from one evaluation of the sines and cosines."""
     eta = np.asarray(eta, dtype=float)
-    cr, sr = np.cos(eta[..., 0]), np.sin(eta[..., 0])
-    cp, sp = np.cos(eta[..., 1]), np.sin(eta[..., 1])
-    cy, sy = np.cos(eta[..., 2]), np.sin(eta[..., 2])
+    cr, sr, cp, sp, cy, sy = trig = _euler_trig(eta)
     spcr, spsr = sp * cr, sp * sr
-    r3 = np.empty(eta.shape[:-1] + (3,))
-    r3[..., 0] = cy * spcr + sy * sr
-    r3[..., 1] = sy * spcr - cy * sr
-    r3[..., 2] = cp * cr
+    r3 = _thrust_direction_from(*trig)
     J = np.empty(eta.shape[:-1] + (3, 3))
     J[..., 0, 0] = -cy * spsr + sy * cr
     J[..., 1, 0] = -sy * spsr - cy * cr

@@ -38,6 +38,13 @@ def _check_nonnegative(name: str, value: float) -> None:
         raise ValueError(f"{name} must be non-negative, got {value!r}")
 
 
+def _check_integer(name: str, value, minimum: int) -> None:
+    """``value`` must be an integer >= ``minimum`` (0: non-negative, 1: positive)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        kind = "positive" if minimum == 1 else "non-negative"
+        raise ValueError(f"{name} must be a {kind} integer, got {value!r}")
+
+
 def _as_tuple(name: str, value, size: int) -> tuple:
     arr = _check_finite(name, value).reshape(-1)
     if arr.size != size:
@@ -348,13 +355,11 @@ class MpcParams:
     def __post_init__(self):
         if self.backend not in ("ipopt", "sqp", "rti"):
             raise ValueError(f"backend must be 'ipopt', 'sqp' or 'rti', got {self.backend!r}")
-        if not (isinstance(self.sqp_iterations, (int, np.integer)) and self.sqp_iterations >= 1):
-            raise ValueError(f"sqp_iterations must be a positive integer, got {self.sqp_iterations!r}")
+        _check_integer("sqp_iterations", self.sqp_iterations, 1)
         for item in self.ipopt_options:
             if not (isinstance(item, tuple) and len(item) == 2 and isinstance(item[0], str)):
                 raise ValueError(f"ipopt_options must be (name, value) pairs, got {item!r}")
-        if not (isinstance(self.horizon, (int, np.integer)) and self.horizon >= 1):
-            raise ValueError(f"horizon must be a positive integer, got {self.horizon!r}")
+        _check_integer("horizon", self.horizon, 1)
         _check_positive("time_step", self.time_step)
         _check_positive("period", self.period)
         for name in ("position_weight", "velocity_weight", "attitude_weight"):
@@ -368,8 +373,7 @@ class MpcParams:
         if not 0 < self.max_tilt < math.pi / 2:
             raise ValueError(f"max_tilt must lie in (0, pi/2) rad, got {self.max_tilt!r}")
         _check_positive("max_euler_rate", self.max_euler_rate)
-        if not (isinstance(self.max_iterations, (int, np.integer)) and self.max_iterations >= 1):
-            raise ValueError(f"max_iterations must be a positive integer, got {self.max_iterations!r}")
+        _check_integer("max_iterations", self.max_iterations, 1)
         _check_positive("tolerance", self.tolerance)
         if not self.max_solve_time > 0:
             raise ValueError(f"max_solve_time must be positive, got {self.max_solve_time!r}")
@@ -477,10 +481,8 @@ class FaultParams:
                      "planner_delay"):
             _check_nonnegative(name, getattr(self, name))
         _check_positive("noise_period", self.noise_period)
-        for name in ("seed", "fail_every"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
-                raise ValueError(f"{name} must be a non-negative integer, got {value!r}")
+        _check_integer("seed", self.seed, 0)
+        _check_integer("fail_every", self.fail_every, 0)
 
     @property
     def noisy(self) -> bool:
