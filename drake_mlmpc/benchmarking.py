@@ -31,7 +31,8 @@ def planner_solve_times(mpc: MpcParams, params: QuadrotorParams = QuadrotorParam
 
     Every ``mpc.period`` the problem is solved from the state the previous plan
     predicts at that time (the first from the reference), with the reference
-    sampled over the horizon. Returns solve times [s], successes and defects.
+    sampled over the horizon. Returns solve times [s], successes, defects and the
+    number of dynamics evaluations of each solve.
     """
     trajectory = trajectory or Figure8()
     disturbance = None
@@ -45,7 +46,7 @@ def planner_solve_times(mpc: MpcParams, params: QuadrotorParams = QuadrotorParam
         from .sqp import SqpSolver
         solver = SqpSolver(problem, mpc.sqp_iterations, rti=backend == "rti")
     offsets = mpc.time_step * np.arange(mpc.horizon + 1)
-    times, ok, defects = [], [], []
+    times, ok, defects, evaluations = [], [], [], []
     X = U = None
     x0 = trajectory.sample(0.0)[0]
     for t in np.arange(0.0, duration, mpc.period):
@@ -55,19 +56,21 @@ def planner_solve_times(mpc: MpcParams, params: QuadrotorParams = QuadrotorParam
         times.append(time.perf_counter() - start)
         ok.append(info.success)
         defects.append(info.defect)
+        evaluations.append(info.evaluations)
         if Xn is None:
             continue
         shift = int(round(mpc.period / mpc.time_step))
         X = np.vstack([Xn[shift:], np.repeat(Xn[-1:], shift, axis=0)])
         U = np.vstack([Un[shift:], np.repeat(Un[-1:], shift, axis=0)])
         x0 = X[0]
-    return {"solve_time": np.array(times), "success": np.array(ok), "defect": np.array(defects)}
+    return {"solve_time": np.array(times), "success": np.array(ok), "defect": np.array(defects),
+            "evaluations": np.array(evaluations)}
 
 
-def _row(name: str, solve_times: np.ndarray, success: np.ndarray) -> str:
-    ms = 1000 * solve_times
+def _row(name: str, r: Dict[str, np.ndarray]) -> str:
+    ms = 1000 * r["solve_time"]
     return (f"{name:<44}{len(ms):>6d}{np.median(ms):>11.1f}{np.percentile(ms, 90):>9.1f}"
-            f"{ms.max():>9.1f}{100 * np.mean(success):>8.1f}")
+            f"{ms.max():>9.1f}{np.mean(r['evaluations']):>8.1f}{100 * np.mean(r['success']):>8.1f}")
 
 
 def print_planner_benchmark(duration: float = 16.0, closed_loop: bool = True,
@@ -82,12 +85,12 @@ def print_planner_benchmark(duration: float = 16.0, closed_loop: bool = True,
                     ("ML, SQP real-time iteration", MpcParams(), True, "rti")]
     lines = ["Planner solve time, figure-8, horizon 20 x 0.1 s, re-planned every 0.2 s",
              f"{'configuration':<44}{'solves':>6}{'median ms':>11}{'p90 ms':>9}{'max ms':>9}"
-             f"{'ok %':>8}"]
+             f"{'evals':>8}{'ok %':>8}"]
     print(lines[0])
     print(lines[1])
     for name, mpc, learned, backend in variants:
         r = planner_solve_times(mpc, duration=duration, learned=learned, backend=backend)
-        lines.append(_row(name, r["solve_time"], r["success"]))
+        lines.append(_row(name, r))
         print(lines[-1], flush=True)
     if closed_loop:
         lines += ["", "Closed loop, figure-8 in the 12 m/s crosswind (simulated time / wall time)",

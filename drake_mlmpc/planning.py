@@ -156,6 +156,8 @@ class SolveInfo:
         solve_time: wall-clock time of the solve [s].
         defect: largest dynamics-constraint violation of the returned iterate [-].
         cost: the cost J of the returned iterate.
+        evaluations: distinct points at which the solve evaluated the dynamics
+            (Ipopt: its iterations plus line-search trials; SQP: its linearizations) [-].
     """
 
     success: bool
@@ -163,6 +165,82 @@ class SolveInfo:
     solve_time: float
     defect: float
     cost: float
+    evaluations: int = 0
+
+
+@dataclass(frozen=True)
+class ProblemDescription:
+    """Problem 2 as data, for a solver of an :class:`MpcProblem` (read-only).
+
+    The decision vector is z = [x_0, ..., x_N, u_0, ..., u_{N-1}] (each knot's entries in
+    order); ``state_columns`` and ``input_columns`` index it.
+
+    Fields:
+        params: the vehicle the planner believes in.
+        mpc: the planner's settings (horizon N, time step dt, weights, bounds).
+        state_weights: (N+1, 9) diagonals of Q_m at each knot (Q_N = terminal_scale Q_m last).
+        input_weight: (4,) diagonal of R_m.
+        input_reference: (4,) u_ref, the hover input [N, rad/s] the input cost is centred on.
+        input_lower, input_upper: (4,) bounds on every u_k [N, rad/s] (eq. ch6_p_3).
+        max_tilt: bound on the planned roll and pitch of x_1..x_N [rad].
+        state_columns: (N+1, 9) where x_k's entries sit in z.
+        input_columns: (N, 4) where u_k's entries sit in z.
+        obstacles: the obstacles kept out of the plan (eq. ch6_p_2).
+    """
+
+    params: QuadrotorParams
+    mpc: MpcParams
+    state_weights: np.ndarray
+    input_weight: np.ndarray
+    input_reference: np.ndarray
+    input_lower: np.ndarray
+    input_upper: np.ndarray
+    max_tilt: float
+    state_columns: np.ndarray
+    input_columns: np.ndarray
+    obstacles: tuple
+
+    @staticmethod
+    def of(params: QuadrotorParams, mpc: MpcParams, obstacles=()) -> "ProblemDescription":
+        N = mpc.horizon
+        Q = np.diag(mpc.stage_weight)
+        arrays = dict(
+            state_weights=np.vstack([np.tile(Q, (N, 1)), mpc.terminal_scale * Q]),
+            input_weight=np.diag(mpc.input_weight).copy(),
+            input_reference=hover_input(params),
+            input_lower=np.array([params.min_thrust] + [-mpc.max_euler_rate] * 3),
+            input_upper=np.array([params.max_thrust] + [mpc.max_euler_rate] * 3),
+            state_columns=np.arange((N + 1) * NX).reshape(N + 1, NX),
+            input_columns=(N + 1) * NX + np.arange(N * NU).reshape(N, NU))
+        for a in arrays.values():
+            a.setflags(write=False)
+        return ProblemDescription(params, mpc, max_tilt=float(mpc.max_tilt),
+                                  obstacles=tuple(obstacles), **arrays)
+
+    @property
+    def horizon(self) -> int:
+        return self.mpc.horizon
+
+    @property
+    def size(self) -> int:
+        """Length of z."""
+        return (self.horizon + 1) * NX + self.horizon * NU
+
+    def split(self, z: np.ndarray):
+        """(X (N+1, 9), U (N, 4)) of the decision vector ``z``."""
+        n = (self.horizon + 1) * NX
+        return z[:n].reshape(self.horizon + 1, NX), z[n:].reshape(self.horizon, NU)
+
+    def add_bounds(self, prog: MathematicalProgram, X, U):
+        """Adds the initial-state box (returned, for its bounds to be set per solve), the
+        input bounds and the tilt bounds over the decision variables ``X``, ``U``."""
+        N = self.horizon
+        initial = prog.AddBoundingBoxConstraint(np.zeros(NX), np.zeros(NX), X[0])
+        prog.AddBoundingBoxConstraint(np.tile(self.input_lower, N), np.tile(self.input_upper, N),
+                                      U.ravel())
+        tilt = np.full(2 * N, self.max_tilt)
+        prog.AddBoundingBoxConstraint(-tilt, tilt, X[1:, 6:8].ravel())
+        return initial
 
 
 class MpcProblem:
@@ -182,19 +260,23 @@ class MpcProblem:
 
     def __init__(self, params: QuadrotorParams, mpc: MpcParams,
                  disturbance: Optional[DisturbanceModel] = None, obstacles=()):
+        d = ProblemDescription.of(params, mpc, obstacles)
+        self._description = d
         self._params, self._mpc = params, mpc
         self.disturbance = disturbance
-        self._obstacles = tuple(obstacles)
+        self._obstacles = d.obstacles
         N = mpc.horizon
         self._N = N
         prog = MathematicalProgram()
         self._X = prog.NewContinuousVariables(N + 1, NX, "x")
         self._U = prog.NewContinuousVariables(N, NU, "u")
         self._vars = np.concatenate([self._X.ravel(), self._U.ravel()])
-        nz = len(self._vars)
+        nz = d.size
         self._nz = nz
-        self._x_cols = np.arange((N + 1) * NX).reshape(N + 1, NX)
-        self._u_cols = (N + 1) * NX + np.arange(N * NU).reshape(N, NU)
+        # Where each entry of z (knot by knot) sits in prog.decision_variables(): a matrix
+        # variable is stored column by column there, and Drake reads an initial guess (and
+        # lays out a solution) in that order.
+        self._order = np.asarray(prog.FindDecisionVariableIndices(self._vars))
 
         # Dynamics defects d_k = x_{k+1} - f_k(x_k, u_k), one constraint over the horizon.
         # Its gradient sparsity is the union of the nonzeros of the step Jacobians at a
@@ -204,7 +286,8 @@ class MpcProblem:
         r_loc, c_loc = np.nonzero(self._block_mask)
         rows, cols = [], []
         for k in range(N):
-            block_cols = np.concatenate([self._x_cols[k], self._u_cols[k], self._x_cols[k + 1]])
+            block_cols = np.concatenate([d.state_columns[k], d.input_columns[k],
+                                         d.state_columns[k + 1]])
             rows.append(k * NX + r_loc)
             cols.append(block_cols[c_loc])
         self._jac_rows = np.concatenate(rows)
@@ -217,35 +300,27 @@ class MpcProblem:
             list(zip(self._jac_rows.tolist(), self._jac_cols.tolist())))
         self._cache_key = None
         self._cache = None
+        self._evaluations = 0
 
         # Tracking cost J: sum_k |x_k - r_k|^2_Q + |x_N - r_N|^2_{Q_N} + sum_k |u_k - u_hover|^2_R,
         # one small quadratic cost per knot: Drake evaluates each cost's gradient with
         # AutoDiff over its own variables, so one dense horizon-wide cost would cost O(nz^3).
-        Q = np.diag(mpc.stage_weight)
-        R = np.diag(mpc.input_weight)
-        self._state_weights = np.vstack([np.tile(Q, (N, 1)), mpc.terminal_scale * Q])
-        self._input_weight = R
-        self._u_ref = hover_input(params)
+        R, u_ref = d.input_weight, d.input_reference
         self._state_costs = [
-            prog.AddQuadraticCost(2.0 * np.diag(self._state_weights[k]), np.zeros(NX), 0.0,
+            prog.AddQuadraticCost(2.0 * np.diag(d.state_weights[k]), np.zeros(NX), 0.0,
                                   self._X[k], is_convex=True)
             for k in range(N + 1)]
         self._input_costs = [
-            prog.AddQuadraticCost(2.0 * np.diag(R), -2.0 * R * self._u_ref,
-                                  float(self._u_ref @ (R * self._u_ref)), self._U[k], is_convex=True)
+            prog.AddQuadraticCost(2.0 * np.diag(R), -2.0 * R * u_ref,
+                                  float(u_ref @ (R * u_ref)), self._U[k], is_convex=True)
             for k in range(N)]
 
-        # Initial state, input bounds, tilt bounds.
-        self._initial = prog.AddBoundingBoxConstraint(np.zeros(NX), np.zeros(NX), self._X[0])
-        u_lo = np.array([params.min_thrust] + [-mpc.max_euler_rate] * 3)
-        u_hi = np.array([params.max_thrust] + [mpc.max_euler_rate] * 3)
-        prog.AddBoundingBoxConstraint(np.tile(u_lo, N), np.tile(u_hi, N), self._U.ravel())
-        tilt = np.full(2 * N, mpc.max_tilt)
-        prog.AddBoundingBoxConstraint(-tilt, tilt, self._X[1:, 6:8].ravel())
+        self._initial = d.add_bounds(prog, self._X, self._U)
 
         # Obstacles inflated by the tube (eq. ch6_p_2): |S_j (p_k - o_j)| >= r_j + e_k (the
         # distance itself, not its square: unit gradients keep Ipopt well scaled).
         self._obstacle_constraint = None
+        self._margins = np.zeros(N)
         if self._obstacles:
             positions = self._X[1:, 0:3].ravel()
             J = len(self._obstacles)
@@ -266,6 +341,16 @@ class MpcProblem:
         self._options = options
 
     @property
+    def description(self) -> ProblemDescription:
+        """The problem as data (weights, bounds, column maps, obstacles), read-only."""
+        return self._description
+
+    @property
+    def obstacle_margins(self) -> np.ndarray:
+        """The current inflation e_bar_k of the obstacles at knots 1..N [m] (a copy)."""
+        return self._margins.copy()
+
+    @property
     def prog(self) -> MathematicalProgram:
         return self._prog
 
@@ -273,10 +358,11 @@ class MpcProblem:
     def solver_options(self) -> SolverOptions:
         return self._options
 
-    # -- dynamics constraint -------------------------------------------------
     @property
     def obstacles(self):
         return self._obstacles
+
+    # -- dynamics constraint -------------------------------------------------
 
     def set_obstacle_margins(self, margins: np.ndarray) -> None:
         """Inflates every obstacle at knot k = 1..N by ``margins[k-1]`` (the tube e_bar)."""
@@ -333,9 +419,9 @@ class MpcProblem:
         key = z.tobytes()
         if self._cache_key == key:
             return self._cache
+        self._evaluations += 1
         N = self._N
-        X = z[: (N + 1) * NX].reshape(N + 1, NX)
-        U = z[(N + 1) * NX:].reshape(N, NU)
+        X, U = self._description.split(z)
         x_next, A, B = rk4_step(X[:-1], U, self._mpc.time_step, self._params, self.disturbance)
         d = (X[1:] - x_next).ravel()
         blocks = np.concatenate([-A, -B, np.broadcast_to(np.eye(NX), (N, NX, NX))], axis=2)
@@ -383,7 +469,7 @@ class MpcProblem:
         self._cache_key = None  # the disturbance parameters may have changed since
         self._initial.evaluator().set_bounds(x0, x0)
         for k, cost in enumerate(self._state_costs):
-            w, r = self._state_weights[k], reference[k]
+            w, r = self._description.state_weights[k], reference[k]
             cost.evaluator().UpdateCoefficients(2.0 * np.diag(w), -2.0 * w * r,
                                                 float(r @ (w * r)), is_convex=True)
         if guess_states is None:
@@ -392,15 +478,18 @@ class MpcProblem:
             guess_inputs = np.tile(hover_input(self._params), (N, 1))
         guess_states = np.array(guess_states, dtype=float)
         guess_states[0] = x0
-        guess = np.concatenate([guess_states.ravel(), np.asarray(guess_inputs, dtype=float).ravel()])
+        guess = np.empty(self._nz)  # in the program's variable order
+        guess[self._order] = np.concatenate([guess_states.ravel(),
+                                             np.asarray(guess_inputs, dtype=float).ravel()])
+        self._evaluations = 0
         try:
             result = self._solver.Solve(self._prog, guess, self._options)
         except Exception as err:  # a solver exception never escapes a simulation
             return None, None, SolveInfo(False, f"exception: {err}", time.perf_counter() - start,
-                                         math.inf, math.inf)
-        z = result.GetSolution(self._vars)
-        states = z[: (N + 1) * NX].reshape(N + 1, NX)
-        inputs = z[(N + 1) * NX:].reshape(N, NU)
+                                         math.inf, math.inf, self._evaluations)
+        evaluations = self._evaluations
+        z = result.get_x_val()[self._order]
+        states, inputs = self._description.split(z)
         finite = bool(np.all(np.isfinite(z)))
         defect = float(np.max(np.abs(self.defects(z)))) if finite else math.inf
         status = str(result.get_solution_result())
@@ -411,8 +500,9 @@ class MpcProblem:
         accepted = finite and (result.is_success() or
                                (status_code == 1 and defect <= self._mpc.accept_tolerance))
         info = SolveInfo(bool(accepted), f"{status} (ipopt {status_code})",
-                         time.perf_counter() - start, defect, float(result.get_optimal_cost()))
-        return states, inputs, info
+                         time.perf_counter() - start, defect, float(result.get_optimal_cost()),
+                         evaluations)
+        return states.copy(), inputs.copy(), info
 
 
 def _is_identity(M: np.ndarray) -> bool:

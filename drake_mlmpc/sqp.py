@@ -24,7 +24,7 @@ import numpy as np
 import scipy.sparse as sp
 from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
 
-from .dynamics import hover_input, rk4_step
+from .dynamics import rk4_step
 from .planning import NX, NU, MpcProblem, SolveInfo
 
 
@@ -63,36 +63,37 @@ class SqpSolver:
         self._max_iter = 1 if rti else int(max_iterations)
         self._tol = step_tolerance
         self.rti = rti
+        d = problem.description
+        self._d = d
         if defect_tolerance is None:
-            defect_tolerance = 10 * problem._mpc.accept_tolerance
+            defect_tolerance = 10 * d.mpc.accept_tolerance
         self.defect_tolerance = float(defect_tolerance)
-        N = problem._N
+        N = d.horizon
         self._N = N
-        mpc, params = problem._mpc, problem._params
         qp = MathematicalProgram()
         X = qp.NewContinuousVariables(N + 1, NX, "x")
         U = qp.NewContinuousVariables(N, NU, "u")
         self._vars = np.concatenate([X.ravel(), U.ravel()])
-        nz = len(self._vars)
+        nz = d.size
         self._nz = nz
-        w = np.concatenate([problem._state_weights.ravel(),
-                            np.tile(problem._input_weight, N)])
+        w = np.concatenate([d.state_weights.ravel(), np.tile(d.input_weight, N)])
         self._w = w
         # sum w (z - target)^2: the constant Hessian as small per-knot blocks (one dense
         # nz x nz Hessian costs Drake a pass over all its entries at every Solve) and the
         # reference-dependent linear term as one linear cost, updated per solve.
         for k in range(N + 1):
-            qp.AddQuadraticCost(2.0 * np.diag(problem._state_weights[k]), np.zeros(NX), 0.0,
+            qp.AddQuadraticCost(2.0 * np.diag(d.state_weights[k]), np.zeros(NX), 0.0,
                                 X[k], is_convex=True)
         for k in range(N):
-            qp.AddQuadraticCost(2.0 * np.diag(problem._input_weight), np.zeros(NU), 0.0, U[k],
+            qp.AddQuadraticCost(2.0 * np.diag(d.input_weight), np.zeros(NU), 0.0, U[k],
                                 is_convex=True)
         self._cost = qp.AddLinearCost(np.zeros(nz), 0.0, self._vars)
         # Dynamics rows: x_{k+1} - A_k x_k - B_k u_k = f(xb, ub) - A_k xb - B_k ub.
         rows, cols = [], []
         for k in range(N):
             r = k * NX + np.arange(NX)
-            block = np.concatenate([problem._x_cols[k], problem._u_cols[k], problem._x_cols[k + 1]])
+            block = np.concatenate([d.state_columns[k], d.input_columns[k],
+                                    d.state_columns[k + 1]])
             rr, cc = np.meshgrid(r, block, indexing="ij")  # row-major, as blocks.ravel()
             rows.append(rr.ravel())
             cols.append(cc.ravel())
@@ -104,14 +105,9 @@ class SqpSolver:
         self._csc_order = A0.data.astype(int) - 1
         self._csc_indices, self._csc_indptr = A0.indices.copy(), A0.indptr.copy()
         self._dyn = qp.AddLinearEqualityConstraint(A0, np.zeros(N * NX), self._vars)
-        self._initial = qp.AddBoundingBoxConstraint(np.zeros(NX), np.zeros(NX), X[0])
-        u_lo = np.array([params.min_thrust] + [-mpc.max_euler_rate] * 3)
-        u_hi = np.array([params.max_thrust] + [mpc.max_euler_rate] * 3)
-        qp.AddBoundingBoxConstraint(np.tile(u_lo, N), np.tile(u_hi, N), U.ravel())
-        tilt = np.full(2 * N, mpc.max_tilt)
-        qp.AddBoundingBoxConstraint(-tilt, tilt, X[1:, 6:8].ravel())
+        self._initial = d.add_bounds(qp, X, U)
         self._obs = None
-        J = len(problem.obstacles)
+        J = len(d.obstacles)
         if J:
             self._obs = qp.AddLinearConstraint(np.zeros((N * J, 3 * N)), np.full(N * J, -np.inf),
                                                np.full(N * J, np.inf), X[1:, 0:3].ravel())
@@ -129,13 +125,13 @@ class SqpSolver:
         X = np.zeros((self._N + 1, NX))
         X[0] = x0
         for k in range(self._N):
-            X[k + 1] = rk4_step(X[k][None], U[k][None], self._p._mpc.time_step, self._p._params,
+            X[k + 1] = rk4_step(X[k][None], U[k][None], self._d.mpc.time_step, self._d.params,
                                 self._p.disturbance)[0][0]
         return X
 
     def _linearize(self, Xb: np.ndarray, Ub: np.ndarray, margins: np.ndarray) -> None:
         N = self._N
-        x_next, A, B = rk4_step(Xb[:-1], Ub, self._p._mpc.time_step, self._p._params,
+        x_next, A, B = rk4_step(Xb[:-1], Ub, self._d.mpc.time_step, self._d.params,
                                 self._p.disturbance)
         blocks = np.concatenate([-A, -B, np.broadcast_to(np.eye(NX), (N, NX, NX))], axis=2)
         Aeq = sp.csc_matrix((blocks.ravel()[self._csc_order], self._csc_indices, self._csc_indptr),
@@ -143,7 +139,7 @@ class SqpSolver:
         beq = (x_next - np.einsum("kij,kj->ki", A, Xb[:-1]) - np.einsum("kij,kj->ki", B, Ub)).ravel()
         self._dyn.evaluator().UpdateCoefficients(Aeq, beq)
         if self._obs is not None:
-            obstacles = self._p.obstacles
+            obstacles = self._d.obstacles
             J = len(obstacles)
             G = np.zeros((N * J, 3 * N))
             lb = np.zeros(N * J)
@@ -168,16 +164,16 @@ class SqpSolver:
         if not (np.all(np.isfinite(x0)) and np.all(np.isfinite(reference))):
             return None, None, SolveInfo(False, "non-finite input", time.perf_counter() - start,
                                          math.inf, math.inf)
-        target = np.concatenate([reference.ravel(), np.tile(self._p._u_ref, N)])
+        target = np.concatenate([reference.ravel(), np.tile(self._d.input_reference, N)])
         self._cost.evaluator().UpdateCoefficients(-2.0 * self._w * target,
                                                   float(target @ (self._w * target)))
         self._initial.evaluator().set_bounds(x0, x0)
-        Ub = (np.tile(hover_input(self._p._params), (N, 1)) if guess_inputs is None
+        Ub = (np.tile(self._d.input_reference, (N, 1)) if guess_inputs is None
               else np.array(guess_inputs, dtype=float))
         Xb = (np.array(guess_states, dtype=float) if guess_states is not None
               else self._rollout(x0, Ub))
         Xb[0] = x0
-        margins = getattr(self._p, "_margins", np.zeros(N))
+        margins = self._p.obstacle_margins
         status, iterations, step = "not run", 0, math.inf
         try:
             for iterations in range(1, self._max_iter + 1):
@@ -189,10 +185,9 @@ class SqpSolver:
                     status = f"QP failed: {result.get_solution_result()}"
                     return None, None, SolveInfo(False, status, time.perf_counter() - start,
                                                  math.inf, math.inf)
-                z = result.get_x_val()[self._order]
-                U_new = z[(N + 1) * NX:].reshape(N, NU)
+                X_new, U_new = self._d.split(result.get_x_val()[self._order])
                 step = float(np.max(np.abs(U_new - Ub)))
-                Ub, Xb = U_new, z[:(N + 1) * NX].reshape(N + 1, NX)
+                Ub, Xb = U_new, X_new
                 status = "converged" if step < self._tol else "iteration cap"
                 if step < self._tol:
                     break
@@ -211,4 +206,4 @@ class SqpSolver:
             ok = bool(np.all(np.isfinite(z))) and defect <= self.defect_tolerance
         cost = float(np.sum(self._w * (z - target) ** 2))
         return (X, Ub, SolveInfo(ok, f"sqp {status} after {iterations} QP(s), last step {step:.2e}",
-                                 time.perf_counter() - start, defect, cost))
+                                 time.perf_counter() - start, defect, cost, iterations))

@@ -316,7 +316,7 @@ def test_ml_mpc_counts_failures_for_a_start_inside_an_obstacle(basis, backend):
     assert np.all(np.isfinite(desired))
     # Nothing to shift: the fallback hovers where the vehicle is.
     np.testing.assert_allclose(desired[0:3], INSIDE, atol=1e-9)
-    np.testing.assert_allclose(planner.problem._margins, MARGIN)
+    np.testing.assert_allclose(planner.problem.obstacle_margins, MARGIN)
 
 
 def test_nominal_mpc_with_obstacles_counts_failures_for_a_start_inside(basis):

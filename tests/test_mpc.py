@@ -55,6 +55,43 @@ def test_solve_tracks_the_figure8_reference(problem):
     assert np.max(np.linalg.norm(X[:, 0:3] - reference[:, 0:3], axis=1)) < 0.05
 
 
+def test_ipopt_starts_from_the_guess_it_is_given():
+    """The initial guess reaches Ipopt in the program's own variable order (a matrix
+    variable is stored column by column there): with no iteration allowed, Ipopt returns
+    the guess itself. Passed in knot order, it came back 1.3 m and 8 N away."""
+    problem = MpcProblem(PARAMS, MpcParams(ipopt_options=(("max_iter", 0),)))
+    reference = Figure8().sample(2.0 + MPC.time_step * np.arange(MPC.horizon + 1))
+    rng = np.random.default_rng(5)
+    X = reference + 0.05 * rng.standard_normal(reference.shape)
+    X[0] = reference[0]
+    U = np.tile(hover_input(PARAMS), (MPC.horizon, 1)) + 0.2 * rng.standard_normal((MPC.horizon, 4))
+    X2, U2, _ = problem.solve(reference[0], reference, X, U)
+    np.testing.assert_allclose(X2, X, atol=1e-12)
+    np.testing.assert_allclose(U2, U, atol=1e-12)
+
+
+@pytest.mark.parametrize("learned", [False, True], ids=["nominal", "ml"])
+def test_a_solve_warm_started_at_its_solution_returns_it_sooner(learned, basis):
+    """Re-solving an instance from its own solution returns the same plan in fewer
+    evaluations of the dynamics than the cold solve (measured: 6 against 17 nominal, 15
+    against 19 with phi a_hat; an interior-point method moves off a warm start to its
+    barrier path first). With the guess scrambled into knot order, the nominal re-solve
+    took 40 and ended 2.3 m from the plan."""
+    from drake_mlmpc.learning import LearnedDisturbance
+    disturbance = LearnedDisturbance(basis, np.array(basis.a_init), np.zeros(6)) if learned \
+        else None
+    problem = MpcProblem(PARAMS, MPC, disturbance)
+    reference = Figure8().sample(2.0 + MPC.time_step * np.arange(MPC.horizon + 1))
+    X, U, cold = problem.solve(reference[0], reference, reference, None)
+    assert cold.success, cold.status
+    X2, U2, warm = problem.solve(reference[0], reference, X, U)
+    assert warm.success, warm.status
+    np.testing.assert_allclose(X2, X, atol=5e-3)
+    np.testing.assert_allclose(U2, U, atol=2e-2)
+    assert warm.evaluations < cold.evaluations, (warm.evaluations, cold.evaluations)
+    assert warm.evaluations <= (8 if not learned else 17)
+
+
 def test_constraint_jacobian_matches_finite_differences_and_pattern(problem):
     rng = np.random.default_rng(3)
     N = MPC.horizon
