@@ -8,7 +8,10 @@ Modules:
     references: figure-8 and moving-platform trajectories as data.
     planning: the planner's MathematicalProgram and the Plan.
     systems: the LeafSystems; diagrams: the wired configurations.
-    scenarios, simulation, experiments: runs as data, and their scoring.
+    configurations: the registry of named configurations.
+    scenarios, config: runs as data (dataclasses, YAML files).
+    runner, simulation, campaign: flying, scoring and Monte-Carlo campaigns.
+    datagen: the D_meta flights and DAIML training behind `drake-mlmpc train`.
 """
 
 __version__ = "0.1.0"

@@ -11,7 +11,6 @@ from .params import MpcParams, QuadrotorParams
 from .planning import MpcProblem
 from .references import Figure8
 from .scenarios import figure8
-from .simulation import simulate
 
 #: Ipopt's own defaults for the options the project tunes, to measure what tuning buys.
 UNTUNED_IPOPT_OPTIONS = (
@@ -98,17 +97,15 @@ def print_planner_benchmark(duration: float = 16.0, closed_loop: bool = True,
                   f"{'p90 ms':>8}{'failed':>8}"]
         print("\n".join(lines[-3:]))
         from dataclasses import replace
-        from .runner import build
-        from .ccm import load_shipped_metric
-        from .learning import load_shipped_model
-        basis, metric = load_shipped_model(), load_shipped_metric()
+        from .runner import fly, load_artefacts
+        basis, metric = load_artefacts()
         cases = [("nominal", "ipopt", 0.2), ("ml-cbac", "ipopt", 0.2), ("ml-mpc", "ipopt", 0.2),
                  ("ml-mpc", "sqp", 0.2), ("ml-mpc", "sqp", 0.02), ("ml-mpc", "rti", 0.02)]
         for config, backend, period in cases:
             sc = figure8(12.0, duration=duration)
             sc = replace(sc, name=f"{config}/{backend}@{1 / period:g}Hz",
                          mpc=replace(sc.mpc, backend=backend, period=period))
-            r = simulate(build(config, sc, None, basis, metric))
+            r = fly(config, sc, basis, metric).result
             ms = 1000 * r.solve_times
             lines.append(f"{r.name:<28}{duration:>7.1f}{r.wall_time:>8.1f}{r.realtime_factor:>7.2f}"
                          f"{np.median(ms):>17.1f}{np.percentile(ms, 90):>8.1f}{r.failures:>8d}")
@@ -143,7 +140,8 @@ def print_learning_benchmark(horizon: int = 20, train: bool = False) -> List[str
     for line in lines:
         print(line, flush=True)
     if train:
-        from .learning.dataset import DatasetConfig, generate_dataset
+        from .datagen import generate_dataset
+        from .learning.dataset import DatasetConfig
         from .learning.training import TrainingConfig, train_daiml
         start = time.perf_counter()
         dataset = generate_dataset(DatasetConfig(), progress=False)

@@ -3,7 +3,7 @@
 A campaign spec (YAML, or the same dict)::
 
     name: reliability
-    configurations: [ml-mpc]          # nominal | ml-cbac | ml-mpc
+    configurations: [ml-mpc]          # names of drake_mlmpc.configurations (--config list)
     backend: rti                      # ipopt | sqp | rti (rti re-plans at 50 Hz)
     seeds: 50                         # 0..49, or an explicit list
     scenarios:                        # scenario files' contents (see drake_mlmpc.config)
@@ -12,6 +12,8 @@ A campaign spec (YAML, or the same dict)::
     winds:                            # one grid axis; drawn per seed where a range is given
       - {speed: [0.0, 12.0], direction: random}
     noise: {position_noise: 0.005, velocity_noise: 0.02, attitude_noise: 0.003, rate_noise: 0.02}
+    model: out/model.npz              # optional: a model and a metric of your own (paths
+    metric: out/metric.npz            # relative to the spec file); default: the shipped ones
 
 Each run draws its wind (a speed uniform in a ``[lo, hi]`` range, a ``random``
 horizontal direction) and its sensor noise from its seed only, so a run's numbers do
@@ -35,6 +37,7 @@ from typing import Callable, Dict, Iterable, Iterator, List, Mapping, Optional, 
 import numpy as np
 
 from .config import ScenarioFileError, read_yaml, scenario_from_dict
+from .configurations import names as configuration_names
 
 #: Columns of the results table, in order.
 COLUMNS = ("run_id", "scenario", "configuration", "backend", "wind_index", "seed",
@@ -42,10 +45,9 @@ COLUMNS = ("run_id", "scenario", "configuration", "backend", "wind_index", "seed
            "duration", "crashed", "error", "nan_state", "rmse", "max_error", "final_error",
            "min_clearance", "obstacle_contacts", "bound_coverage", "fallbacks", "overruns",
            "saturated_samples", "skipped_estimator_updates", "solves",
-           "solve_time_median_ms", "wall_time", "realtime_factor")
+           "solve_time_median_ms", "wall_time", "realtime_factor", "model", "metric")
 #: Columns that depend on the machine, not on the run's inputs.
 TIMING_COLUMNS = ("solve_time_median_ms", "wall_time", "realtime_factor")
-CONFIGURATIONS = ("nominal", "ml-cbac", "ml-mpc")
 BACKENDS = ("ipopt", "sqp", "rti")
 NOISE_KEYS = ("position_noise", "velocity_noise", "attitude_noise", "rate_noise", "noise_period")
 
@@ -67,6 +69,8 @@ class RunSpec:
     wind: dict
     seed: int
     noise: dict
+    model: Optional[str] = None
+    metric: Optional[str] = None
 
 
 def _check(condition: bool, message: str) -> None:
@@ -78,15 +82,22 @@ def expand_campaign(spec: Mapping) -> List[RunSpec]:
     """The runs of a campaign spec, validated (every scenario is built once here)."""
     _check(isinstance(spec, Mapping), f"campaign: expected a mapping, got {spec!r}")
     known = {"name", "configurations", "backend", "seeds", "scenarios", "winds", "noise",
-             "output"}
+             "output", "model", "metric"}
     for key in spec:
         _check(key in known, f"campaign: unknown key {key!r}; expected one of {sorted(known)}")
     configs = spec.get("configurations", ["ml-mpc"])
     _check(isinstance(configs, (list, tuple)) and len(configs) > 0,
            f"campaign.configurations: expected a non-empty list, got {configs!r}")
+    known_configs = configuration_names()
     for c in configs:
-        _check(c in CONFIGURATIONS, f"campaign.configurations: unknown configuration {c!r}; "
-                                    f"expected one of {list(CONFIGURATIONS)}")
+        _check(c in known_configs, f"campaign.configurations: unknown configuration {c!r}; "
+                                   f"expected one of {list(known_configs)}")
+    files = {}
+    for key in ("model", "metric"):
+        value = spec.get(key)
+        _check(value is None or (isinstance(value, str) and value != ""),
+               f"campaign.{key}: expected a file path, got {value!r}")
+        files[key] = value
     backend = spec.get("backend", "rti")
     _check(backend in BACKENDS, f"campaign.backend: expected one of {list(BACKENDS)}, "
                                 f"got {backend!r}")
@@ -126,7 +137,7 @@ def expand_campaign(spec: Mapping) -> List[RunSpec]:
                 for config in configs:
                     runs.append(RunSpec(f"{name}|{config}|{backend}|wind{wi}|seed{seed}",
                                         dict(sc), name, config, backend, wi, dict(w), int(seed),
-                                        noise))
+                                        noise, **files))
     return runs
 
 
@@ -171,13 +182,13 @@ def run_scenario(run: RunSpec):
 _ARTEFACTS: dict = {}
 
 
-def _artefacts():
-    """The shipped model and metric, loaded once per worker process."""
-    if not _ARTEFACTS:
-        from .ccm import load_shipped_metric
-        from .learning import load_shipped_model
-        _ARTEFACTS["basis"], _ARTEFACTS["metric"] = load_shipped_model(), load_shipped_metric()
-    return _ARTEFACTS["basis"], _ARTEFACTS["metric"]
+def _artefacts(model: Optional[str] = None, metric: Optional[str] = None):
+    """The model and metric of a run (None: the shipped ones), loaded once per worker process."""
+    key = (model, metric)
+    if key not in _ARTEFACTS:
+        from .runner import load_artefacts
+        _ARTEFACTS[key] = load_artefacts(model, metric)
+    return _ARTEFACTS[key]
 
 
 def execute_run(run: RunSpec) -> Dict[str, object]:
@@ -185,7 +196,8 @@ def execute_run(run: RunSpec) -> Dict[str, object]:
     row: Dict[str, object] = {c: float("nan") for c in COLUMNS}
     row.update(run_id=run.run_id, scenario=run.scenario_name, configuration=run.configuration,
                backend=run.backend, wind_index=run.wind_index, seed=run.seed, crashed=0,
-               error="", nan_state=0, obstacle_contacts=0)
+               error="", nan_state=0, obstacle_contacts=0, model=run.model or "",
+               metric=run.metric or "")
     start = time.perf_counter()
     try:
         scenario = run_scenario(run)
@@ -193,15 +205,10 @@ def execute_run(run: RunSpec) -> Dict[str, object]:
         row.update(wind_speed=scenario.wind.speed, wind_direction_x=direction[0],
                    wind_direction_y=direction[1], wind_direction_z=direction[2],
                    duration=scenario.duration)
-        from .ccm.tube import planning_tube
-        from .runner import build, run_metrics
-        from .simulation import simulate
-        basis, metric = _artefacts()
-        result = simulate(build(run.configuration, scenario, None, basis, metric))
-        tube = None
-        if run.configuration != "nominal":
-            tube = planning_tube(metric, basis, mass=scenario.quadrotor.mass)
-        m = run_metrics(result, scenario, tube, basis)
+        from .runner import fly
+        basis, metric = _artefacts(run.model, run.metric)
+        flown = fly(run.configuration, scenario, basis, metric)
+        result, m = flown.result, flown.metrics
         nan_state = not np.all(np.isfinite(result.states))
         clearances = [m[k] for k in m if k.startswith("min_clearance_")]
         row.update(nan_state=int(nan_state), crashed=int(nan_state),
@@ -279,7 +286,8 @@ def read_table(path: str) -> List[Dict[str, object]]:
         rows = []
         for row in csv.DictReader(f):
             for key, value in row.items():
-                if key in ("run_id", "scenario", "configuration", "backend", "error"):
+                if key in ("run_id", "scenario", "configuration", "backend", "error", "model",
+                           "metric"):
                     continue
                 try:
                     row[key] = float(value)
@@ -294,8 +302,13 @@ def run_campaign(spec: Mapping, output: str, executor=None, progress: bool = Tru
     """Runs the campaign's runs not yet in ``output`` (CSV), appending a row per run as it
     finishes; returns all rows of the table. ``limit``: run at most that many new runs."""
     runs = expand_campaign(spec)
-    done = {row["run_id"] for row in read_table(output)}
-    todo = [r for r in runs if r.run_id not in done]
+    for model, metric in {(r.model, r.metric) for r in runs}:
+        _artefacts(model, metric)  # a bad model or metric file fails here, before any run
+    # A row is done for this campaign if it was flown with the same model and metric files.
+    done = {(row["run_id"], row.get("model") or "", row.get("metric") or "")
+            for row in read_table(output)}
+    todo = [r for r in runs if (r.run_id, r.model or "", r.metric or "") not in done]
+    skipped = len(runs) - len(todo)
     if limit is not None:
         todo = todo[:limit]
     executor = executor or LocalExecutor()
@@ -309,13 +322,13 @@ def run_campaign(spec: Mapping, output: str, executor=None, progress: bool = Tru
         if new_file:
             writer.writeheader()
         if progress:
-            _progress(0, len(todo), len(done), 0, start)
+            _progress(0, len(todo), skipped, 0, start)
         for i, row in enumerate(executor.map_unordered(execute_run, todo), start=1):
             writer.writerow({k: row.get(k, "") for k in COLUMNS})
             f.flush()
             crashed += int(row["crashed"])
             if progress:
-                _progress(i, len(todo), len(done), crashed, start)
+                _progress(i, len(todo), skipped, crashed, start)
     if progress:
         sys.stderr.write("\n")
     return read_table(output)
@@ -377,8 +390,13 @@ def format_summary(summary: Sequence[Mapping]) -> str:
 
 
 def load_campaign(path: str) -> dict:
-    """Reads a campaign spec file (YAML)."""
+    """Reads a campaign spec file (YAML); its ``model`` and ``metric`` paths are taken
+    relative to the file's folder."""
     data = read_yaml(path, CampaignSpecError)
     if not isinstance(data, Mapping):
         raise CampaignSpecError(f"{path}: expected a mapping, got {data!r}")
-    return dict(data)
+    data = dict(data)
+    for key in ("model", "metric"):
+        if isinstance(data.get(key), str) and not os.path.isabs(data[key]):
+            data[key] = os.path.join(os.path.dirname(os.path.abspath(path)), data[key])
+    return data

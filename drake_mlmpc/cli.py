@@ -5,47 +5,41 @@ from __future__ import annotations
 import argparse
 import sys
 
+from . import __version__
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="drake-mlmpc", description="drake-mlmpc: "
-                                     "disturbance-aware quadrotor planning and control")
+
+def _parser() -> argparse.ArgumentParser:
+    from .configurations import names
+    parser = argparse.ArgumentParser(
+        prog="drake-mlmpc", description="drake-mlmpc: disturbance-aware quadrotor planning "
+        "and control (meta-learning augmented MPC on Drake)",
+        epilog="'drake-mlmpc figure8 ...' is short for 'drake-mlmpc run figure8 ...'.")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    parser.add_argument("--debug", action="store_true",
+                        help="show the full traceback of an error")
     sub = parser.add_subparsers(dest="command", required=True)
-    fig = sub.add_parser("figure8", help="the figure-8 comparison (nominal MPC, with/without wind)")
-    fig.add_argument("--out", default="out")
-    fig.add_argument("--duration", type=float, default=16.0)
-    fig.add_argument("--wind", type=float, nargs="+", default=[0.0, 12.0])
-    fig.add_argument("--no-record", action="store_true")
-    fig.add_argument("--configurations", nargs="+", default=["nominal", "ml_cbac", "ml_mpc"],
-                     choices=["nominal", "ml_cbac", "ml_mpc"])
-    bench = sub.add_parser("benchmark", help="planner solve times and closed-loop real-time factor")
-    bench.add_argument("--duration", type=float, default=16.0)
-    train = sub.add_parser("train", help="generate D_meta, train phi with DAIML, save the model")
-    train.add_argument("--output", default="out/disturbance_model.npz",
-                       help="model file (drake_mlmpc/data/disturbance_model.npz regenerates "
-                            "the shipped one)")
-    train.add_argument("--dataset", default=None, help="load D_meta from this .npz")
-    train.add_argument("--save-dataset", default=None, help="also save the generated D_meta")
-    train.add_argument("--seed", type=int, default=0)
-    train.add_argument("--steps", type=int, default=None)
-    train.add_argument("--no-discriminator", action="store_true")
-    ccm = sub.add_parser("ccm", help="synthesize and verify the contraction metric (Problem 1)")
-    ccm.add_argument("--output", default="out/contraction_metric.npz",
-                     help="metric file (drake_mlmpc/data/contraction_metric.npz regenerates "
-                          "the shipped one)")
-    ccm.add_argument("--nu-max", type=float, default=None)
-    ccm.add_argument("--alphas", type=float, nargs="+", default=None)
+
     run = sub.add_parser("run", help="the paper's experiments: figure8, landing, obstacles")
     run.add_argument("experiment", choices=["figure8", "landing", "obstacles"])
-    run.add_argument("--config", default="all", choices=["nominal", "ml-cbac", "ml-mpc", "all"])
+    run.add_argument("--config", nargs="+", default=["all"], metavar="NAME",
+                     help=f"configurations to fly: {', '.join(names())}, 'all' (default), or "
+                          f"'list' to print their descriptions")
     run.add_argument("--backend", default=None, choices=["ipopt", "sqp", "rti"],
                      help="planner back end (default: ipopt; with --scenario, the file's)")
     run.add_argument("--scenario", default=None,
                      help="fly this scenario file (YAML, see drake_mlmpc.config) instead of "
                           "the experiment's scenarios; the experiment names the outputs")
+    run.add_argument("--model", default=None, metavar="FILE",
+                     help="learned disturbance model (.npz from 'drake-mlmpc train'; "
+                          "default: the shipped one)")
+    run.add_argument("--metric", default=None, metavar="FILE",
+                     help="contraction metric (.npz from 'drake-mlmpc ccm'; default: the "
+                          "shipped one)")
     run.add_argument("--json", default=None, help="write the results as JSON here")
     run.add_argument("--html", default=None, help="write a Meshcat replay (last configuration)")
     run.add_argument("--plots", default=None, help="folder for the PNG plots")
     run.add_argument("--duration", type=float, default=None, help="override the flight time [s]")
+
     camp = sub.add_parser("campaign", help="a Monte-Carlo campaign from a YAML spec "
                           "(scenarios x winds x seeds x configurations)")
     camp.add_argument("spec", help="campaign spec (YAML)")
@@ -57,11 +51,57 @@ def main(argv=None) -> int:
     camp.add_argument("--scheduler", default=None,
                       help="run on a Dask distributed cluster at tcp://HOST:PORT instead")
     camp.add_argument("--limit", type=int, default=None, help="run at most this many new runs")
-    args = parser.parse_args(argv)
+    camp.add_argument("--model", default=None, metavar="FILE",
+                      help="learned disturbance model (overrides the spec's 'model')")
+    camp.add_argument("--metric", default=None, metavar="FILE",
+                      help="contraction metric (overrides the spec's 'metric')")
+
+    train = sub.add_parser("train", help="generate D_meta, train phi with DAIML, save the model")
+    train.add_argument("--output", default="out/disturbance_model.npz",
+                       help="model file (drake_mlmpc/data/disturbance_model.npz regenerates "
+                            "the shipped one)")
+    train.add_argument("--dataset", default=None, help="load D_meta from this .npz")
+    train.add_argument("--save-dataset", default=None, help="also save the generated D_meta")
+    train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--steps", type=int, default=None)
+    train.add_argument("--no-discriminator", action="store_true")
+
+    ccm = sub.add_parser("ccm", help="synthesize and verify the contraction metric (Problem 1)")
+    ccm.add_argument("--output", default="out/contraction_metric.npz",
+                     help="metric file (drake_mlmpc/data/contraction_metric.npz regenerates "
+                          "the shipped one)")
+    ccm.add_argument("--nu-max", type=float, default=None)
+    ccm.add_argument("--alphas", type=float, nargs="+", default=None)
+
+    bench = sub.add_parser("benchmark", help="planner solve times and closed-loop real-time factor")
+    bench.add_argument("--duration", type=float, default=16.0)
+    return parser
+
+
+def main(argv=None) -> int:
+    """Runs the command; a known error (a bad file, a bad value) prints ``error: ...`` and
+    returns 1 (``--debug``: raises it with its traceback)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["figure8"]:
+        argv = ["run"] + argv
+    args = _parser().parse_args(argv)
+    try:
+        return _run(args)
+    except (ValueError, OSError) as err:
+        if args.debug:
+            raise
+        print(f"error: {err}", file=sys.stderr)
+        return 1
+
+
+def _run(args) -> int:
     if args.command == "campaign":
         from .campaign import (DaskExecutor, LocalExecutor, format_summary, load_campaign,
                                run_campaign, summarize)
         spec = load_campaign(args.spec)
+        for key in ("model", "metric"):
+            if getattr(args, key) is not None:
+                spec[key] = getattr(args, key)
         output = args.output or spec.get("output") or \
             f"out/{spec.get('name', 'campaign')}.csv"
         executor = DaskExecutor(args.scheduler) if args.scheduler else \
@@ -73,10 +113,16 @@ def main(argv=None) -> int:
                 executor.close()
         print(format_summary(summarize(rows)))
         print(f"wrote {output} ({len(rows)} runs)")
-        return 0
-    if args.command == "run":
-        from .runner import CONFIGS, format_table, run_experiment, write_json
-        configs = CONFIGS if args.config == "all" else (args.config,)
+    elif args.command == "run":
+        from .configurations import describe, get, names
+        if args.config == ["list"]:
+            print(describe())
+            return 0
+        configs = names() if args.config == ["all"] else tuple(args.config)
+        for c in configs:
+            get(c)  # an unknown name is an error before anything is loaded or flown
+        from .runner import format_table, load_artefacts, run_experiment, write_json
+        basis, metric = load_artefacts(args.model, args.metric)
         scenarios = None
         backend = args.backend or "ipopt"
         if args.scenario is not None:
@@ -84,7 +130,8 @@ def main(argv=None) -> int:
             scenarios = [load_scenario(args.scenario)]
             backend = args.backend or scenarios[0].mpc.backend
         runs = run_experiment(args.experiment, configs, backend, args.html, args.plots,
-                              duration=args.duration, scenarios=scenarios)
+                              duration=args.duration, scenarios=scenarios, basis=basis,
+                              metric=metric)
         print(format_table(runs))
         if args.json:
             write_json(runs, args.json, args.experiment, backend)
@@ -93,17 +140,9 @@ def main(argv=None) -> int:
             print(f"wrote {args.html}")
         if args.plots:
             print(f"wrote plots to {args.plots}")
-        return 0
-    if args.command == "figure8":
-        from .experiments import format_results, run_figure8_comparison
-        out = run_figure8_comparison(args.wind, args.duration, args.out, not args.no_record,
-                                     configurations=tuple(args.configurations))
-        print(format_results(out.results))
-        for path in out.html_files + ([out.plot_file] if out.plot_file else []):
-            print(f"wrote {path}")
     elif args.command == "train":
+        from .datagen import report, train_model
         from .learning.dataset import DatasetConfig
-        from .learning.pipeline import report, train_model
         from .learning.training import TrainingConfig
         kwargs = {"seed": args.seed, "discriminator": not args.no_discriminator}
         if args.steps is not None:

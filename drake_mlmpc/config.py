@@ -10,6 +10,10 @@ A scenario file names a preset and overrides any field, at any depth::
     obstacles:
       - {centre: [0.0, 0.35, 1.0], radius: 0.2, kind: cylinder}
 
+``true_quadrotor`` is the simulated vehicle, given as the fields in which it differs
+from the believed ``quadrotor`` (e.g. ``true_quadrotor: {mass: 1.1}``: a 1.1 kg vehicle
+flown by controllers tuned for the believed one); ``null`` makes them the same again.
+
 Without ``preset`` the fields start from :class:`~drake_mlmpc.scenarios.Scenario`'s
 defaults. ``reference`` takes a ``kind`` (figure8, platform, transit) to replace the
 preset's reference, or only fields to change it. Every key must be a field of the
@@ -134,12 +138,26 @@ def scenario_from_dict(data: Mapping, path: str = "scenario") -> Scenario:
         raise ScenarioFileError(f"{path}: expected a mapping, got {data!r}")
     data = dict(data)
     preset = data.pop("preset", None)
+    truth = data.pop("true_quadrotor", _ABSENT)
     if preset is None:
-        return _build(Scenario, data, path)
-    if preset not in PRESETS:
+        scenario = _build(Scenario, data, path)
+    elif preset not in PRESETS:
         raise ScenarioFileError(f"{path}.preset: unknown preset {preset!r}; expected one of "
                                 f"{sorted(PRESETS)}")
-    return _merge(PRESETS[preset](), data, path)
+    else:
+        scenario = _merge(PRESETS[preset](), data, path)
+    if truth is _ABSENT:
+        return scenario
+    where = f"{path}.true_quadrotor"
+    # The true vehicle is the believed one with the given fields changed.
+    true_quadrotor = None if truth is None else _merge(scenario.simulated_quadrotor, truth, where)
+    try:
+        return dataclasses.replace(scenario, true_quadrotor=true_quadrotor)
+    except (TypeError, ValueError) as err:
+        raise ScenarioFileError(f"{where}: {err}") from err
+
+
+_ABSENT = object()
 
 
 def read_yaml(path: str, error=ScenarioFileError):

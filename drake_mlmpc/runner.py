@@ -1,8 +1,10 @@
-"""The user-facing run: ``drake-mlmpc run figure8|landing|obstacles``.
+"""The one runner: ``drake-mlmpc run figure8|landing|obstacles``, campaigns and benchmarks.
 
-Each experiment is a list of scenarios flown by each requested configuration;
-the results go to a table on stdout, optionally to JSON (a stable schema, see
-:data:`JSON_SCHEMA`), PNG plots and a standalone Meshcat HTML replay.
+:func:`fly` builds a configuration of the registry (:mod:`drake_mlmpc.configurations`)
+for a scenario, simulates it and scores it. An experiment is a list of scenarios flown
+by each requested configuration (:func:`run_experiment`); the results go to a table on
+stdout, optionally to JSON (a stable schema, see :data:`JSON_SCHEMA`), PNG plots and a
+standalone Meshcat HTML replay.
 """
 
 from __future__ import annotations
@@ -14,6 +16,8 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
+from .configurations import get as get_configuration
+from .configurations import names as configuration_names
 from .scenarios import Scenario, figure8, landing_on, obstacle_course
 from .simulation import RunResult, simulate
 
@@ -24,7 +28,6 @@ RUN_KEYS = ("configuration", "scenario", "rmse", "max_error", "final_error",
             "solve_time_median_ms", "solve_time_p90_ms", "fallbacks", "solves",
             "realtime_factor", "overruns", "saturated_samples", "skipped_estimator_updates")
 EXPERIMENTS = ("figure8", "landing", "obstacles")
-CONFIGS = ("nominal", "ml-cbac", "ml-mpc")
 
 
 def experiment_scenarios(name: str, backend: str = "ipopt",
@@ -58,28 +61,33 @@ class Run:
     metrics: Dict[str, float]
 
 
-def build(configuration: str, scenario: Scenario, meshcat=None, basis=None, metric=None):
-    """The diagram of a configuration ("nominal", "ml-cbac", "ml-mpc") for a scenario."""
-    from .diagrams import build_ml_mpc, build_mpc_ml_cbac, build_nominal_mpc
-    if configuration == "nominal":
-        return build_nominal_mpc(scenario, meshcat=meshcat, estimator_basis=basis)
-    if configuration == "ml-cbac":
-        return build_mpc_ml_cbac(scenario, meshcat=meshcat, basis=basis, metric=metric)
-    if configuration == "ml-mpc":
-        return build_ml_mpc(scenario, meshcat=meshcat, basis=basis, metric=metric,
-                            tube=experiment_tube(scenario, basis, metric))
-    raise ValueError(f"unknown configuration {configuration!r}; choose from {CONFIGS}")
+def load_artefacts(model: Optional[str] = None, metric: Optional[str] = None):
+    """(basis, metric) read from the files ``model`` and ``metric`` (None: the shipped ones);
+    a file that cannot be used raises ModelFileError or MetricFileError naming it."""
+    from .ccm import load_metric
+    from .learning import load_model
+    return load_model(model), load_metric(metric)
 
 
-def experiment_tube(scenario: Scenario, basis, metric):
-    """The ML-MPC's obstacle tube for a scenario (None without obstacles)."""
-    if not scenario.obstacles:
-        return None
-    from .ccm.tube import planning_tube
-    return planning_tube(metric, basis, mass=scenario.quadrotor.mass)
+def build(configuration: str, scenario: Scenario, meshcat=None, basis=None, metric=None,
+          disturbance=None):
+    """The diagram of the registered ``configuration`` (e.g. "nominal", "ml-cbac",
+    "ml-mpc") for ``scenario``; ``disturbance``: a callable scenario -> LeafSystem in place
+    of the built-in disturbance source."""
+    return get_configuration(configuration).build(scenario, meshcat=meshcat, basis=basis,
+                                                  metric=metric, disturbance=disturbance)
 
 
-def run_metrics(result: RunResult, scenario: Scenario, tube=None, basis=None) -> Dict[str, float]:
+def fly(configuration: str, scenario: Scenario, basis=None, metric=None, meshcat=None,
+        disturbance=None, progress: bool = False) -> Run:
+    """Builds ``configuration`` for ``scenario``, simulates it (recording into ``meshcat``
+    if given) and scores it (:func:`run_metrics`, with the planner's tube)."""
+    built = build(configuration, scenario, meshcat, basis, metric, disturbance)
+    result = simulate(built, meshcat=meshcat, progress=progress)
+    return Run(configuration, scenario, result, run_metrics(result, scenario, built.tube))
+
+
+def run_metrics(result: RunResult, scenario: Scenario, tube=None) -> Dict[str, float]:
     """The numbers reported for one run; with the planner's ``tube``, also the fraction of
     samples where the position error to the plan, |p - p_d|, left the tube e_bar(tau)
     at the time tau since the last replan."""
@@ -107,7 +115,7 @@ def run_metrics(result: RunResult, scenario: Scenario, tube=None, basis=None) ->
         for i, o in enumerate(scenario.obstacles):
             m[f"min_clearance_{i}"] = float(o.clearance(result.states[:, 0:3]).min())
     if tube is not None and "desired_state" in result.signals:
-        h = basis.h
+        h = int(round(np.sqrt(result.signals["covariance"].shape[1])))
         tau = np.mod(result.times, scenario.mpc.period)
         radius = np.array([tube(np.array([t]), a, P.reshape(h, h))[0] for t, a, P in zip(
             tau, result.signals["adaptation"], result.signals["covariance"])])
@@ -116,21 +124,25 @@ def run_metrics(result: RunResult, scenario: Scenario, tube=None, basis=None) ->
     return m
 
 
-def run_experiment(name: str, configurations: Sequence[str] = CONFIGS, backend: str = "ipopt",
-                   html: Optional[str] = None, plots: Optional[str] = None,
-                   progress: bool = True, duration: Optional[float] = None,
-                   scenarios: Optional[Sequence[Scenario]] = None) -> List[Run]:
-    """Flies every scenario of ``name`` with every configuration (same learned model and
-    metric throughout, as in the paper). ``html``: write the replay of the last
+def run_experiment(name: str, configurations: Optional[Sequence[str]] = None,
+                   backend: str = "ipopt", html: Optional[str] = None,
+                   plots: Optional[str] = None, progress: bool = True,
+                   duration: Optional[float] = None,
+                   scenarios: Optional[Sequence[Scenario]] = None, basis=None, metric=None,
+                   disturbance=None) -> List[Run]:
+    """Flies every scenario of ``name`` with every configuration (default: all registered),
+    with the same learned model and metric throughout, as in the paper (``basis``,
+    ``metric``; None: the shipped ones). ``html``: write the replay of the last
     configuration's first scenario there; ``plots``: a folder for the PNGs.
     ``scenarios``: fly these (e.g. from a scenario file) instead of the experiment's,
-    with ``backend`` applied."""
-    from .ccm import load_shipped_metric
-    from .learning import load_shipped_model
+    with ``backend`` applied; ``disturbance``: as in :func:`build`."""
+    configurations = configuration_names() if configurations is None else tuple(configurations)
     for c in configurations:
-        if c not in CONFIGS:
-            raise ValueError(f"unknown configuration {c!r}; choose from {CONFIGS}")
-    basis, metric = load_shipped_model(), load_shipped_metric()
+        get_configuration(c)  # an unknown name fails before any flight
+    if basis is None or metric is None:
+        shipped_basis, shipped_metric = load_artefacts()
+        basis = shipped_basis if basis is None else basis
+        metric = shipped_metric if metric is None else metric
     if scenarios is None:
         scenarios = experiment_scenarios(name, backend, duration)
     else:
@@ -144,10 +156,9 @@ def run_experiment(name: str, configurations: Sequence[str] = CONFIGS, backend: 
         for ci, config in enumerate(configurations):
             record = meshcat is not None and si == 0 and ci == len(configurations) - 1
             named = replace(scenario, name=f"{config}:{scenario.name}")
-            built = build(config, named, meshcat if record else None, basis, metric)
-            result = simulate(built, meshcat=meshcat if record else None, progress=progress)
-            tube = experiment_tube(scenario, basis, metric) if config == "ml-mpc" else None
-            runs.append(Run(config, scenario, result, run_metrics(result, scenario, tube, basis)))
+            run = fly(config, named, basis, metric, meshcat if record else None, disturbance,
+                      progress)
+            runs.append(replace(run, scenario=scenario))
             if record:
                 meshcat.Delete("/drake/mlmpc/plan")
                 os.makedirs(os.path.dirname(os.path.abspath(html)), exist_ok=True)
@@ -199,7 +210,7 @@ def write_plots(runs: List[Run], folder: str, experiment: str) -> List[str]:
         if r.scenario.name not in seen:
             ax.plot(r.result.references[:, i], r.result.references[:, j], "k--", lw=1)
             seen.add(r.scenario.name)
-        ax.plot(r.result.states[:, i], r.result.states[:, j],
+        ax.plot(r.result.states[:, i], r.result.states[:, j], color=colour(r.configuration),
                 label=f"{r.configuration}:{r.scenario.name} (RMSE {r.metrics['rmse']:.3f} m)")
     for o in (runs[0].scenario.obstacles if runs else ()):
         ax.add_patch(plt.Circle((o.centre[i], o.centre[j]), o.radius, color="r", alpha=0.3))
@@ -218,10 +229,17 @@ def write_plots(runs: List[Run], folder: str, experiment: str) -> List[str]:
                 if a is None:
                     continue
                 y = np.linalg.norm(a, axis=1)
-            ax.plot(r.result.times, y, label=f"{r.configuration}:{r.scenario.name}")
+            ax.plot(r.result.times, y, color=colour(r.configuration),
+                    label=f"{r.configuration}:{r.scenario.name}")
         ax.set(xlabel="t [s]", ylabel=ylabel, title=f"{experiment}: {title}")
         paths.append(_save(fig, ax, folder, f"{experiment}_{kind}.png"))
     return paths
+
+
+def colour(configuration: str) -> str:
+    """The configuration's colour in every plot: its place in the registry."""
+    names = configuration_names()
+    return f"C{names.index(configuration) % 10}" if configuration in names else "k"
 
 
 def _save(fig, ax, folder: str, name: str) -> str:
@@ -239,19 +257,3 @@ def write_json(runs: List[Run], path: str, experiment: str, backend: str) -> Non
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     with open(path, "w") as f:
         json.dump(results_json(runs, experiment, backend), f, indent=2, sort_keys=True)
-
-
-def nominal_landing_gain_sweep(omegas: Sequence[float] = (4.0, 3.0, 2.5, 2.0),
-                               surface: str = "ground", damping: float = 0.9,
-                               basis=None) -> List[Dict[str, float]]:
-    """The nominal configuration's soft landing with its position feedback at natural
-    frequencies ``omegas`` [rad/s] (k_p = omega^2, k_v = 2 damping omega): how much of the
-    final height error the tracking gains set (the re-planning MPC sets the rest)."""
-    from .params import TrackingGains
-    rows = []
-    for w in omegas:
-        gains = TrackingGains(k_position=(w * w,) * 3, k_velocity=(2 * damping * w,) * 3)
-        sc = replace(landing_on(surface), tracking=gains)
-        m = run_metrics(simulate(build("nominal", sc, None, basis)), sc)
-        rows.append({"omega": float(w), **m})
-    return rows

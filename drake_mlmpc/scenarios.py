@@ -21,7 +21,11 @@ class Scenario:
     Fields:
         name: label used in reports and file names.
         duration: simulated time [s].
-        quadrotor, aero, ground_effect, wind: the vehicle and its disturbances.
+        quadrotor: the vehicle as every controller, planner and estimator believes
+            it to be.
+        true_quadrotor: the vehicle that is simulated (the plant and the
+            disturbance source), e.g. heavier than believed; None: ``quadrotor``.
+        aero, ground_effect, wind: the built-in disturbances.
         reference: a :class:`Figure8` or a :class:`PlatformMotion` (landing).
         mpc, tracking, attitude: planner and controller settings.
         estimator: the online adaptation law's settings.
@@ -36,6 +40,7 @@ class Scenario:
     name: str = "figure8"
     duration: float = 16.0
     quadrotor: QuadrotorParams = field(default_factory=QuadrotorParams)
+    true_quadrotor: Optional[QuadrotorParams] = None
     aero: AeroParams = field(default_factory=AeroParams)
     ground_effect: GroundEffectParams = field(default_factory=GroundEffectParams)
     wind: WindProfile = field(default_factory=WindProfile)
@@ -62,6 +67,14 @@ class Scenario:
         if self.initial_state is not None:
             x0 = check_vector("initial_state", self.initial_state, 12)
             object.__setattr__(self, "initial_state", tuple(float(v) for v in x0))
+        if self.true_quadrotor is not None:
+            if not isinstance(self.true_quadrotor, QuadrotorParams):
+                raise TypeError(f"true_quadrotor must be QuadrotorParams or None, got "
+                                f"{type(self.true_quadrotor).__name__}")
+            if self.true_quadrotor.gravity != self.quadrotor.gravity:
+                raise ValueError(
+                    f"true_quadrotor gravity ({self.true_quadrotor.gravity!r} m/s^2) differs "
+                    f"from the believed vehicle's ({self.quadrotor.gravity!r} m/s^2)")
         if self.reference.gravity != self.quadrotor.gravity:
             raise ValueError(
                 f"reference gravity ({self.reference.gravity!r} m/s^2) differs from the "
@@ -70,6 +83,12 @@ class Scenario:
                 self.ground_effect.surface_radius != self.reference.radius:
             object.__setattr__(self, "ground_effect",
                                replace(self.ground_effect, surface_radius=self.reference.radius))
+
+    @property
+    def simulated_quadrotor(self) -> QuadrotorParams:
+        """The vehicle the plant and the disturbance source simulate: ``true_quadrotor``,
+        else ``quadrotor``."""
+        return self.quadrotor if self.true_quadrotor is None else self.true_quadrotor
 
     @property
     def is_landing(self) -> bool:

@@ -11,7 +11,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import EventStatus
 
-from .diagrams.nominal import BuiltDiagram
+from .diagrams.wiring import BuiltDiagram
 
 
 @dataclass(frozen=True)
@@ -29,8 +29,9 @@ class RunResult:
         solve_times: (S,) wall-clock time of each logged solve [s].
         wall_time: wall-clock time of the simulation [s].
         realtime_factor: simulated time / wall time [-].
-        true_force, estimate: (T, 3) the true disturbance force and the
-            estimator's disturbance_estimate [N], when the diagram has an estimator.
+        true_force: (T, 3) the true disturbance force [N] (the "disturbance" system's).
+        estimate: (T, 3) the estimator's disturbance_estimate phi a_hat [N], when the
+            diagram has an estimator.
         signals: data of the diagram's further named loggers, (T, n) each.
         counters: the fault counters at the end of the run: "fallbacks" (failed or
             injected-failure solves, the previous plan flown), "overruns" (re-planning
@@ -119,6 +120,7 @@ def simulate(built: BuiltDiagram, duration: float | None = None, meshcat=None,
     extra = {}
     if built.force_logger is not None:
         extra["true_force"] = built.force_logger.FindLog(context).data().T[:n]
+    if built.estimate_logger is not None:
         extra["estimate"] = built.estimate_logger.FindLog(context).data().T[:n]
     extra["signals"] = {k: log.FindLog(context).data().T[:n] for k, log in built.loggers.items()}
     extra["counters"] = fault_counters(built, context)

@@ -1,34 +1,24 @@
-"""The paper's figure-8 comparison, with and without a 12 m/s crosswind.
+"""Every registered configuration on the paper's figure-8, calm and in a 12 m/s crosswind:
+the library's API in a dozen lines (``drake-mlmpc run figure8`` is the full command).
 
-Flies each configuration built so far (nominal MPC with position PD; nominal
-MPC with the ML-CBAC below it), prints the position RMSE to the reference,
-writes a standalone Meshcat HTML recording of each run and a PNG plot into --out.
-
-    python examples/figure8_tracking.py --out out --duration 16
+    python examples/figure8_tracking.py [--duration 8]
 """
 
 import argparse
 
-from drake_mlmpc.experiments import CONFIGURATIONS, format_results, run_figure8_comparison
+from drake_mlmpc.configurations import names
+from drake_mlmpc.runner import fly, format_table, load_artefacts
+from drake_mlmpc.scenarios import figure8
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", default="out", help="folder for the HTML recordings and the plot")
-    parser.add_argument("--duration", type=float, default=16.0, help="simulated time per run [s]")
-    parser.add_argument("--wind", type=float, nargs="+", default=[0.0, 12.0],
-                        help="crosswind speeds to compare [m/s]")
-    parser.add_argument("--no-record", action="store_true", help="skip the Meshcat recordings")
-    parser.add_argument("--configurations", nargs="+", default=list(CONFIGURATIONS),
-                        choices=list(CONFIGURATIONS))
+    parser.add_argument("--duration", type=float, default=8.0, help="simulated time per run [s]")
     args = parser.parse_args(argv)
-    output = run_figure8_comparison(args.wind, args.duration, args.out, not args.no_record,
-                                    configurations=tuple(args.configurations))
-    print(format_results(output.results))
-    for path in output.html_files:
-        print(f"wrote {path}")
-    if output.plot_file:
-        print(f"wrote {output.plot_file}")
+    basis, metric = load_artefacts()  # the shipped model and metric
+    runs = [fly(config, figure8(wind, duration=args.duration), basis, metric)
+            for wind in (0.0, 12.0) for config in names()]
+    print(format_table(runs))
 
 
 if __name__ == "__main__":

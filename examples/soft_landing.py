@@ -1,38 +1,31 @@
-"""The paper's soft landing (Fig. 4): descend to the ground and onto a moving platform.
+"""How much of the nominal configuration's landing error its position feedback sets:
+the paper's soft landing (Fig. 4) flown at several feedback gains (k_p = w^2,
+k_v = 2 zeta w). ``drake-mlmpc run landing`` compares the configurations.
 
-Reports the final height error and the vertical speed at touchdown for each
-configuration, nominal against the full method.
-
-    python examples/soft_landing.py [--config all] [--backend ipopt] [--plots out]
-    python examples/soft_landing.py --gain-sweep   # nominal error against its feedback gains
+    python examples/soft_landing.py [--surface ground|platform]
 """
 
 import argparse
+from dataclasses import replace
 
-from drake_mlmpc.runner import (CONFIGS, format_table, nominal_landing_gain_sweep,
-                                run_experiment, write_json)
+from drake_mlmpc.params import TrackingGains
+from drake_mlmpc.runner import fly
+from drake_mlmpc.scenarios import landing_on
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--config", default="all", choices=[*CONFIGS, "all"])
-    parser.add_argument("--backend", default="ipopt", choices=["ipopt", "sqp", "rti"])
-    parser.add_argument("--plots", default=None)
-    parser.add_argument("--json", default=None)
-    parser.add_argument("--gain-sweep", action="store_true",
-                        help="only the nominal landing, at several position-feedback gains")
+    parser.add_argument("--surface", default="ground", choices=["ground", "platform"])
+    parser.add_argument("--omegas", type=float, nargs="+", default=[4.0, 3.0, 2.5, 2.0],
+                        help="natural frequencies of the position feedback [rad/s]")
+    parser.add_argument("--damping", type=float, default=0.9)
     args = parser.parse_args(argv)
-    if args.gain_sweep:
-        print(f"{'omega [rad/s]':>14}{'final height error [cm]':>25}{'touchdown v_z [m/s]':>21}")
-        for row in nominal_landing_gain_sweep():
-            print(f"{row['omega']:>14.1f}{100 * row['final_height_error']:>25.1f}"
-                  f"{row['touchdown_vertical_speed']:>21.3f}")
-        return
-    configs = CONFIGS if args.config == "all" else (args.config,)
-    runs = run_experiment("landing", configs, args.backend, plots=args.plots)
-    print(format_table(runs))
-    if args.json:
-        write_json(runs, args.json, "landing", args.backend)
+    print(f"{'omega [rad/s]':>14}{'final height error [cm]':>25}{'touchdown v_z [m/s]':>21}")
+    for w in args.omegas:
+        gains = TrackingGains(k_position=(w * w,) * 3, k_velocity=(2 * args.damping * w,) * 3)
+        m = fly("nominal", replace(landing_on(args.surface), tracking=gains)).metrics
+        print(f"{w:>14.1f}{100 * m['final_height_error']:>25.1f}"
+              f"{m['touchdown_vertical_speed']:>21.3f}")
 
 
 if __name__ == "__main__":

@@ -10,16 +10,15 @@ import subprocess
 import numpy as np
 import pytest
 
-from drake_mlmpc.experiments import run_figure8_comparison
+from drake_mlmpc.runner import run_experiment
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
 
 @pytest.mark.skipif(CHROMIUM is None, reason="Chromium is not installed (apt-get install chromium)")
 def test_meshcat_replay_renders_in_headless_chromium(tmp_path):
-    out = run_figure8_comparison(wind_speeds=(12.0,), duration=0.5, out_dir=str(tmp_path),
-                                 configurations=("nominal",))
-    html = out.html_files[0]
+    html = tmp_path / "replay.html"
+    run_experiment("figure8", ("nominal",), html=str(html), duration=0.5, progress=False)
     shot = tmp_path / "shot.png"
     cmd = [CHROMIUM, "--headless=new", "--no-sandbox", "--disable-gpu",
            "--enable-unsafe-swiftshader", "--disable-background-networking", "--disable-quic",

@@ -143,3 +143,28 @@ def test_the_campaign_command_writes_the_table_and_the_summary(tmp_path, capsys)
     assert len(rows) == 1 and rows[0]["configuration"] == "nominal"
     printed = capsys.readouterr().out
     assert "figure8" in printed and f"wrote {out}" in printed
+
+
+def test_a_campaign_flies_the_model_its_spec_names(tmp_path, capsys, basis):
+    import yaml
+    basis.save(str(tmp_path / "model.npz"))
+    spec = dict(SPEC, configurations=["ml-mpc"], seeds=1, model="model.npz",
+                scenarios=[{"preset": "figure8", "name": "figure8", "duration": 0.3}])
+    path = tmp_path / "spec.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    out = tmp_path / "table.csv"
+    assert main(["campaign", str(path), "--output", str(out), "--workers", "1"]) == 0
+    row, = read_table(str(out))
+    assert row["model"] == str(tmp_path / "model.npz") and row["metric"] == ""
+    assert row["crashed"] == 0
+    # Another model is another campaign: its runs are flown, not skipped as done.
+    (tmp_path / "model.npz").rename(tmp_path / "other.npz")
+    assert main(["campaign", str(path), "--output", str(out), "--workers", "1",
+                 "--model", str(tmp_path / "other.npz")]) == 0
+    assert len(read_table(str(out))) == 2
+    # A model file that cannot be used stops the campaign before any run.
+    (tmp_path / "bad.npz").write_bytes(b"not a model")
+    capsys.readouterr()
+    assert main(["campaign", str(path), "--output", str(out), "--model",
+                 str(tmp_path / "bad.npz")]) == 1
+    assert "bad.npz" in capsys.readouterr().err and len(read_table(str(out))) == 2

@@ -10,9 +10,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from drake_mlmpc.ccm.metric import load_shipped_metric
 from drake_mlmpc.dynamics import rotation
-from drake_mlmpc.learning.basis import load_shipped_model
 from drake_mlmpc.params import CbacParams, QuadrotorParams
 from drake_mlmpc.systems.attitude import GeometricAttitudeController
 from drake_mlmpc.systems.cbac import Cbac, cbac_control, feedback_gain
@@ -20,16 +18,6 @@ from drake_mlmpc.systems.plant import QuadrotorPlant
 
 PARAMS = QuadrotorParams()
 
-
-
-@pytest.fixture(scope="module")
-def metric():
-    return load_shipped_metric()
-
-
-@pytest.fixture(scope="module")
-def basis():
-    return load_shipped_model()
 
 
 def _spd(rng, n):

@@ -17,7 +17,7 @@ from drake_mlmpc.ccm.bounds import (block_metric_constants, chi2_radius, corolla
                                     parameter_bound, projection_bound, theorem1_lmi_holds,
                                     theorem1_matrices, theorem1_rate)
 from drake_mlmpc.ccm.metric import (SHIPPED_METRIC, ContractionMetric, MetricFileError,
-                                    load_shipped_metric, yaw_rotation_9)
+                                    yaw_rotation_9)
 from drake_mlmpc.ccm.synthesis import (SynthesisConfig, SynthesisError, contraction_residual,
                                        grid_residuals, synthesize, verify)
 from drake_mlmpc.dynamics import (input_matrix_pseudoinverse, reduced_dynamics,
@@ -240,8 +240,8 @@ def test_yaw_symmetry_of_the_metric_and_of_the_contraction_condition(small_metri
 # -- the shipped metric ------------------------------------------------------------------
 
 @pytest.fixture(scope="module")
-def shipped():
-    return load_shipped_metric()
+def shipped(metric):
+    return metric
 
 
 def test_shipped_metric_verifies_on_held_out_points(shipped):

@@ -9,12 +9,21 @@ from drake_mlmpc.cli import main
 from drake_mlmpc.params import MpcParams
 
 
-def test_figure8_subcommand_prints_a_table_and_writes_the_plot(tmp_path, capsys):
-    assert main(["figure8", "--duration", "0.4", "--wind", "0", "--out", str(tmp_path),
-                 "--no-record"]) == 0
+def test_figure8_is_short_for_run_figure8(tmp_path, capsys):
+    assert main(["figure8", "--config", "nominal", "--duration", "0.4",
+                 "--plots", str(tmp_path)]) == 0
     out = capsys.readouterr().out
-    assert "figure8_wind0" in out and "RMSE" in out
-    assert os.path.getsize(tmp_path / "figure8_comparison.png") > 0
+    assert "nominal" in out and "figure8_wind12" in out and "RMSE" in out
+    assert os.path.getsize(tmp_path / "figure8_error.png") > 0
+
+
+def test_config_list_prints_every_registered_configuration(capsys):
+    from drake_mlmpc.configurations import get, names
+    assert main(["run", "figure8", "--config", "list"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert len(out) == len(names()) >= 3
+    for line, name in zip(out, names()):
+        assert line.split()[0] == name and get(name).description in line
 
 
 def test_planner_solve_times_along_the_figure8():
@@ -26,7 +35,8 @@ def test_planner_solve_times_along_the_figure8():
 
 
 def test_train_subcommand_writes_a_loadable_model(tmp_path, capsys):
-    from drake_mlmpc.learning import DatasetConfig, DisturbanceBasis, generate_dataset
+    from drake_mlmpc.datagen import generate_dataset
+    from drake_mlmpc.learning import DatasetConfig, DisturbanceBasis
     data = str(tmp_path / "dmeta.npz")
     generate_dataset(DatasetConfig(train_speeds=(0.0, 8.0), test_speeds=(4.0,),
                                    ground_duration=1.5, platform_duration=1.0),
@@ -37,3 +47,29 @@ def test_train_subcommand_writes_a_loadable_model(tmp_path, capsys):
     assert "held-out" in out and "wrote" in out
     basis = DisturbanceBasis.load(model)
     assert basis.lipschitz_bound() <= basis.gamma * (1 + 1e-9)
+
+
+def test_run_flies_a_model_and_a_metric_of_ones_own(tmp_path, capsys, basis, metric):
+    import dataclasses
+    import json
+    # phi = [0 | I]: the network's output zeroed, so only the constant force is adapted.
+    flat = dataclasses.replace(basis, weights=basis.weights[:-1] + (0 * basis.weights[-1],),
+                               biases=basis.biases[:-1] + (0 * basis.biases[-1],))
+    model, metric_file = tmp_path / "model.npz", tmp_path / "metric.npz"
+    flat.save(str(model))
+    metric.save(str(metric_file))
+    rmse = {}
+    for name, extra in (("shipped", []), ("own", ["--model", str(model), "--metric",
+                                                  str(metric_file)])):
+        path = tmp_path / f"{name}.json"
+        assert main(["run", "figure8", "--config", "ml-mpc", "--duration", "0.6",
+                     "--json", str(path)] + extra) == 0
+        rmse[name] = json.loads(path.read_text())["runs"][0]["rmse"]
+    assert rmse["own"] != rmse["shipped"]  # the planner and the CBAC flew the file's phi
+    capsys.readouterr()
+    truncated = tmp_path / "truncated.npz"
+    truncated.write_bytes(model.read_bytes()[:1000])
+    for option in ("--model", "--metric"):
+        assert main(["run", "figure8", "--config", "ml-mpc", option, str(truncated)]) == 1
+        err = capsys.readouterr().err
+        assert err.startswith("error: ") and "truncated.npz" in err and err.count("\n") == 1

@@ -5,11 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from drake_mlmpc.ccm import load_shipped_metric
 from drake_mlmpc.ccm.bounds import chi2_radius
 from drake_mlmpc.ccm.tube import planning_tube
 from drake_mlmpc.config import ScenarioFileError, load_scenario, scenario_from_dict
-from drake_mlmpc.learning import load_shipped_model
 from drake_mlmpc.params import MAX_WIND_SPEED, MpcParams, QuadrotorParams, WindProfile
 from drake_mlmpc.references import PlatformMotion
 
@@ -43,6 +41,21 @@ def test_a_reference_kind_replaces_the_reference():
     assert s.is_landing
     s2 = scenario_from_dict({"preset": "landing_platform", "reference": {"descent_rate": 0.2}})
     assert s2.reference.descent_rate == 0.2 and s2.reference.velocity == (0.3, 0.0, 0.0)
+
+
+def test_a_true_vehicle_is_the_believed_one_with_fields_changed(tmp_path):
+    path = tmp_path / "heavy.yaml"
+    path.write_text("preset: figure8\nquadrotor: {max_thrust: 30.0}\n"
+                    "true_quadrotor: {mass: 1.1}\n")
+    s = load_scenario(str(path))
+    assert s.quadrotor.mass == 1.0 and s.quadrotor.max_thrust == 30.0
+    assert s.true_quadrotor.mass == 1.1 and s.true_quadrotor.max_thrust == 30.0
+    assert s.simulated_quadrotor is s.true_quadrotor
+    assert scenario_from_dict({"preset": "figure8", "true_quadrotor": None}).true_quadrotor is None
+    with pytest.raises(ScenarioFileError, match=r"scenario.true_quadrotor: unknown key 'mas'"):
+        scenario_from_dict({"preset": "figure8", "true_quadrotor": {"mas": 1.1}})
+    with pytest.raises(ScenarioFileError, match=r"scenario.true_quadrotor: mass must be positive"):
+        scenario_from_dict({"true_quadrotor": {"mass": -1.0}})
 
 
 @pytest.mark.parametrize("data, where, what", [
@@ -107,16 +120,14 @@ def test_constructors_reject_bad_values_by_name():
 
 
 @pytest.mark.parametrize("delta", [0.0, 1.0, -0.1, 1.5, float("nan")])
-def test_confidence_levels_outside_zero_one_are_rejected(delta):
-    basis, metric = load_shipped_model(), load_shipped_metric()
+def test_confidence_levels_outside_zero_one_are_rejected(delta, basis, metric):
     with pytest.raises(ValueError, match="delta"):
         planning_tube(metric, basis, delta=delta)
     with pytest.raises(ValueError, match="delta"):
         chi2_radius(np.eye(3), delta)
 
 
-def test_tube_rejects_a_negative_margin_or_mass():
-    basis, metric = load_shipped_model(), load_shipped_metric()
+def test_tube_rejects_a_negative_margin_or_mass(basis, metric):
     with pytest.raises(ValueError, match="d_bar"):
         planning_tube(metric, basis, d_bar=-0.1)
     with pytest.raises(ValueError, match="mass"):

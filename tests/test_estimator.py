@@ -16,7 +16,6 @@ from drake_mlmpc.adaptation import (kalman_predict, kalman_update, measured_resi
                                     tracking_term)
 from drake_mlmpc.diagrams.nominal import build_nominal_mpc
 from drake_mlmpc.dynamics import thrust_direction
-from drake_mlmpc.learning.basis import load_shipped_model
 from drake_mlmpc.params import EstimatorParams, QuadrotorParams, WindProfile
 from drake_mlmpc.references import Figure8
 from drake_mlmpc.scenarios import Scenario
@@ -28,10 +27,9 @@ E3 = np.array([0.0, 0.0, 1.0])
 
 
 @pytest.fixture(scope="module")
-def basis():
-    b = load_shipped_model()
-    assert b.h == 8
-    return b
+def basis(basis):
+    assert basis.h == 8
+    return basis
 
 
 def _hover_state(eta=(0.0, 0.0, 0.0), z=1.0):

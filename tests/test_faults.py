@@ -1,27 +1,27 @@
 """Faults survived in simulation: the loop keeps flying and the counters move."""
 
 from dataclasses import replace
+from functools import lru_cache
 
 import numpy as np
 import pytest
 
-from drake_mlmpc.ccm import load_shipped_metric
-from drake_mlmpc.learning import load_shipped_model
 from drake_mlmpc.params import FaultParams, QuadrotorParams, WindProfile
 from drake_mlmpc.runner import build, run_metrics
 from drake_mlmpc.scenarios import figure8
 from drake_mlmpc.simulation import simulate
 from drake_mlmpc.systems.faults import SampleCounter, StateSensor, sensor_noise
 
-BASIS, METRIC = load_shipped_model(), load_shipped_metric()
-
-
-def fly(duration=3.0, config="ml-mpc", **changes):
-    """The full method (RTI at 50 Hz) on the figure-8 in the 12 m/s crosswind, with changes."""
-    sc = replace(figure8(12.0, duration=duration), **changes)
-    sc = replace(sc, mpc=replace(sc.mpc, backend="rti", period=0.02))
-    result = simulate(build(config, sc, None, BASIS, METRIC))
-    return result, run_metrics(result, sc)
+@pytest.fixture(scope="module")
+def fly(basis, metric):
+    @lru_cache(maxsize=None)  # the clean flights serve several tests
+    def fly(duration=3.0, config="ml-mpc", **changes):
+        """The full method (RTI at 50 Hz) on the figure-8 in the 12 m/s crosswind, with changes."""
+        sc = replace(figure8(12.0, duration=duration), **changes)
+        sc = replace(sc, mpc=replace(sc.mpc, backend="rti", period=0.02))
+        result = simulate(build(config, sc, None, basis, metric))
+        return result, run_metrics(result, sc)
+    return fly
 
 
 def survived(result, rmse_limit):
@@ -83,7 +83,7 @@ def test_bad_fault_settings_are_rejected_by_name():
 # -- faults in the closed loop ----------------------------------------------------------------
 
 @pytest.mark.slow
-def test_sensor_noise_is_flown_through():
+def test_sensor_noise_is_flown_through(fly):
     faults = FaultParams(position_noise=0.01, velocity_noise=0.03, attitude_noise=0.005,
                          rate_noise=0.05, seed=2)
     result, m = fly(faults=faults)
@@ -99,7 +99,7 @@ def test_sensor_noise_is_flown_through():
     WindProfile(kind="gust", speed=12.0, speed_before=2.0, start_time=1.0, duration=1.5),
     WindProfile(kind="constant", speed=18.0),  # stronger than any wind in D_meta (<= 14)
 ], ids=["step-0-12", "gust-2-12", "constant-18"])
-def test_wind_faults_are_flown_through_and_adapted_to(wind):
+def test_wind_faults_are_flown_through_and_adapted_to(fly, wind):
     result, m = fly(wind=wind)
     survived(result, 0.1)
     a = result.signals["adaptation"]
@@ -108,7 +108,7 @@ def test_wind_faults_are_flown_through_and_adapted_to(wind):
 
 
 @pytest.mark.slow
-def test_a_planner_slower_than_its_period_is_counted_and_flown_through():
+def test_a_planner_slower_than_its_period_is_counted_and_flown_through(fly):
     # 0.1 s of computation against a 0.02 s period: four of every five instants are skipped.
     result, m = fly(faults=FaultParams(planner_delay=0.1))
     survived(result, 0.15)
@@ -117,7 +117,7 @@ def test_a_planner_slower_than_its_period_is_counted_and_flown_through():
 
 
 @pytest.mark.slow
-def test_actuator_saturation_is_counted_and_flown_through():
+def test_actuator_saturation_is_counted_and_flown_through(fly):
     weak = QuadrotorParams(max_thrust=12.0, max_torque=(0.05, 0.05, 0.05))
     result, m = fly(quadrotor=weak)
     survived(result, 0.15)
@@ -128,7 +128,7 @@ def test_actuator_saturation_is_counted_and_flown_through():
 
 @pytest.mark.slow
 @pytest.mark.parametrize("config", ["nominal", "ml-mpc"])
-def test_injected_solver_failures_fall_back_and_are_counted(config):
+def test_injected_solver_failures_fall_back_and_are_counted(fly, config):
     result, m = fly(config=config, faults=FaultParams(fail_every=3))
     clean, _ = fly(config=config)
     # Flying every third period on the shifted previous plan costs little accuracy.

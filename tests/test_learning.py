@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 import torch
 
-from drake_mlmpc.learning import (DatasetConfig, DisturbanceBasis, LearnedDisturbance,
-                                  MetaDataset, ModelFileError, features, features_jacobian,
-                                  generate_dataset, load_shipped_model, SHIPPED_MODEL)
+from drake_mlmpc.datagen import generate_dataset
+from drake_mlmpc.learning import (DatasetConfig, DatasetFileError, DisturbanceBasis,
+                                  LearnedDisturbance, MetaDataset, ModelFileError, features,
+                                  features_jacobian, load_shipped_model, SHIPPED_MODEL)
 from drake_mlmpc.learning.features import FEATURE_LIPSCHITZ, MAX_HEIGHT
 from drake_mlmpc.learning.network import PhiNetwork
 from drake_mlmpc.learning.training import TrainingConfig, evaluate, train_daiml
@@ -33,8 +34,8 @@ def random_surfaces(rng, n):
 
 
 @pytest.fixture(scope="module")
-def shipped():
-    return load_shipped_model()
+def shipped(basis):
+    return basis
 
 
 def test_shipped_model_is_small_and_loads(shipped):
@@ -168,6 +169,30 @@ def test_dataset_is_deterministic_and_round_trips(small_dataset, tmp_path):
     assert set(small_dataset.segment) == {0, 1}
 
 
+def assert_truncated_and_foreign_files_are_rejected(load, error, data, tmp_path):
+    """``load`` raises ``error`` naming the file for the first half of ``data`` (a good
+    file's bytes) and for an npz of other arrays."""
+    truncated = tmp_path / "truncated.npz"
+    truncated.write_bytes(data[: len(data) // 2])
+    with pytest.raises(error, match="truncated.npz"):
+        load(str(truncated))
+    foreign = tmp_path / "foreign.npz"
+    np.savez(foreign, something=np.zeros(3))
+    with pytest.raises(error, match="foreign.npz.*metadata"):
+        load(str(foreign))
+
+
+def test_bad_data_set_files_name_the_file(small_dataset, tmp_path):
+    path = tmp_path / "dmeta.npz"
+    small_dataset.save(str(path))
+    assert_truncated_and_foreign_files_are_rejected(MetaDataset.load, DatasetFileError,
+                                                    path.read_bytes(), tmp_path)
+    model = tmp_path / "model.npz"  # a model file is not a data set
+    load_shipped_model().save(str(model))
+    with pytest.raises(DatasetFileError, match="model.npz"):
+        MetaDataset.load(str(model))
+
+
 def test_residual_is_the_true_force_plus_finite_difference_noise(small_dataset):
     d = small_dataset
     err = d.residual - d.true_force
@@ -226,14 +251,8 @@ def test_model_file_with_wrong_shapes_is_rejected(shipped, tmp_path):
 
 def test_truncated_and_foreign_files_are_rejected(tmp_path):
     data = open(SHIPPED_MODEL, "rb").read()
-    truncated = tmp_path / "truncated.npz"
-    truncated.write_bytes(data[: len(data) // 2])
-    with pytest.raises(ModelFileError, match="truncated.npz"):
-        DisturbanceBasis.load(str(truncated))
-    foreign = tmp_path / "foreign.npz"
-    np.savez(foreign, something=np.zeros(3))
-    with pytest.raises(ModelFileError, match="metadata"):
-        DisturbanceBasis.load(str(foreign))
+    assert_truncated_and_foreign_files_are_rejected(DisturbanceBasis.load, ModelFileError, data,
+                                                    tmp_path)
     pickled = tmp_path / "pickled.npz"
     np.savez(pickled, metadata=np.array([{"evil": 1}], dtype=object))
     with pytest.raises(ModelFileError):

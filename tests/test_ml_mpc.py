@@ -12,10 +12,9 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from drake_mlmpc.diagrams.ml_mpc import build_ml_mpc
-from drake_mlmpc.diagrams.nominal import build_nominal_mpc
+from drake_mlmpc.diagrams import build_ml_mpc, build_nominal_mpc
 from drake_mlmpc.dynamics import thrust_direction
-from drake_mlmpc.learning.basis import LearnedDisturbance, load_shipped_model
+from drake_mlmpc.learning.basis import LearnedDisturbance
 from drake_mlmpc.params import MpcParams, QuadrotorParams
 from drake_mlmpc.planning import MpcProblem, Obstacle, Plan
 from drake_mlmpc.references import Figure8
@@ -29,11 +28,6 @@ MPC = MpcParams()
 N = MPC.horizon
 FAILURES = SOLVER_STATS.index("failures")
 SOLVES = SOLVER_STATS.index("solves")
-
-
-@pytest.fixture(scope="module")
-def basis():
-    return load_shipped_model()
 
 
 def learned(basis, a=None):

@@ -71,5 +71,8 @@ def test_run_flies_a_scenario_file(tmp_path, capsys):
     assert run["fallbacks"] == run["solves"] // 4 > 0
     assert "short_noisy" in capsys.readouterr().out
     path.write_text("preset: figure8\nwnid: {speed: 3}\n")
+    assert main(["run", "figure8", "--scenario", str(path)]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: ") and "unknown key 'wnid'" in err and "\n" not in err
     with pytest.raises(ValueError, match="unknown key 'wnid'"):
-        main(["run", "figure8", "--scenario", str(path)])
+        main(["--debug", "run", "figure8", "--scenario", str(path)])

@@ -3,10 +3,8 @@
 import numpy as np
 import pytest
 
-from drake_mlmpc.ccm import load_shipped_metric
 from drake_mlmpc.ccm.tube import tube_along_flight
 from drake_mlmpc.diagrams import build_mpc_ml_cbac
-from drake_mlmpc.learning import load_shipped_model
 from drake_mlmpc.scenarios import figure8
 from drake_mlmpc.simulation import simulate
 
@@ -14,9 +12,8 @@ DELTA = 0.05
 
 
 @pytest.fixture(scope="module")
-def windy_flight():
+def windy_flight(basis, metric):
     scenario = figure8(12.0, duration=6.0)
-    basis, metric = load_shipped_model(), load_shipped_metric()
     result = simulate(build_mpc_ml_cbac(scenario, basis=basis, metric=metric))
     return scenario, basis, metric, result
 

@@ -6,8 +6,9 @@ import re
 
 import numpy as np
 
-from drake_mlmpc.diagrams.nominal import build_nominal_mpc
-from drake_mlmpc.experiments import run_figure8_comparison
+from drake_mlmpc.configurations import names
+from drake_mlmpc.diagrams import build_nominal_mpc
+from drake_mlmpc.runner import run_experiment
 from drake_mlmpc.scenarios import figure8, landing
 
 
@@ -17,28 +18,30 @@ def embedded_commands(html: str) -> bytes:
     return b"".join(base64.b64decode(p) for p in payloads)
 
 
-def test_comparison_writes_html_recording_and_plot(tmp_path):
-    out = run_figure8_comparison(wind_speeds=(0.0,), duration=0.6, out_dir=str(tmp_path))
-    # One recording per configuration and wind speed.
-    assert [os.path.basename(p) for p in out.html_files] == [
-        "nominal_figure8_wind0.html", "ml_cbac_figure8_wind0.html", "ml_mpc_figure8_wind0.html"]
-    html = open(out.html_files[1]).read()
+def test_a_run_writes_its_html_recording_and_plots(tmp_path):
+    html_path = tmp_path / "figure8.html"
+    runs = run_experiment("figure8", scenarios=[figure8(0.0, duration=0.6)],
+                          html=str(html_path), plots=str(tmp_path / "plots"), progress=False)
+    assert [r.configuration for r in runs] == list(names())
+    html = html_path.read_text()
     assert len(html) > 100_000
     assert "<html" in html.lower()
-    # The recording holds the vehicle, the reference line, the plan's knots and an animation.
+    # The recording (of the last configuration) holds the vehicle, the reference line, the
+    # plan's knots and an animation.
     commands = embedded_commands(html)
     for name in (b"quadrotor", b"rotor0", b"reference", b"plan_knots", b"set_animation"):
         assert name in commands, name
-    with open(out.plot_file, "rb") as f:
-        assert f.read(8) == b"\x89PNG\r\n\x1a\n"
-    assert os.path.getsize(out.plot_file) > 10_000
-    assert all(r.rmse < 0.05 for r in out.results)
+    for name in ("figure8_trajectory.png", "figure8_error.png", "figure8_adaptation.png"):
+        with open(tmp_path / "plots" / name, "rb") as f:
+            assert f.read(8) == b"\x89PNG\r\n\x1a\n"
+    assert os.path.getsize(tmp_path / "plots" / "figure8_trajectory.png") > 10_000
+    assert all(r.result.rmse < 0.05 for r in runs)
 
 
 def test_diagram_has_named_systems():
     built = build_nominal_mpc(figure8(0.0, duration=1.0))
     for name in ("plant", "disturbance", "reference", "planner", "tracking", "attitude",
-                 "state_logger"):
+                 "state_logger", "force_logger"):
         assert built.system(name).get_name() == name
 
 

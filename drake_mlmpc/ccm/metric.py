@@ -235,3 +235,9 @@ SHIPPED_METRIC = os.path.join(os.path.dirname(os.path.dirname(__file__)), "data"
 def load_shipped_metric() -> ContractionMetric:
     """The metric shipped with the package (``drake-mlmpc ccm`` regenerates it)."""
     return ContractionMetric.load(SHIPPED_METRIC)
+
+
+def load_metric(path: Optional[str] = None) -> ContractionMetric:
+    """The metric in the file ``path`` (written by ``drake-mlmpc ccm``; None: the shipped
+    one); raises :class:`MetricFileError` naming the file if it cannot be used."""
+    return ContractionMetric.load(SHIPPED_METRIC if path is None else os.fspath(path))

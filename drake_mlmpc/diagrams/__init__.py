@@ -1,7 +1,9 @@
-"""Wired configurations of the paper's comparison."""
+"""Wired configurations of the paper's comparison (the registry of named configurations is
+:mod:`drake_mlmpc.configurations`)."""
 
-from .ml_cbac import build_mpc_ml_cbac
-from .ml_mpc import build_ml_mpc
-from .nominal import BuiltDiagram, build_nominal_mpc
+from .adaptive import build_ml_mpc, build_mpc_ml_cbac
+from .nominal import build_nominal_mpc
+from .wiring import BuiltDiagram, DisturbanceFactory, wind_ground_effect
 
-__all__ = ["BuiltDiagram", "build_nominal_mpc", "build_mpc_ml_cbac", "build_ml_mpc"]
+__all__ = ["BuiltDiagram", "DisturbanceFactory", "build_nominal_mpc", "build_mpc_ml_cbac",
+           "build_ml_mpc", "wind_ground_effect"]

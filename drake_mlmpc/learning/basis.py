@@ -208,6 +208,12 @@ def load_shipped_model() -> DisturbanceBasis:
     return DisturbanceBasis.load(SHIPPED_MODEL)
 
 
+def load_model(path: Optional[str] = None) -> DisturbanceBasis:
+    """The model in the file ``path`` (written by ``drake-mlmpc train``; None: the shipped
+    one); raises :class:`ModelFileError` naming the file if it cannot be used."""
+    return DisturbanceBasis.load(SHIPPED_MODEL if path is None else os.fspath(path))
+
+
 @dataclass
 class LearnedDisturbance:
     """The force model f_d(x) = phi(x, x_r) a for the planner (see ``dynamics.DisturbanceModel``).

@@ -1,4 +1,5 @@
-"""The meta data set D_meta: flights under M wind conditions, recorded as a real vehicle would.
+"""The meta data set D_meta as data: its configuration, its arrays, and how a flight's logs
+become samples (:func:`measure`). The flights themselves are :mod:`drake_mlmpc.datagen`'s.
 
 Each condition i (a constant wind of given speed and direction) flies two
 segments with the nominal tracking stack (position PD + geometric attitude
@@ -19,26 +20,24 @@ over the same window. The true disturbance force is stored for evaluation only.
 
 from __future__ import annotations
 
-import json
 import math
-import sys
-import time
 from dataclasses import asdict, dataclass
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, Tuple
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput
 
 from ..adaptation import measured_residual
 from ..dynamics import thrust_direction
-from ..params import (AeroParams, AttitudeGains, GroundEffectParams, QuadrotorParams,
-                      TrackingGains, WindProfile)
-from ..references import PlatformMotion, random_sum_of_sines
-from ..systems.references import FlatnessPlanner, MovingPlatform
+from ..npzfile import load_npz, save_npz
+from ..params import QuadrotorParams, WindProfile
 
 FIELDS = ("state", "input", "surface", "residual", "true_force", "condition", "segment", "time")
+#: Layout of a data-set file; bump on any change.
+FORMAT_VERSION = 1
+
+
+class DatasetFileError(ValueError):
+    """A D_meta file that cannot be used (corrupt, truncated or of another layout)."""
 
 
 @dataclass(frozen=True)
@@ -122,75 +121,33 @@ class MetaDataset:
         return np.flatnonzero(self.condition == condition)
 
     def save(self, path: str) -> None:
-        meta = {"config": asdict(self.config), "winds": [asdict(w) for w in self.winds]}
-        np.savez_compressed(path, **{k: getattr(self, k) for k in FIELDS},
-                            metadata=np.array(json.dumps(meta)))
+        """Writes the data set (npz arrays + JSON metadata, atomically)."""
+        meta = {"format_version": FORMAT_VERSION, "config": asdict(self.config),
+                "winds": [asdict(w) for w in self.winds]}
+        save_npz(path, {k: getattr(self, k) for k in FIELDS}, meta)
 
     @staticmethod
     def load(path: str) -> "MetaDataset":
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {k: data[k] for k in data.files}
-        missing = [k for k in FIELDS + ("metadata",) if k not in arrays]
+        """Reads a file written by :meth:`save`; raises :class:`DatasetFileError` naming the
+        file and the problem."""
+        arrays, meta = load_npz(path, DatasetFileError, "D_meta data-set", FORMAT_VERSION)
+        missing = [k for k in FIELDS if k not in arrays]
         if missing:
-            raise ValueError(f"{path}: not a meta data set, missing {missing}")
-        meta = json.loads(str(arrays["metadata"]))
-        cfg = meta["config"]
-        for key in ("train_speeds", "test_speeds", "lowest_pass"):
-            cfg[key] = tuple(cfg[key])
-        winds = tuple(WindProfile(**{**w, "direction": tuple(w["direction"])}) for w in meta["winds"])
-        return MetaDataset(**{k: arrays[k] for k in FIELDS}, config=DatasetConfig(**cfg),
-                           winds=winds)
-
-
-def _progress(done: int, total: int, label: str, start: float) -> None:
-    width = 30
-    filled = int(width * done / total)
-    sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} {label:<24}"
-                     f" {time.perf_counter() - start:6.1f} s")
-    if done == total:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
-
-
-def fly_segment(trajectory, wind: WindProfile, duration: float, params: QuadrotorParams,
-                platform: Optional[PlatformMotion] = None, sample_period: float = 0.01,
-                aero: AeroParams = AeroParams(), ground: GroundEffectParams = GroundEffectParams(),
-                tracking: TrackingGains = TrackingGains(),
-                attitude: AttitudeGains = AttitudeGains()) -> Dict[str, np.ndarray]:
-    """Flies ``trajectory`` with the nominal tracking stack; returns the true logged signals."""
-    from ..diagrams.nominal import add_vehicle
-    builder = DiagramBuilder()
-    if platform is not None:
-        ground = GroundEffectParams(ground.min_height, platform.radius, ground.enabled)
-        surface = builder.AddSystem(MovingPlatform(platform))
-    planner = builder.AddSystem(FlatnessPlanner(trajectory, params))
-    vehicle = add_vehicle(builder, params, wind, aero, ground, tracking, attitude,
-                          planner.GetOutputPort("desired_state"),
-                          planner.GetOutputPort("desired_input"),
-                          surface.GetOutputPort("surface_state") if platform is not None else None)
-    plant = vehicle.plant
-    logs = {"state": LogVectorOutput(plant.get_output_port(), builder, sample_period),
-            "input": LogVectorOutput(vehicle.attitude.GetOutputPort("thrust_torque"), builder, sample_period),
-            "true_force": LogVectorOutput(vehicle.disturbance.GetOutputPort("disturbance_force"),
-                                          builder, sample_period)}
-    if platform is not None:
-        logs["surface"] = LogVectorOutput(surface.GetOutputPort("surface_state"), builder,
-                                          sample_period)
-    diagram = builder.Build()
-    simulator = Simulator(diagram)
-    context = simulator.get_mutable_context()
-    x0 = np.zeros(12)
-    x0[:9] = trajectory.sample(0.0)[0]
-    plant.set_initial_state(plant.GetMyMutableContextFromRoot(context), x0)
-    simulator.get_mutable_integrator().set_maximum_step_size(sample_period)
-    simulator.AdvanceTo(duration)
-    out = {k: log.FindLog(context).data().T for k, log in logs.items()}
-    n = min(len(v) for v in out.values())
-    out = {k: v[:n] for k, v in out.items()}
-    out["time"] = logs["state"].FindLog(context).sample_times()[:n]
-    if platform is None:
-        out["surface"] = np.zeros((n, 6))
-    return out
+            raise DatasetFileError(f"{path}: not a D_meta data-set file, missing {missing}")
+        n = len(arrays["time"])
+        bad = [k for k in FIELDS if len(arrays[k]) != n]
+        if bad:
+            raise DatasetFileError(f"{path}: arrays {bad} do not have the {n} rows of 'time'")
+        try:
+            cfg = dict(meta["config"])
+            for key in ("train_speeds", "test_speeds", "lowest_pass"):
+                cfg[key] = tuple(cfg[key])
+            winds = tuple(WindProfile(**{**w, "direction": tuple(w["direction"])})
+                          for w in meta["winds"])
+            config = DatasetConfig(**cfg)
+        except (KeyError, TypeError, ValueError) as err:
+            raise DatasetFileError(f"{path}: bad metadata ({type(err).__name__}: {err})") from err
+        return MetaDataset(**{k: arrays[k] for k in FIELDS}, config=config, winds=winds)
 
 
 def measure(signals: Dict[str, np.ndarray], params: QuadrotorParams, config: DatasetConfig,
@@ -213,43 +170,3 @@ def measure(signals: Dict[str, np.ndarray], params: QuadrotorParams, config: Dat
     return {"state": measured[keep], "input": signals["input"][keep],
             "surface": signals["surface"][keep], "residual": y,
             "true_force": signals["true_force"][keep], "time": signals["time"][keep]}
-
-
-def generate_dataset(config: DatasetConfig = DatasetConfig(),
-                     params: QuadrotorParams = QuadrotorParams(),
-                     progress: bool = True) -> MetaDataset:
-    """Flies every condition's two segments and assembles D_meta."""
-    winds = config.conditions()
-    rng = np.random.default_rng(config.seed)
-    parts = {k: [] for k in FIELDS}
-    start = time.perf_counter()
-    total = 2 * len(winds)
-    for i, wind in enumerate(winds):
-        lowest = rng.uniform(*config.lowest_pass)
-        segments = [
-            (0, random_sum_of_sines(rng, lowest, lowest + rng.uniform(0.8, 1.4),
-                                    config.ground_duration, gravity=params.gravity),
-             None, config.ground_duration),
-        ]
-        angle = rng.uniform(0, 2 * math.pi)
-        speed = rng.uniform(0.0, 0.6)
-        platform = PlatformMotion(
-            start=(0.0, 0.0, rng.uniform(0.0, 0.3)),
-            velocity=(speed * math.cos(angle), speed * math.sin(angle), 0.0),
-            heave_amplitude=rng.uniform(0.0, 0.05), heave_frequency=rng.uniform(0.1, 0.4),
-            radius=0.6, start_height=rng.uniform(0.8, 1.2), descent_rate=rng.uniform(0.15, 0.3),
-            final_height=rng.uniform(0.07, 0.12), gravity=params.gravity)
-        segments.append((1, platform, platform, config.platform_duration))
-        for seg, trajectory, plat, duration in segments:
-            if progress:
-                _progress(2 * i + seg, total, f"wind {wind.speed:g} m/s seg {seg}", start)
-            signals = fly_segment(trajectory, wind, duration, params, plat, config.sample_period)
-            m = measure(signals, params, config, rng)
-            for k in ("state", "input", "surface", "residual", "true_force", "time"):
-                parts[k].append(m[k])
-            parts["condition"].append(np.full(len(m["time"]), i))
-            parts["segment"].append(np.full(len(m["time"]), seg))
-    if progress:
-        _progress(total, total, "done", start)
-    arrays = {k: np.concatenate(v) for k, v in parts.items()}
-    return MetaDataset(**arrays, config=config, winds=tuple(winds))

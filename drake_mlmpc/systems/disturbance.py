@@ -1,9 +1,57 @@
-"""Wind and ground-effect disturbance source."""
+"""The disturbance source: the simulated truth that pushes the vehicle, and its port contract.
+
+Every configuration's diagram has one system named "disturbance" between the plant's
+state and its ``disturbance_force`` input. The built-in one is
+:class:`WindGroundEffectSource`; a builder's ``disturbance`` argument (a callable
+``scenario -> LeafSystem``) puts any other in its place. The contract such a system
+meets (checked by :func:`check_disturbance_source` when the diagram is built):
+
+Inputs:
+    state (12, required): the vehicle's true state x = [p, v, eta, omega].
+    thrust_torque (4, optional): the applied [f_u, tau_u] (e.g. for ground effect,
+        which scales the thrust). Connected when the system declares it.
+    surface_state (6, optional): position [m] and velocity [m/s] of the surface under
+        the vehicle (the landing platform); connected in landing scenarios when the
+        system declares it; unconnected, read it as the ground z = 0 at rest.
+Outputs:
+    disturbance_force (3): the inertial force f_dist on the vehicle [N]. It is logged
+        (``BuiltDiagram.force_logger``) and never reaches a controller.
+Any other port it declares is left unconnected (an extra output, e.g. the wind for
+logging, is fine; an extra input must be optional to the system).
+"""
 
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import BasicVector, LeafSystem, System
+
+#: The ports of the disturbance-source contract: name -> (size, required).
+DISTURBANCE_INPUTS = {"state": (12, True), "thrust_torque": (4, False), "surface_state": (6, False)}
+DISTURBANCE_OUTPUT = ("disturbance_force", 3)
+
+
+def check_disturbance_source(system) -> None:
+    """Raises TypeError/ValueError naming the port if ``system`` does not meet the contract
+    of this module's docstring."""
+    if not isinstance(system, System):
+        raise TypeError(f"a disturbance source must be a Drake System, got "
+                        f"{type(system).__name__}: {system!r}")
+    label = f"disturbance source {type(system).__name__}"
+    for name, (size, required) in DISTURBANCE_INPUTS.items():
+        if not system.HasInputPort(name):
+            if required:
+                raise ValueError(f"{label} has no input port {name!r} (size {size})")
+            continue
+        port = system.GetInputPort(name)
+        if port.size() != size:
+            raise ValueError(f"{label}: input port {name!r} has size {port.size()}, "
+                             f"expected {size}")
+    name, size = DISTURBANCE_OUTPUT
+    if not system.HasOutputPort(name):
+        raise ValueError(f"{label} has no output port {name!r} (size {size})")
+    if system.GetOutputPort(name).size() != size:
+        raise ValueError(f"{label}: output port {name!r} has size "
+                         f"{system.GetOutputPort(name).size()}, expected {size}")
 
 from ..disturbances import crosswind_drag_force, ground_effect_force, wind_velocity
 from ..params import AeroParams, GroundEffectParams, QuadrotorParams, WindProfile

@@ -12,13 +12,12 @@ from ..planning import MpcProblem
 from ..scenarios import Scenario
 from ..systems.cbac import Cbac
 from ..systems.mpc import MlMpc, NominalMpc
-from .nominal import (BuiltDiagram, add_estimator, add_loggers, add_plant_loop, add_reference,
-                      add_visualization)
+from .wiring import (BuiltDiagram, DisturbanceFactory, add_estimator, add_loggers, add_reference,
+                     add_scenario_vehicle, add_visualization, check_scenario)
 
 
 def _defaults(scenario, basis, metric, obstacles):
-    if not isinstance(scenario, Scenario):
-        raise TypeError(f"scenario must be a Scenario, got {type(scenario).__name__}")
+    check_scenario(scenario)
     if basis is None:
         from ..learning import load_shipped_model
         basis = load_shipped_model()
@@ -30,25 +29,27 @@ def _defaults(scenario, basis, metric, obstacles):
 
 
 def build_adaptive_configuration(scenario: Scenario, planner, basis, metric, label: str,
-                                 meshcat: Optional[Meshcat] = None) -> BuiltDiagram:
+                                 meshcat: Optional[Meshcat] = None,
+                                 disturbance: Optional[DisturbanceFactory] = None,
+                                 tube=None) -> BuiltDiagram:
     """Wires ``planner`` (a NominalMpc or an MlMpc) above the Cbac ("cbac"), with the
     AdaptiveEstimator ("estimator") feeding a_hat to the Cbac (and, for an MlMpc, a_hat
     and P to the planner) and using the plan's desired_state and ``metric`` for its
-    tracking term. Logs desired_state, adaptation, covariance and control."""
+    tracking term. Logs desired_state, adaptation, covariance and control. ``tube``: the
+    planner's tube, recorded in the result for scoring."""
     builder = DiagramBuilder()
     reference = add_reference(builder, scenario)
     surface = reference.GetOutputPort("surface_state") if scenario.is_landing else None
     builder.AddSystem(planner)
     planner.set_name("planner")
-    vehicle = add_plant_loop(builder, scenario.quadrotor, scenario.wind, scenario.aero,
-                             scenario.ground_effect, scenario.attitude, surface, scenario.faults)
-    plant, measured = vehicle.plant, vehicle.measured
+    vehicle = add_scenario_vehicle(builder, scenario, surface, disturbance)
+    measured = vehicle.measured
     builder.Connect(measured, planner.GetInputPort("state"))
     builder.Connect(reference.GetOutputPort("reference_horizon"),
                     planner.GetInputPort("reference_horizon"))
-    estimator, force_logger, estimate_logger = add_estimator(
-        builder, scenario, basis, measured, vehicle.attitude, reference, vehicle.disturbance,
-        planner.GetOutputPort("desired_state"), metric)
+    estimator, estimate_logger = add_estimator(
+        builder, scenario, basis, vehicle, reference, planner.GetOutputPort("desired_state"),
+        metric)
     learned = isinstance(planner, MlMpc)
     if learned:
         builder.Connect(estimator.GetOutputPort("adaptation"), planner.GetInputPort("adaptation"))
@@ -65,7 +66,7 @@ def build_adaptive_configuration(scenario: Scenario, planner, basis, metric, lab
             builder.Connect(surface, planner.GetInputPort("surface_state"))
     builder.Connect(cbac.GetOutputPort("attitude_command"),
                     vehicle.attitude.GetInputPort("attitude_command"))
-    loggers = add_loggers(builder, scenario, plant, reference, planner)
+    loggers = add_loggers(builder, scenario, vehicle, reference, planner)
     extra = {}
     for name, port in (("desired_state", planner.GetOutputPort("desired_state")),
                        ("adaptation", estimator.GetOutputPort("adaptation")),
@@ -74,31 +75,37 @@ def build_adaptive_configuration(scenario: Scenario, planner, basis, metric, lab
         extra[name] = LogVectorOutput(port, builder, scenario.log_period)
         extra[name].set_name(f"{name}_logger")
     if meshcat is not None:
-        add_visualization(builder, scenario, meshcat, plant, planner, reference)
+        add_visualization(builder, scenario, meshcat, vehicle.plant, planner, reference)
     diagram = builder.Build()
     diagram.set_name(f"{label}:{scenario.name}")
-    return BuiltDiagram(diagram, scenario, *loggers, force_logger, estimate_logger, extra)
+    return BuiltDiagram(diagram, scenario, *loggers, estimate_logger, extra, tube)
 
 
 def build_mpc_ml_cbac(scenario: Scenario, meshcat: Optional[Meshcat] = None, basis=None,
-                      metric=None, obstacles=None) -> BuiltDiagram:
+                      metric=None, obstacles=None,
+                      disturbance: Optional[DisturbanceFactory] = None) -> BuiltDiagram:
     """Configuration 2: reference -> NominalMpc -> Cbac (M from ``metric``, a_hat from the
     estimator) -> geometric attitude loop -> plant. ``basis``/``metric`` default to the
     shipped model and metric; ``obstacles`` (default: the scenario's) are kept out of the
-    plan without inflation (the nominal planner has no tube). Systems are named as in
-    :func:`build_adaptive_configuration` and :func:`build_nominal_mpc`."""
+    plan without inflation (the nominal planner has no tube); ``disturbance`` as in
+    :func:`~drake_mlmpc.diagrams.build_nominal_mpc`. Systems are named as in
+    :func:`build_adaptive_configuration`."""
     basis, metric, obstacles = _defaults(scenario, basis, metric, obstacles)
     planner = NominalMpc(scenario.quadrotor, scenario.mpc,
                          MpcProblem(scenario.quadrotor, scenario.mpc, None, obstacles)
                          if obstacles else None, scenario.faults)
-    return build_adaptive_configuration(scenario, planner, basis, metric, "mpc_ml_cbac", meshcat)
+    return build_adaptive_configuration(scenario, planner, basis, metric, "ml-cbac", meshcat,
+                                        disturbance)
 
 
 def build_ml_mpc(scenario: Scenario, meshcat: Optional[Meshcat] = None, basis=None, metric=None,
-                 obstacles=None, tube=None) -> BuiltDiagram:
+                 obstacles=None, tube=None,
+                 disturbance: Optional[DisturbanceFactory] = None) -> BuiltDiagram:
     """Configuration 3, the full method: MlMpc (phi a_hat in the prediction, obstacles
-    inflated by ``tube``) -> Cbac -> geometric attitude loop -> plant, with the estimator
-    feeding a_hat and P to both the planner and the CBAC."""
+    inflated by ``tube``, None: not inflated) -> Cbac -> geometric attitude loop -> plant,
+    with the estimator feeding a_hat and P to both the planner and the CBAC;
+    ``disturbance`` as in :func:`~drake_mlmpc.diagrams.build_nominal_mpc`."""
     basis, metric, obstacles = _defaults(scenario, basis, metric, obstacles)
     planner = MlMpc(scenario.quadrotor, scenario.mpc, basis, obstacles, tube, scenario.faults)
-    return build_adaptive_configuration(scenario, planner, basis, metric, "ml_mpc", meshcat)
+    return build_adaptive_configuration(scenario, planner, basis, metric, "ml-mpc", meshcat,
+                                        disturbance, tube)

@@ -1,0 +1,115 @@
+"""The registry of configurations: each name the command line, campaign specs, result tables
+and plots use, with its builder and a one-line description.
+
+A builder is a callable ``(scenario, *, meshcat=None, basis=None, metric=None,
+disturbance=None) -> BuiltDiagram``: ``basis`` and ``metric`` are the learned model and the
+contraction metric (every configuration is given them; the nominal one only observes
+with the basis), ``disturbance`` a callable ``scenario -> LeafSystem`` in place of the
+built-in source (the contract is :mod:`drake_mlmpc.systems.disturbance`'s). Adding a
+configuration is one :func:`register` call with its builder::
+
+    register(Configuration("my-config", "what it is, in one line", build_my_config))
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Dict, Tuple
+
+
+@dataclass(frozen=True)
+class Configuration:
+    """A named way of flying a scenario.
+
+    Fields:
+        name: lower-case, hyphenated (e.g. "ml-mpc").
+        description: one line, shown by ``drake-mlmpc run --config list``.
+        builder: callable (scenario, *, meshcat, basis, metric, disturbance) -> BuiltDiagram.
+    """
+
+    name: str
+    description: str
+    builder: Callable
+
+    def __post_init__(self):
+        if not (isinstance(self.name, str) and self.name and self.name == self.name.lower()
+                and " " not in self.name and "_" not in self.name):
+            raise ValueError(f"a configuration name is lower-case and hyphenated, got "
+                             f"{self.name!r}")
+        if not callable(self.builder):
+            raise TypeError(f"configuration {self.name!r}: builder must be callable, got "
+                            f"{self.builder!r}")
+
+    def build(self, scenario, meshcat=None, basis=None, metric=None, disturbance=None):
+        """The diagram of this configuration for ``scenario``."""
+        return self.builder(scenario, meshcat=meshcat, basis=basis, metric=metric,
+                            disturbance=disturbance)
+
+
+_REGISTRY: Dict[str, Configuration] = {}
+
+
+def register(configuration: Configuration) -> Configuration:
+    """Adds ``configuration`` to the registry (a name registered twice is an error)."""
+    if not isinstance(configuration, Configuration):
+        raise TypeError(f"expected a Configuration, got {type(configuration).__name__}")
+    if configuration.name in _REGISTRY or configuration.name in ("all", "list"):
+        raise ValueError(f"configuration {configuration.name!r} is already registered "
+                         f"(or reserved)")
+    _REGISTRY[configuration.name] = configuration
+    return configuration
+
+
+def names() -> Tuple[str, ...]:
+    """The registered names, in registration order."""
+    return tuple(_REGISTRY)
+
+
+def get(name: str) -> Configuration:
+    """The configuration called ``name``; a ValueError naming it and the choices otherwise."""
+    try:
+        return _REGISTRY[name]
+    except (KeyError, TypeError):
+        raise ValueError(f"unknown configuration {name!r}; choose from {list(_REGISTRY)}") \
+            from None
+
+
+def describe() -> str:
+    """One line per configuration: its name and description."""
+    width = max(len(n) for n in _REGISTRY)
+    return "\n".join(f"{c.name:<{width}}  {c.description}" for c in _REGISTRY.values())
+
+
+# -- the paper's three configurations -----------------------------------------------------
+
+def _nominal(scenario, meshcat=None, basis=None, metric=None, disturbance=None):
+    from .diagrams import build_nominal_mpc
+    return build_nominal_mpc(scenario, meshcat=meshcat, estimator_basis=basis,
+                             disturbance=disturbance)
+
+
+def _ml_cbac(scenario, meshcat=None, basis=None, metric=None, disturbance=None):
+    from .diagrams import build_mpc_ml_cbac
+    return build_mpc_ml_cbac(scenario, meshcat=meshcat, basis=basis, metric=metric,
+                             disturbance=disturbance)
+
+
+def _ml_mpc(scenario, meshcat=None, basis=None, metric=None, disturbance=None):
+    from .ccm import load_shipped_metric
+    from .ccm.tube import planning_tube
+    from .diagrams import build_ml_mpc
+    from .learning import load_shipped_model
+    basis = load_shipped_model() if basis is None else basis
+    metric = load_shipped_metric() if metric is None else metric
+    tube = planning_tube(metric, basis, mass=scenario.quadrotor.mass)
+    return build_ml_mpc(scenario, meshcat=meshcat, basis=basis, metric=metric, tube=tube,
+                        disturbance=disturbance)
+
+
+register(Configuration("nominal", "the paper's configuration 1: nominal MPC + position PD "
+                                  "(an estimator only observes)", _nominal))
+register(Configuration("ml-cbac", "the paper's configuration 2: nominal MPC + ML-CBAC "
+                                  "(phi(x) a_hat - phi(x_d) a_hat cancelled)", _ml_cbac))
+register(Configuration("ml-mpc", "the paper's configuration 3, the full method: ML-MPC "
+                                 "(phi a_hat in the prediction, obstacles inflated by the "
+                                 "tube) + CBAC", _ml_mpc))

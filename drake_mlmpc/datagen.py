@@ -1,0 +1,164 @@
+"""D_meta by flying: each wind condition's two segments flown by the nominal tracking stack
+(a Drake diagram), measured as a real vehicle would be (:func:`~drake_mlmpc.learning.dataset.measure`),
+then DAIML training and the model file: what ``drake-mlmpc train`` runs.
+
+It sits above :mod:`drake_mlmpc.diagrams` so that :mod:`drake_mlmpc.learning` stays a pure
+model package (data, network, training, numpy inference) that imports no system or diagram.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass
+from typing import Dict, List, Optional
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
+
+from .diagrams.wiring import add_vehicle
+from .learning.basis import DisturbanceBasis
+from .learning.dataset import FIELDS, DatasetConfig, MetaDataset, measure
+from .learning.training import (EvaluationRow, TrainingConfig, evaluate, format_evaluation,
+                                train_daiml)
+from .params import (AeroParams, AttitudeGains, GroundEffectParams, QuadrotorParams,
+                     TrackingGains, WindProfile)
+from .references import PlatformMotion, random_sum_of_sines
+from .systems.references import FlatnessPlanner, MovingPlatform
+
+
+def _progress(done: int, total: int, label: str, start: float) -> None:
+    width = 30
+    filled = int(width * done / total)
+    sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} {label:<24}"
+                     f" {time.perf_counter() - start:6.1f} s")
+    if done == total:
+        sys.stderr.write("\n")
+    sys.stderr.flush()
+
+
+def fly_segment(trajectory, wind: WindProfile, duration: float, params: QuadrotorParams,
+                platform: Optional[PlatformMotion] = None, sample_period: float = 0.01,
+                aero: AeroParams = AeroParams(), ground: GroundEffectParams = GroundEffectParams(),
+                tracking: TrackingGains = TrackingGains(),
+                attitude: AttitudeGains = AttitudeGains()) -> Dict[str, np.ndarray]:
+    """Flies ``trajectory`` with the nominal tracking stack; returns the true logged signals."""
+    builder = DiagramBuilder()
+    if platform is not None:
+        ground = GroundEffectParams(ground.min_height, platform.radius, ground.enabled)
+        surface = builder.AddSystem(MovingPlatform(platform))
+    planner = builder.AddSystem(FlatnessPlanner(trajectory, params))
+    vehicle = add_vehicle(builder, params, wind, aero, ground, tracking, attitude,
+                          planner.GetOutputPort("desired_state"),
+                          planner.GetOutputPort("desired_input"),
+                          surface.GetOutputPort("surface_state") if platform is not None else None)
+    plant = vehicle.plant
+    logs = {"state": LogVectorOutput(plant.get_output_port(), builder, sample_period),
+            "input": LogVectorOutput(vehicle.attitude.GetOutputPort("thrust_torque"), builder, sample_period),
+            "true_force": LogVectorOutput(vehicle.disturbance.GetOutputPort("disturbance_force"),
+                                          builder, sample_period)}
+    if platform is not None:
+        logs["surface"] = LogVectorOutput(surface.GetOutputPort("surface_state"), builder,
+                                          sample_period)
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    x0 = np.zeros(12)
+    x0[:9] = trajectory.sample(0.0)[0]
+    plant.set_initial_state(plant.GetMyMutableContextFromRoot(context), x0)
+    simulator.get_mutable_integrator().set_maximum_step_size(sample_period)
+    simulator.AdvanceTo(duration)
+    out = {k: log.FindLog(context).data().T for k, log in logs.items()}
+    n = min(len(v) for v in out.values())
+    out = {k: v[:n] for k, v in out.items()}
+    out["time"] = logs["state"].FindLog(context).sample_times()[:n]
+    if platform is None:
+        out["surface"] = np.zeros((n, 6))
+    return out
+
+
+def generate_dataset(config: DatasetConfig = DatasetConfig(),
+                     params: QuadrotorParams = QuadrotorParams(),
+                     progress: bool = True) -> MetaDataset:
+    """Flies every condition's two segments and assembles D_meta."""
+    winds = config.conditions()
+    rng = np.random.default_rng(config.seed)
+    parts = {k: [] for k in FIELDS}
+    start = time.perf_counter()
+    total = 2 * len(winds)
+    for i, wind in enumerate(winds):
+        lowest = rng.uniform(*config.lowest_pass)
+        segments = [
+            (0, random_sum_of_sines(rng, lowest, lowest + rng.uniform(0.8, 1.4),
+                                    config.ground_duration, gravity=params.gravity),
+             None, config.ground_duration),
+        ]
+        angle = rng.uniform(0, 2 * math.pi)
+        speed = rng.uniform(0.0, 0.6)
+        platform = PlatformMotion(
+            start=(0.0, 0.0, rng.uniform(0.0, 0.3)),
+            velocity=(speed * math.cos(angle), speed * math.sin(angle), 0.0),
+            heave_amplitude=rng.uniform(0.0, 0.05), heave_frequency=rng.uniform(0.1, 0.4),
+            radius=0.6, start_height=rng.uniform(0.8, 1.2), descent_rate=rng.uniform(0.15, 0.3),
+            final_height=rng.uniform(0.07, 0.12), gravity=params.gravity)
+        segments.append((1, platform, platform, config.platform_duration))
+        for seg, trajectory, plat, duration in segments:
+            if progress:
+                _progress(2 * i + seg, total, f"wind {wind.speed:g} m/s seg {seg}", start)
+            signals = fly_segment(trajectory, wind, duration, params, plat, config.sample_period)
+            m = measure(signals, params, config, rng)
+            for k in ("state", "input", "surface", "residual", "true_force", "time"):
+                parts[k].append(m[k])
+            parts["condition"].append(np.full(len(m["time"]), i))
+            parts["segment"].append(np.full(len(m["time"]), seg))
+    if progress:
+        _progress(total, total, "done", start)
+    arrays = {k: np.concatenate(v) for k, v in parts.items()}
+    return MetaDataset(**arrays, config=config, winds=tuple(winds))
+
+
+# -- what `drake-mlmpc train` runs ------------------------------------------------------
+
+@dataclass(frozen=True)
+class TrainOutput:
+    basis: DisturbanceBasis
+    evaluation: List[EvaluationRow]
+    dataset_time: float
+    training_time: float
+    model_path: str
+    dataset_path: Optional[str]
+
+
+def train_model(output: str, dataset_config: DatasetConfig = DatasetConfig(),
+                training_config: TrainingConfig = TrainingConfig(),
+                dataset_path: Optional[str] = None, save_dataset: Optional[str] = None,
+                progress: bool = True) -> TrainOutput:
+    """Builds (or loads, from ``dataset_path``) D_meta, trains phi with DAIML, evaluates it
+    on the held-out conditions and writes the model to ``output``."""
+    start = time.perf_counter()
+    if dataset_path is not None:
+        dataset = MetaDataset.load(dataset_path)
+    else:
+        dataset = generate_dataset(dataset_config, progress=progress)
+        if save_dataset is not None:
+            os.makedirs(os.path.dirname(os.path.abspath(save_dataset)), exist_ok=True)
+            dataset.save(save_dataset)
+    dataset_time = time.perf_counter() - start
+    result = train_daiml(dataset, training_config, progress=progress)
+    rows = evaluate(result.basis, dataset, training_config.ridge)
+    os.makedirs(os.path.dirname(os.path.abspath(output)), exist_ok=True)
+    result.basis.save(output)
+    return TrainOutput(result.basis, rows, dataset_time, result.wall_time, output,
+                       dataset_path or save_dataset)
+
+
+def report(out: TrainOutput) -> str:
+    return "\n".join([
+        format_evaluation(out.evaluation),
+        f"data set: {out.dataset_time:.1f} s, DAIML training: {out.training_time:.1f} s, "
+        f"Lipschitz bound of phi: {out.basis.lipschitz_bound():.3f} (gamma {out.basis.gamma:g})",
+        f"wrote {out.model_path}"])

@@ -1,0 +1,265 @@
+"""The wiring every configuration shares: reference, vehicle (plant, disturbance source,
+attitude loop, optional noisy sensor), estimator, loggers and Meshcat.
+
+The builders of :mod:`~drake_mlmpc.diagrams.nominal` and
+:mod:`~drake_mlmpc.diagrams.adaptive` put a planner and a position controller on top.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Optional
+
+import numpy as np
+from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, SceneGraph
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
+
+from ..params import FaultParams, QuadrotorParams
+from ..scenarios import Scenario
+from ..systems.attitude import GeometricAttitudeController
+from ..systems.disturbance import WindGroundEffectSource, check_disturbance_source
+from ..systems.faults import SampleCounter, StateSensor
+from ..systems.plant import QuadrotorPlant
+from ..systems.references import Figure8Reference, MovingPlatform, ReferenceSource
+from ..systems.tracking import TrackingController
+from ..systems.visualization import PlanVisualizer, QuadrotorGeometry
+
+#: A builder's ``disturbance`` argument: a callable scenario -> LeafSystem meeting the port
+#: contract of :mod:`drake_mlmpc.systems.disturbance`.
+DisturbanceFactory = Callable[[Scenario], LeafSystem]
+
+
+@dataclass
+class BuiltDiagram:
+    """A built diagram and the handles a caller needs.
+
+    Fields:
+        diagram: the Diagram; its systems are named "plant", "disturbance",
+            "reference", "planner", "attitude", "state_logger", "reference_logger",
+            "stats_logger", "force_logger" (and "tracking" or "cbac", "estimator",
+            "sensor" with sensor noise, "geometry", "plan_visualizer" with Meshcat).
+        scenario: the scenario it was built from.
+        state_logger, reference_logger, stats_logger: VectorLogSinks of the
+            plant state, the reference x_r(t) and the planner's solver_stats.
+        force_logger: the true disturbance force (the "disturbance" system's output).
+        estimate_logger: with an estimator, its disturbance_estimate phi a_hat.
+        loggers: further named VectorLogSinks (e.g. "desired_state", "adaptation",
+            "covariance"); :func:`~drake_mlmpc.simulation.simulate` returns their data.
+        tube: the position tube the planner claims, a callable (offsets [s], a_hat, P)
+            -> e_bar [m] (None: the planner claims none).
+    """
+
+    diagram: Diagram
+    scenario: Scenario
+    state_logger: VectorLogSink
+    reference_logger: VectorLogSink
+    stats_logger: VectorLogSink
+    force_logger: Optional[VectorLogSink] = None
+    estimate_logger: Optional[VectorLogSink] = None
+    loggers: dict = field(default_factory=dict)
+    tube: Optional[Callable] = None
+
+    def system(self, name: str):
+        return self.diagram.GetSubsystemByName(name)
+
+
+def add_reference(builder: DiagramBuilder, scenario: Scenario) -> ReferenceSource:
+    if scenario.is_landing:
+        ref = builder.AddSystem(MovingPlatform(scenario.reference, scenario.mpc))
+    else:
+        ref = builder.AddSystem(Figure8Reference(scenario.reference, scenario.mpc))
+    ref.set_name("reference")
+    return ref
+
+
+def wind_ground_effect(scenario: Scenario) -> WindGroundEffectSource:
+    """The built-in disturbance source of a scenario: its wind's drag and the ground effect
+    on the simulated vehicle."""
+    return WindGroundEffectSource(scenario.simulated_quadrotor, scenario.wind, scenario.aero,
+                                  scenario.ground_effect)
+
+
+def make_disturbance(scenario: Scenario, disturbance: Optional[DisturbanceFactory] = None):
+    """The disturbance source for ``scenario``: ``disturbance(scenario)``, checked against
+    the port contract, or the built-in one for None."""
+    if disturbance is None:
+        return wind_ground_effect(scenario)
+    if not callable(disturbance):
+        raise TypeError(f"disturbance must be a callable scenario -> LeafSystem, got "
+                        f"{type(disturbance).__name__}: {disturbance!r}")
+    system = disturbance(scenario)
+    check_disturbance_source(system)
+    return system
+
+
+@dataclass
+class Vehicle:
+    """The flying part of every configuration: plant, disturbance source, position
+    feedback and attitude loop, wired together. ``measured`` is the output port the
+    controllers read the state from: the plant's, or a noisy "sensor"'s."""
+
+    plant: QuadrotorPlant
+    disturbance: LeafSystem
+    tracking: Optional[TrackingController]
+    attitude: GeometricAttitudeController
+    measured: object = None
+
+
+def add_plant_loop(builder: DiagramBuilder, believed: QuadrotorParams, disturbance: LeafSystem,
+                   attitude_gains, surface_state=None, faults: FaultParams = FaultParams(),
+                   simulated: Optional[QuadrotorParams] = None) -> Vehicle:
+    """Adds the plant ("plant", simulating ``simulated``, default ``believed``), the
+    ``disturbance`` source ("disturbance", wired by the contract of
+    :mod:`drake_mlmpc.systems.disturbance`), the attitude loop ("attitude", tuned for
+    ``believed``) and the count of samples at which it saturated ("saturation_counter",
+    100 Hz); with a noisy ``faults``, a StateSensor ("sensor") between the plant and every
+    controller. The attitude loop's ``attitude_command`` input is left for the caller's
+    position controller (``Vehicle.tracking`` is None)."""
+    plant = builder.AddSystem(QuadrotorPlant(believed if simulated is None else simulated))
+    plant.set_name("plant")
+    measured = plant.get_output_port()
+    if faults.noisy:
+        sensor = builder.AddSystem(StateSensor(faults))
+        sensor.set_name("sensor")
+        builder.Connect(plant.get_output_port(), sensor.GetInputPort("state"))
+        measured = sensor.GetOutputPort("measured_state")
+    dist = builder.AddSystem(disturbance)
+    dist.set_name("disturbance")
+    attitude = builder.AddSystem(GeometricAttitudeController(believed, attitude_gains))
+    attitude.set_name("attitude")
+    builder.Connect(plant.get_output_port(), dist.GetInputPort("state"))
+    builder.Connect(dist.GetOutputPort("disturbance_force"), plant.GetInputPort("disturbance_force"))
+    if surface_state is not None and dist.HasInputPort("surface_state"):
+        builder.Connect(surface_state, dist.GetInputPort("surface_state"))
+    builder.Connect(measured, attitude.GetInputPort("state"))
+    builder.Connect(attitude.GetOutputPort("thrust_torque"), plant.GetInputPort("thrust_torque"))
+    if dist.HasInputPort("thrust_torque"):
+        builder.Connect(attitude.GetOutputPort("thrust_torque"), dist.GetInputPort("thrust_torque"))
+    counter = builder.AddSystem(SampleCounter(0.01))
+    counter.set_name("saturation_counter")
+    builder.Connect(attitude.GetOutputPort("saturated"), counter.GetInputPort("flag"))
+    return Vehicle(plant, dist, None, attitude, measured)
+
+
+def add_tracking(builder: DiagramBuilder, vehicle: Vehicle, believed: QuadrotorParams,
+                 tracking_gains, desired_state, desired_input) -> Vehicle:
+    """Adds the nominal configuration's position feedback ("tracking") on ``vehicle``,
+    driven by the output ports ``desired_state`` and ``desired_input``."""
+    tracking = builder.AddSystem(TrackingController(believed, tracking_gains))
+    tracking.set_name("tracking")
+    builder.Connect(vehicle.measured, tracking.GetInputPort("state"))
+    builder.Connect(desired_state, tracking.GetInputPort("desired_state"))
+    builder.Connect(desired_input, tracking.GetInputPort("desired_input"))
+    builder.Connect(tracking.get_output_port(), vehicle.attitude.GetInputPort("attitude_command"))
+    vehicle.tracking = tracking
+    return vehicle
+
+
+def add_vehicle(builder: DiagramBuilder, params, wind, aero, ground_effect, tracking_gains,
+                attitude_gains, desired_state, desired_input, surface_state=None,
+                faults: FaultParams = FaultParams()) -> Vehicle:
+    """:func:`add_plant_loop` with the built-in wind and ground-effect source, plus the
+    position feedback of :func:`add_tracking`: the stack that flies D_meta's segments
+    (one vehicle, believed and simulated alike). ``surface_state``: the output port of the
+    surface under the vehicle (None: ground)."""
+    vehicle = add_plant_loop(builder, params,
+                             WindGroundEffectSource(params, wind, aero, ground_effect),
+                             attitude_gains, surface_state, faults)
+    return add_tracking(builder, vehicle, params, tracking_gains, desired_state, desired_input)
+
+
+def add_scenario_vehicle(builder: DiagramBuilder, scenario: Scenario, surface_state=None,
+                         disturbance: Optional[DisturbanceFactory] = None) -> Vehicle:
+    """:func:`add_plant_loop` for ``scenario``: its believed and true vehicle, its faults,
+    and :func:`make_disturbance`'s source."""
+    return add_plant_loop(builder, scenario.quadrotor, make_disturbance(scenario, disturbance),
+                          scenario.attitude, surface_state, scenario.faults,
+                          scenario.simulated_quadrotor)
+
+
+def add_visualization(builder: DiagramBuilder, scenario: Scenario, meshcat: Meshcat,
+                      plant, planner, reference) -> None:
+    scene_graph = builder.AddSystem(SceneGraph())
+    scene_graph.set_name("scene_graph")
+    geometry = builder.AddSystem(QuadrotorGeometry(
+        scene_graph, scenario.simulated_quadrotor,
+        scenario.reference.radius if scenario.is_landing else None))
+    geometry.set_name("geometry")
+    builder.Connect(plant.get_output_port(), geometry.GetInputPort("state"))
+    if scenario.is_landing:
+        builder.Connect(reference.GetOutputPort("surface_state"),
+                        geometry.GetInputPort("surface_state"))
+    builder.Connect(geometry.get_output_port(), scene_graph.get_source_pose_port(geometry.source_id))
+    MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat,
+                                   MeshcatVisualizerParams(publish_period=0.04))
+    times = np.linspace(0.0, scenario.duration, 400)
+    points = scenario.reference.sample(times)[:, 0:3].T
+    vis = builder.AddSystem(PlanVisualizer(meshcat, scenario.mpc.horizon, scenario.mpc.period,
+                                           points))
+    vis.set_name("plan_visualizer")
+    draw_static_scene(meshcat, scenario)
+    builder.Connect(planner.GetOutputPort("plan"), vis.GetInputPort("plan"))
+
+
+def draw_static_scene(meshcat: Meshcat, scenario: Scenario) -> None:
+    """Obstacles (red, translucent) and a wind arrow (blue line, 0.1 m per m/s) in Meshcat."""
+    from pydrake.geometry import Cylinder, Rgba, Sphere
+    from pydrake.math import RigidTransform
+    from ..disturbances import wind_velocity
+    for i, o in enumerate(scenario.obstacles):
+        shape = Sphere(o.radius) if o.kind == "sphere" else Cylinder(o.radius, 3.0)
+        centre = np.array(o.centre) if o.kind == "sphere" else np.array([*o.centre[:2], 1.5])
+        path = f"/drake/mlmpc/obstacles/{i}"
+        meshcat.SetObject(path, shape, Rgba(0.85, 0.2, 0.2, 0.5))
+        meshcat.SetTransform(path, RigidTransform(centre))
+    w = wind_velocity(scenario.wind, scenario.duration)
+    if np.linalg.norm(w) > 0:
+        tail = np.array([0.0, -1.5, 1.8])
+        meshcat.SetLine("/drake/mlmpc/wind", np.column_stack([tail, tail + 0.1 * w]), 4.0,
+                        Rgba(0.1, 0.3, 0.9, 1.0))
+
+
+def add_loggers(builder: DiagramBuilder, scenario: Scenario, vehicle: Vehicle, reference,
+                planner):
+    """Loggers of the plant state, the reference, the planner's solver_stats and the true
+    disturbance force; returns them in :class:`BuiltDiagram`'s order."""
+    loggers = []
+    for name, port, period in (
+            ("state_logger", vehicle.plant.get_output_port(), scenario.log_period),
+            ("reference_logger", reference.GetOutputPort("reference"), scenario.log_period),
+            ("stats_logger", planner.GetOutputPort("solver_stats"), scenario.mpc.period),
+            ("force_logger", vehicle.disturbance.GetOutputPort("disturbance_force"),
+             scenario.log_period)):
+        logger = LogVectorOutput(port, builder, period)
+        logger.set_name(name)
+        loggers.append(logger)
+    return loggers
+
+
+def add_estimator(builder: DiagramBuilder, scenario: Scenario, basis, vehicle: Vehicle,
+                  reference, desired=None, metric=None):
+    """Adds an AdaptiveEstimator ("estimator", believing ``scenario.quadrotor``) fed by the
+    vehicle's measured state, the applied input and the surface (and ``desired``, an x_d
+    output port, for the tracking term with ``metric``); returns it with a logger of its
+    estimate."""
+    from ..systems.estimator import AdaptiveEstimator
+    est = builder.AddSystem(AdaptiveEstimator(basis, scenario.quadrotor, scenario.estimator,
+                                              metric=metric))
+    est.set_name("estimator")
+    builder.Connect(vehicle.measured, est.GetInputPort("state"))
+    builder.Connect(vehicle.attitude.GetOutputPort("thrust_torque"),
+                    est.GetInputPort("thrust_torque"))
+    if scenario.is_landing:
+        builder.Connect(reference.GetOutputPort("surface_state"), est.GetInputPort("surface_state"))
+    if desired is not None:
+        builder.Connect(desired, est.GetInputPort("desired_state"))
+    estimate_logger = LogVectorOutput(est.GetOutputPort("disturbance_estimate"), builder,
+                                      scenario.log_period)
+    estimate_logger.set_name("estimate_logger")
+    return est, estimate_logger
+
+
+def check_scenario(scenario) -> None:
+    if not isinstance(scenario, Scenario):
+        raise TypeError(f"scenario must be a Scenario, got {type(scenario).__name__}")

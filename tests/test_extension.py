@@ -1,0 +1,142 @@
+"""Extending the library without copying it: a disturbance of one's own, a true vehicle that
+differs from the believed one, a configuration of one's own, a model and metric of one's
+own; and the layering that keeps the learned model free of systems and diagrams."""
+
+import dataclasses
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from pydrake.systems.framework import LeafSystem
+
+from drake_mlmpc import configurations
+from drake_mlmpc.configurations import Configuration
+from drake_mlmpc.references import Figure8
+from drake_mlmpc.runner import build, fly, run_experiment
+from drake_mlmpc.scenarios import Scenario
+
+FORCE = np.array([0.0, 1.5, 0.0])
+HOVER = Scenario(name="hover", duration=4.0,
+                 reference=Figure8(centre=(0.0, 0.0, 1.0), amplitude_x=0.0, amplitude_z=0.0))
+
+
+class ConstantForce(LeafSystem):
+    """A user's disturbance source: a constant inertial force. Ports: state -> disturbance_force."""
+
+    def __init__(self, force):
+        super().__init__()
+        self._force = np.array(force, dtype=float)
+        self.DeclareVectorInputPort("state", 12)
+        self.DeclareVectorOutputPort("disturbance_force", 3, self._calc)
+
+    def _calc(self, context, output):
+        output.SetFromVector(self._force)
+
+
+def steady_error(run, after=3.0):
+    keep = run.result.times >= after
+    return (run.result.states[keep, 0:3] - run.result.references[keep, 0:3]).mean(axis=0)
+
+
+def steady_error_estimate(run, after=3.0):
+    return run.result.estimate[run.result.times >= after].mean(axis=0)
+
+
+@pytest.fixture(scope="module")
+def constant_force_runs(basis, metric):
+    return {c: fly(c, HOVER, basis, metric, disturbance=lambda s: ConstantForce(FORCE))
+            for c in ("nominal", "ml-mpc")}
+
+
+@pytest.mark.slow
+def test_a_constant_force_flies_through_the_disturbance_hook(constant_force_runs):
+    for config, run in constant_force_runs.items():
+        # The diagram's "disturbance" is the user's system, and the force logger logs it.
+        np.testing.assert_array_equal(run.result.true_force, np.tile(FORCE, (len(run.result.times), 1)))
+        # The estimator sees the force through the residual of the state it measures.
+        np.testing.assert_allclose(steady_error_estimate(run), FORCE, atol=0.05)
+    # Position PD alone: at least its static deflection F / (m k_p) = 9.4 cm downwind
+    # (re-planning from the displaced state adds to it: 12.1 cm measured).
+    e = steady_error(constant_force_runs["nominal"])
+    assert 1.5 / 16.0 <= e[1] < 0.2
+    # The full method puts the estimated force in its prediction: 0.1 mm measured.
+    assert np.linalg.norm(steady_error(constant_force_runs["ml-mpc"])) < 0.005
+
+
+def test_the_hooked_system_is_named_disturbance_and_checked(basis, metric):
+    built = build("ml-cbac", HOVER, basis=basis, metric=metric,
+                  disturbance=lambda s: ConstantForce(FORCE))
+    assert isinstance(built.system("disturbance"), ConstantForce)
+
+    class NoState(LeafSystem):
+        def __init__(self):
+            super().__init__()
+            self.DeclareVectorOutputPort("disturbance_force", 3, lambda c, o: None)
+
+    class WrongSize(ConstantForce):
+        def __init__(self):
+            LeafSystem.__init__(self)
+            self.DeclareVectorInputPort("state", 12)
+            self.DeclareVectorOutputPort("disturbance_force", 2, lambda c, o: None)
+
+    with pytest.raises(ValueError, match="NoState has no input port 'state'"):
+        build("nominal", HOVER, disturbance=lambda s: NoState())
+    with pytest.raises(ValueError, match="'disturbance_force' has size 2, expected 3"):
+        build("nominal", HOVER, disturbance=lambda s: WrongSize())
+    with pytest.raises(TypeError, match="callable scenario -> LeafSystem"):
+        build("nominal", HOVER, disturbance=ConstantForce(FORCE))
+    with pytest.raises(TypeError, match="must be a Drake System"):
+        build("nominal", HOVER, disturbance=lambda s: "wind")
+
+
+@pytest.mark.slow
+def test_a_heavier_true_vehicle_is_simulated_while_the_controllers_believe_the_nominal(basis,
+                                                                                       metric):
+    believed = HOVER.quadrotor
+    heavy = dataclasses.replace(HOVER, true_quadrotor=dataclasses.replace(believed, mass=1.3))
+    built = build("ml-mpc", heavy, basis=basis, metric=metric)
+    assert built.system("plant").params.mass == 1.3
+    assert built.system("planner").problem.description.params.mass == believed.mass
+    runs = {c: fly(c, heavy, basis, metric) for c in ("nominal", "ml-mpc")}
+    # The nominal loop sags under the unexpected 0.3 kg (2.9 N): 15.8 cm measured.
+    assert steady_error(runs["nominal"])[2] < -0.1
+    # The estimator takes the missing thrust as a force: y = -(0.3 / 1.3) f_u = -2.94 N.
+    np.testing.assert_allclose(steady_error_estimate(runs["ml-mpc"]), [0, 0, -2.94], atol=0.1)
+    assert np.linalg.norm(steady_error(runs["ml-mpc"])) < 0.005
+    # Without a true vehicle the two are one.
+    assert HOVER.simulated_quadrotor is HOVER.quadrotor
+
+
+def test_true_vehicle_with_another_gravity_is_rejected():
+    with pytest.raises(ValueError, match="true_quadrotor gravity"):
+        dataclasses.replace(HOVER, true_quadrotor=dataclasses.replace(HOVER.quadrotor,
+                                                                      gravity=9.7))
+
+
+def test_a_registered_configuration_is_flown_by_the_runner(monkeypatch):
+    monkeypatch.setattr(configurations, "_REGISTRY", dict(configurations._REGISTRY))
+    seen = []
+
+    def pd_only(scenario, meshcat=None, basis=None, metric=None, disturbance=None):
+        seen.append(scenario.name)
+        return configurations.get("nominal").build(scenario, meshcat, None, None, disturbance)
+
+    configurations.register(Configuration("pd-only", "the nominal stack, no estimator", pd_only))
+    assert "pd-only" in configurations.names()
+    runs = run_experiment("figure8", ("pd-only",), duration=0.4, progress=False)
+    assert [r.configuration for r in runs] == ["pd-only"] and seen == ["pd-only:figure8_wind12"]
+    with pytest.raises(ValueError, match="already registered"):
+        configurations.register(Configuration("pd-only", "again", pd_only))
+    with pytest.raises(ValueError, match="lower-case and hyphenated"):
+        Configuration("ML_MPC", "underscored", pd_only)
+    with pytest.raises(ValueError, match="unknown configuration 'ml_mpc'.*'ml-mpc'"):
+        configurations.get("ml_mpc")
+
+
+def test_the_learned_model_package_imports_no_system_or_diagram():
+    code = ("import sys, drake_mlmpc.learning; print(' '.join(m for m in sys.modules if "
+            "m.startswith(('drake_mlmpc.systems', 'drake_mlmpc.diagrams', 'drake_mlmpc.datagen', "
+            "'pydrake.systems'))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "", out.stdout
