@@ -4,6 +4,7 @@
 """
 
 import argparse
+import logging
 
 from drake_mlmpc.benchmarking import print_planner_benchmark
 
@@ -13,6 +14,8 @@ def main(argv=None):
     parser.add_argument("--duration", type=float, default=16.0, help="trajectory length [s]")
     parser.add_argument("--no-closed-loop", action="store_true")
     args = parser.parse_args(argv)
+    # Each solve stopped at Ipopt's iteration cap logs a hint; the table counts them (ok %).
+    logging.getLogger("drake").setLevel(logging.ERROR)
     print_planner_benchmark(args.duration, closed_loop=not args.no_closed_loop)
 
 

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import re
 import time
+from dataclasses import replace
 from typing import Dict, List, Optional, Sequence
 
 import numpy as np
@@ -25,15 +28,24 @@ UNTUNED_IPOPT_OPTIONS = (
 
 def planner_solve_times(mpc: MpcParams, params: QuadrotorParams = QuadrotorParams(),
                         duration: float = 16.0, trajectory=None, learned: bool = False,
-                        backend: str = "ipopt") -> Dict[str, np.ndarray]:
+                        backend: str = "ipopt",
+                        count_iterations: bool = False) -> Dict[str, np.ndarray]:
     """Solves the planner along a trajectory as the closed loop would, warm-started.
 
     Every ``mpc.period`` the problem is solved from the state the previous plan
     predicts at that time (the first from the reference), with the reference
     sampled over the horizon. Returns solve times [s], successes, defects and the
-    number of dynamics evaluations of each solve.
+    number of dynamics evaluations of each solve; with ``count_iterations`` (Ipopt
+    only), also Ipopt's own iteration count, read from its output file (which slows
+    the solves: time them in a pass without it).
     """
     trajectory = trajectory or Figure8()
+    log = None
+    if count_iterations and backend == "ipopt":
+        import tempfile
+        log = os.path.join(tempfile.mkdtemp(prefix="ipopt-"), "ipopt.txt")
+        mpc = replace(mpc, ipopt_options=mpc.ipopt_options + (("output_file", log),
+                                                                ("file_print_level", 3)))
     disturbance = None
     if learned:
         from .learning import LearnedDisturbance, load_shipped_model
@@ -45,7 +57,7 @@ def planner_solve_times(mpc: MpcParams, params: QuadrotorParams = QuadrotorParam
         from .sqp import SqpSolver
         solver = SqpSolver(problem, mpc.sqp_iterations, rti=backend == "rti")
     offsets = mpc.time_step * np.arange(mpc.horizon + 1)
-    times, ok, defects, evaluations = [], [], [], []
+    times, ok, defects, evaluations, iterations = [], [], [], [], []
     X = U = None
     x0 = trajectory.sample(0.0)[0]
     for t in np.arange(0.0, duration, mpc.period):
@@ -56,25 +68,36 @@ def planner_solve_times(mpc: MpcParams, params: QuadrotorParams = QuadrotorParam
         ok.append(info.success)
         defects.append(info.defect)
         evaluations.append(info.evaluations)
+        if log is not None:
+            with open(log) as f:
+                found = re.findall(r"Number of Iterations\.*:\s*(\d+)", f.read())
+            iterations.append(int(found[-1]) if found else -1)
         if Xn is None:
             continue
         shift = int(round(mpc.period / mpc.time_step))
         X = np.vstack([Xn[shift:], np.repeat(Xn[-1:], shift, axis=0)])
         U = np.vstack([Un[shift:], np.repeat(Un[-1:], shift, axis=0)])
         x0 = X[0]
-    return {"solve_time": np.array(times), "success": np.array(ok), "defect": np.array(defects),
-            "evaluations": np.array(evaluations)}
+    out = {"solve_time": np.array(times), "success": np.array(ok), "defect": np.array(defects),
+           "evaluations": np.array(evaluations)}
+    if log is not None:
+        out["iterations"] = np.array(iterations)
+    return out
 
 
-def _row(name: str, r: Dict[str, np.ndarray]) -> str:
+def _row(name: str, r: Dict[str, np.ndarray], iterations: Optional[np.ndarray] = None) -> str:
     ms = 1000 * r["solve_time"]
+    it = f"{np.mean(iterations):>10.1f}" if iterations is not None else f"{'-':>10}"
     return (f"{name:<44}{len(ms):>6d}{np.median(ms):>11.1f}{np.percentile(ms, 90):>9.1f}"
-            f"{ms.max():>9.1f}{np.mean(r['evaluations']):>8.1f}{100 * np.mean(r['success']):>8.1f}")
+            f"{ms.max():>9.1f}{np.mean(r['evaluations']):>8.1f}{it}"
+            f"{100 * np.mean(r['success']):>8.1f}")
 
 
 def print_planner_benchmark(duration: float = 16.0, closed_loop: bool = True,
                             variants: Optional[Sequence] = None) -> List[str]:
-    """Prints (and returns) the benchmark tables."""
+    """Prints (and returns) the benchmark tables. "evals": dynamics evaluations per solve
+    (iterations plus line-search trials); "Ipopt it": Ipopt's iterations per solve, from a
+    second, untimed pass over the same instances."""
     if variants is None:
         variants = [("nominal, Ipopt, tuned options (default)", MpcParams(), False, "ipopt"),
                     ("nominal, Ipopt, untuned", MpcParams(ipopt_options=UNTUNED_IPOPT_OPTIONS),
@@ -84,19 +107,22 @@ def print_planner_benchmark(duration: float = 16.0, closed_loop: bool = True,
                     ("ML, SQP real-time iteration", MpcParams(), True, "rti")]
     lines = ["Planner solve time, figure-8, horizon 20 x 0.1 s, re-planned every 0.2 s",
              f"{'configuration':<44}{'solves':>6}{'median ms':>11}{'p90 ms':>9}{'max ms':>9}"
-             f"{'evals':>8}{'ok %':>8}"]
+             f"{'evals':>8}{'Ipopt it':>10}{'ok %':>8}"]
     print(lines[0])
     print(lines[1])
     for name, mpc, learned, backend in variants:
         r = planner_solve_times(mpc, duration=duration, learned=learned, backend=backend)
-        lines.append(_row(name, r))
+        iterations = None
+        if backend == "ipopt":
+            iterations = planner_solve_times(mpc, duration=duration, learned=learned,
+                                             backend=backend, count_iterations=True)["iterations"]
+        lines.append(_row(name, r, iterations))
         print(lines[-1], flush=True)
     if closed_loop:
         lines += ["", "Closed loop, figure-8 in the 12 m/s crosswind (simulated time / wall time)",
                   f"{'scenario':<28}{'sim s':>7}{'wall s':>8}{'RTF':>7}{'median solve ms':>17}"
                   f"{'p90 ms':>8}{'failed':>8}"]
         print("\n".join(lines[-3:]))
-        from dataclasses import replace
         from .runner import fly, load_artefacts
         basis, metric = load_artefacts()
         cases = [("nominal", "ipopt", 0.2), ("ml-cbac", "ipopt", 0.2), ("ml-mpc", "ipopt", 0.2),

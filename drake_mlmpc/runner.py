@@ -23,7 +23,8 @@ from .simulation import RunResult, simulate
 
 #: Identifier of the JSON layout written by :func:`results_json`; bump on any change.
 JSON_SCHEMA = "drake-mlmpc/run/2"
-#: The keys every run carries in the JSON (landing and obstacle runs add their own).
+#: The keys every run carries in the JSON (landing and obstacle runs add their own, and
+#: a configuration whose planner claims a tube adds ``tube_violation_fraction``).
 RUN_KEYS = ("configuration", "scenario", "rmse", "max_error", "final_error",
             "solve_time_median_ms", "solve_time_p90_ms", "fallbacks", "solves",
             "realtime_factor", "overruns", "saturated_samples", "skipped_estimator_updates")
@@ -55,6 +56,9 @@ def with_backend(scenario: Scenario, backend: str, duration: Optional[float] = N
 
 @dataclass(frozen=True)
 class Run:
+    """One flight: the configuration's name, the scenario, what the simulation produced
+    and the numbers :func:`run_metrics` scored it with."""
+
     configuration: str
     scenario: Scenario
     result: RunResult
