@@ -80,7 +80,24 @@ def describe() -> str:
     return "\n".join(f"{c.name:<{width}}  {c.description}" for c in _REGISTRY.values())
 
 
-# -- the paper's three configurations -----------------------------------------------------
+# -- the paper's configurations and the baselines a practitioner would fly instead -----------
+
+#: The integral gain of ``nominal-pid`` [1/s^3]: with the default K_p = 16, K_v = 7.2 the
+#: position loop's poles are -3.9 and -1.7 +- 0.6j (damping 0.95).
+PID_INTEGRAL_GAIN = (12.0, 12.0, 12.0)
+
+
+def _shipped(basis, metric):
+    from .ccm import load_shipped_metric
+    from .learning import load_shipped_model
+    return (load_shipped_model() if basis is None else basis,
+            load_shipped_metric() if metric is None else metric)
+
+
+def _with_cancellation(scenario, cancellation: str):
+    from dataclasses import replace
+    return replace(scenario, cbac=replace(scenario.cbac, cancellation=cancellation))
+
 
 def _nominal(scenario, meshcat=None, basis=None, metric=None, disturbance=None):
     from .diagrams import build_nominal_mpc
@@ -88,28 +105,55 @@ def _nominal(scenario, meshcat=None, basis=None, metric=None, disturbance=None):
                              disturbance=disturbance)
 
 
+def _nominal_pid(scenario, meshcat=None, basis=None, metric=None, disturbance=None):
+    """The nominal stack with integral action (a scenario's own k_integral, if it sets one)."""
+    from dataclasses import replace
+    if not scenario.tracking.has_integral:
+        scenario = replace(scenario, tracking=replace(scenario.tracking,
+                                                      k_integral=PID_INTEGRAL_GAIN))
+    return _nominal(scenario, meshcat, basis, metric, disturbance)
+
+
 def _ml_cbac(scenario, meshcat=None, basis=None, metric=None, disturbance=None):
     from .diagrams import build_mpc_ml_cbac
-    return build_mpc_ml_cbac(scenario, meshcat=meshcat, basis=basis, metric=metric,
-                             disturbance=disturbance)
+    return build_mpc_ml_cbac(_with_cancellation(scenario, "whole"), meshcat=meshcat,
+                             basis=basis, metric=metric, disturbance=disturbance)
+
+
+def _ml_cbac_diff(scenario, meshcat=None, basis=None, metric=None, disturbance=None):
+    from .diagrams import build_mpc_ml_cbac
+    return build_mpc_ml_cbac(_with_cancellation(scenario, "difference"), meshcat=meshcat,
+                             basis=basis, metric=metric, disturbance=disturbance)
 
 
 def _ml_mpc(scenario, meshcat=None, basis=None, metric=None, disturbance=None):
-    from .ccm import load_shipped_metric
     from .ccm.tube import planning_tube
     from .diagrams import build_ml_mpc
-    from .learning import load_shipped_model
-    basis = load_shipped_model() if basis is None else basis
-    metric = load_shipped_metric() if metric is None else metric
+    basis, metric = _shipped(basis, metric)
+    scenario = _with_cancellation(scenario, "difference")
     tube = planning_tube(metric, basis, mass=scenario.quadrotor.mass)
     return build_ml_mpc(scenario, meshcat=meshcat, basis=basis, metric=metric, tube=tube,
                         disturbance=disturbance)
 
 
+def _offset_free(scenario, meshcat=None, basis=None, metric=None, disturbance=None):
+    basis, metric = _shipped(basis, metric)
+    return _ml_mpc(scenario, meshcat, basis.without_network(), metric, disturbance)
+
+
 register(Configuration("nominal", "the paper's configuration 1: nominal MPC + position PD "
                                   "(an estimator only observes)", _nominal))
-register(Configuration("ml-cbac", "the paper's configuration 2: nominal MPC + ML-CBAC "
-                                  "(phi(x) a_hat - phi(x_d) a_hat cancelled)", _ml_cbac))
+register(Configuration("nominal-pid", "nominal MPC + position PID with anti-windup, the "
+                                      "baseline every flight stack ships", _nominal_pid))
+register(Configuration("offset-free", "ML-MPC + CBAC with phi = [0 | I3]: one constant "
+                                      "adapted force, a disturbance-observer MPC (ablation)",
+                       _offset_free))
+register(Configuration("ml-cbac", "the paper's configuration 2: nominal MPC + CBAC "
+                                  "cancelling the whole learned force (Neural-Fly-like)",
+                       _ml_cbac))
+register(Configuration("ml-cbac-diff", "configuration 2 as Theorem 1 reads: nominal MPC + "
+                                       "CBAC cancelling phi(x) a_hat - phi(x_d) a_hat",
+                       _ml_cbac_diff))
 register(Configuration("ml-mpc", "the paper's configuration 3, the full method: ML-MPC "
                                  "(phi a_hat in the prediction, obstacles inflated by the "
                                  "tube) + CBAC", _ml_mpc))

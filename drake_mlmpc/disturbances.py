@@ -1,4 +1,6 @@
-"""The simulated disturbance "truth": crosswind drag and ground effect.
+"""The simulated disturbance "truth": crosswind drag and ground effect, and the
+aerodynamic laws of the shifted truth that D_meta never saw (rotor drag linear in the
+body-frame airspeed, translational lift).
 
 These functions are what :class:`~drake_mlmpc.systems.WindGroundEffectSource`
 evaluates; the learned model never sees them, only the measured residual.
@@ -10,7 +12,7 @@ import math
 
 import numpy as np
 
-from .dynamics import thrust_direction
+from .dynamics import rotation, thrust_direction
 from .params import AeroParams, GroundEffectParams, QuadrotorParams, WindProfile
 
 
@@ -41,6 +43,25 @@ def crosswind_drag_force(velocity: np.ndarray, eta: np.ndarray, wind: np.ndarray
     b3 = thrust_direction(eta)
     v_plane = v_a - b3 * (b3 @ v_a)
     return -aero.parasitic_drag * np.linalg.norm(v_a) * v_a - aero.rotor_drag * v_plane
+
+
+def rotor_drag_force(velocity: np.ndarray, eta: np.ndarray, wind: np.ndarray,
+                     drag) -> np.ndarray:
+    """Rotor drag of Faessler, Franchi and Scaramuzza (RA-L 2018) [N]: -R D R^T v_a with
+    D = diag(d_x, d_y, d_z) [kg/s] (``drag``), linear in the body-frame airspeed v_a = v - w."""
+    R = rotation(eta)
+    v_a = np.asarray(velocity, dtype=float) - np.asarray(wind, dtype=float)
+    return -R @ (np.asarray(drag, dtype=float) * (R.T @ v_a))
+
+
+def translational_lift_force(velocity: np.ndarray, eta: np.ndarray, wind: np.ndarray,
+                             thrust: float, coefficient: float) -> np.ndarray:
+    """Translational lift [N]: the rotors' thrust rises with the airspeed in the rotor plane,
+    c |(I - b3 b3^T) v_a| f_u b3, with c [s/m] (``coefficient``) and f_u the thrust."""
+    v_a = np.asarray(velocity, dtype=float) - np.asarray(wind, dtype=float)
+    b3 = thrust_direction(eta)
+    in_plane = float(np.linalg.norm(v_a - b3 * (b3 @ v_a)))
+    return coefficient * in_plane * max(float(thrust), 0.0) * b3
 
 
 def ground_effect_ratio(height: float, rotor_radius: float, min_height: float) -> float:

@@ -254,6 +254,59 @@ class WindProfile:
         return WindProfile(kind="constant", speed=0.0)
 
 
+TRUTH_KINDS = ("in-class", "aero-shift", "dryden")
+TURBULENCE_INTENSITIES = ("light", "moderate", "severe")
+
+
+@dataclass(frozen=True)
+class TruthModel:
+    """Which law the built-in disturbance source simulates.
+
+    kind:
+        "in-class": the crosswind drag of :class:`AeroParams` (the law that generated
+            D_meta) and the ground effect.
+        "aero-shift": another aerodynamic structure: the rotor drag of Faessler et al.
+            (2018), -R D R^T v_a, linear in the body-frame airspeed, plus translational
+            lift c |v_a in the rotor plane| f_u b3; the ground effect as in-class.
+        "dryden": in-class drag in the mean wind plus Dryden turbulence
+            (:class:`~drake_mlmpc.turbulence.DrydenGusts`).
+
+    Fields:
+        kind: one of "in-class", "aero-shift", "dryden".
+        rotor_drag: D = (d_x, d_y, d_z) of aero-shift [kg/s]. Default: 2.0 N from a
+            12 m/s crosswind on the level vehicle, as in-class gives.
+        translational_lift: c of aero-shift [s/m]. Default 0.004: +4.8 % thrust at
+            12 m/s of in-plane airspeed.
+        turbulence: "light", "moderate" or "severe" (W20 = 15, 30, 45 kt).
+        turbulence_altitude: height for the scale lengths [m] (at least 10 ft is used).
+        turbulence_seed: seeds the realisation [-].
+        turbulence_period: the realisation's time grid [s].
+    """
+
+    kind: str = "in-class"
+    rotor_drag: Vector3 = (0.167, 0.167, 0.05)
+    translational_lift: float = 0.004
+    turbulence: str = "light"
+    turbulence_altitude: float = 3.048
+    turbulence_seed: int = 0
+    turbulence_period: float = 0.01
+
+    def __post_init__(self):
+        if self.kind not in TRUTH_KINDS:
+            raise ValueError(f"truth kind must be one of {TRUTH_KINDS}, got {self.kind!r}")
+        d = _as_tuple("rotor_drag", self.rotor_drag, 3)
+        if min(d) < 0:
+            raise ValueError(f"rotor_drag entries must be non-negative, got {self.rotor_drag!r}")
+        object.__setattr__(self, "rotor_drag", d)
+        _check_nonnegative("translational_lift", self.translational_lift)
+        if self.turbulence not in TURBULENCE_INTENSITIES:
+            raise ValueError(f"turbulence must be one of {TURBULENCE_INTENSITIES}, got "
+                             f"{self.turbulence!r}")
+        _check_nonnegative("turbulence_altitude", self.turbulence_altitude)
+        _check_integer("turbulence_seed", self.turbulence_seed, 0)
+        _check_positive("turbulence_period", self.turbulence_period)
+
+
 @dataclass(frozen=True)
 class AttitudeGains:
     """Gains of the geometric SO(3) attitude controller (Lee et al. 2010).
@@ -279,28 +332,43 @@ class AttitudeGains:
 
 @dataclass(frozen=True)
 class TrackingGains:
-    """Position PD feedback around the planner's desired trajectory.
+    """Position PD (or PID) feedback around the planner's desired trajectory.
 
     Fields:
         k_position: position gain per inertial axis [1/s^2].
         k_velocity: velocity gain per inertial axis [1/s].
         max_tilt: largest commanded tilt of the thrust axis [rad].
+        k_integral: integral gain per inertial axis on the integrated position error
+            to the reference [1/s^3]; all zero (the default): a PD with no integral state.
+        max_integral_acceleration: anti-windup: the integrator is clamped so that
+            its term commands at most this acceleration per axis [m/s^2].
+        integral_period: the integrator's update period [s].
 
-    Defaults: 4 rad/s, damping 0.9 per axis.
+    Defaults: 4 rad/s, damping 0.9 per axis, no integral action.
     """
 
     k_position: Vector3 = (16.0, 16.0, 16.0)
     k_velocity: Vector3 = (7.2, 7.2, 7.2)
     max_tilt: float = math.radians(45.0)
+    k_integral: Vector3 = (0.0, 0.0, 0.0)
+    max_integral_acceleration: float = 3.0
+    integral_period: float = 0.01
 
     def __post_init__(self):
-        for name in ("k_position", "k_velocity"):
+        for name in ("k_position", "k_velocity", "k_integral"):
             v = _as_tuple(name, getattr(self, name), 3)
             if min(v) < 0:
                 raise ValueError(f"{name} entries must be non-negative, got {getattr(self, name)!r}")
             object.__setattr__(self, name, v)
         if not 0 < self.max_tilt < math.pi / 2:
             raise ValueError(f"max_tilt must lie in (0, pi/2) rad, got {self.max_tilt!r}")
+        _check_positive("max_integral_acceleration", self.max_integral_acceleration)
+        _check_positive("integral_period", self.integral_period)
+
+    @property
+    def has_integral(self) -> bool:
+        """Whether the loop integrates its position error (any k_integral > 0)."""
+        return max(self.k_integral) > 0
 
 
 @dataclass(frozen=True)
@@ -419,6 +487,10 @@ class EstimatorParams:
         _check_positive("measurement_noise", self.measurement_noise)
 
 
+#: What the CBAC cancels: Theorem 1's difference, or the whole learned force.
+CANCELLATIONS = ("difference", "whole")
+
+
 @dataclass(frozen=True)
 class CbacParams:
     """The contraction-based adaptive controller (Theorem 1) run at 100 Hz.
@@ -431,16 +503,26 @@ class CbacParams:
             a pure rate command: with the synthesised gains a lead of 0.05 s drove a
             small limit cycle through the torque limits (measured).
         max_euler_rate: clip of the commanded Euler rates [rad/s].
+        cancellation: which learned force the controller cancels. "difference"
+            (Theorem 1, below a plan that already predicts phi(x_d) a_hat): the matched
+            part of (phi(x) - phi(x_d)) a_hat. "whole" (Neural-Fly-like, below a
+            disturbance-unaware plan): all of phi(x) a_hat, taken out of the plan's
+            thrust vector and realised as thrust and attitude
+            (:func:`~drake_mlmpc.systems.cbac.compensated_plan`).
     """
 
     period: float = 0.01
     attitude_lead: float = 0.0
     max_euler_rate: float = 6.0
+    cancellation: str = "difference"
 
     def __post_init__(self):
         _check_positive("period", self.period)
         _check_nonnegative("attitude_lead", self.attitude_lead)
         _check_positive("max_euler_rate", self.max_euler_rate)
+        if self.cancellation not in CANCELLATIONS:
+            raise ValueError(f"cancellation must be one of {CANCELLATIONS}, got "
+                             f"{self.cancellation!r}")
 
 
 @dataclass(frozen=True)

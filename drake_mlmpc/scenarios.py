@@ -8,8 +8,8 @@ from typing import Optional, Union
 import numpy as np
 
 from .params import (AeroParams, AttitudeGains, CbacParams, EstimatorParams, FaultParams,
-                     GroundEffectParams, MpcParams, QuadrotorParams, TrackingGains, WindProfile,
-                     check_vector)
+                     GroundEffectParams, MpcParams, QuadrotorParams, TrackingGains, TruthModel,
+                     WindProfile, check_vector)
 from .planning import Obstacle
 from .references import Figure8, PlatformMotion, Transit
 
@@ -26,6 +26,8 @@ class Scenario:
         true_quadrotor: the vehicle that is simulated (the plant and the
             disturbance source), e.g. heavier than believed; None: ``quadrotor``.
         aero, ground_effect, wind: the built-in disturbances.
+        truth: which law the built-in disturbance source simulates (in-class, the
+            law of D_meta; aero-shift; Dryden turbulence).
         reference: a :class:`Figure8` or a :class:`PlatformMotion` (landing).
         mpc, tracking, attitude: planner and controller settings.
         estimator: the online adaptation law's settings.
@@ -44,6 +46,7 @@ class Scenario:
     aero: AeroParams = field(default_factory=AeroParams)
     ground_effect: GroundEffectParams = field(default_factory=GroundEffectParams)
     wind: WindProfile = field(default_factory=WindProfile)
+    truth: TruthModel = field(default_factory=TruthModel)
     reference: Union[Figure8, PlatformMotion, Transit] = field(default_factory=Figure8)
     mpc: MpcParams = field(default_factory=MpcParams)
     tracking: TrackingGains = field(default_factory=TrackingGains)

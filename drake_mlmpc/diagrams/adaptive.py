@@ -10,7 +10,7 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from ..planning import MpcProblem
 from ..scenarios import Scenario
-from ..systems.cbac import Cbac
+from ..systems.cbac import Cbac, NominalEquivalentState
 from ..systems.mpc import MlMpc, NominalMpc
 from .wiring import (BuiltDiagram, DisturbanceFactory, add_estimator, add_loggers, add_reference,
                      add_scenario_vehicle, add_visualization, check_scenario)
@@ -35,8 +35,10 @@ def build_adaptive_configuration(scenario: Scenario, planner, basis, metric, lab
     """Wires ``planner`` (a NominalMpc or an MlMpc) above the Cbac ("cbac"), with the
     AdaptiveEstimator ("estimator") feeding a_hat to the Cbac (and, for an MlMpc, a_hat
     and P to the planner) and using the plan's desired_state and ``metric`` for its
-    tracking term. Logs desired_state, adaptation, covariance and control. ``tube``: the
-    planner's tube, recorded in the result for scoring."""
+    tracking term. With ``scenario.cbac.cancellation == "whole"`` (a NominalMpc only), the
+    planner plans from the NominalEquivalentState ("nominal_state") of the measured state.
+    Logs desired_state, adaptation, covariance and control. ``tube``: the planner's tube,
+    recorded in the result for scoring."""
     builder = DiagramBuilder()
     reference = add_reference(builder, scenario)
     surface = reference.GetOutputPort("surface_state") if scenario.is_landing else None
@@ -44,13 +46,30 @@ def build_adaptive_configuration(scenario: Scenario, planner, basis, metric, lab
     planner.set_name("planner")
     vehicle = add_scenario_vehicle(builder, scenario, surface, disturbance)
     measured = vehicle.measured
-    builder.Connect(measured, planner.GetInputPort("state"))
+    learned = isinstance(planner, MlMpc)
+    whole = scenario.cbac.cancellation == "whole"
+    if whole and learned:
+        raise ValueError("cbac.cancellation 'whole' is for a disturbance-unaware planner; "
+                         "below the ML-MPC (which predicts phi(x_d) a_hat) use 'difference'")
+    if not whole:
+        builder.Connect(measured, planner.GetInputPort("state"))
     builder.Connect(reference.GetOutputPort("reference_horizon"),
                     planner.GetInputPort("reference_horizon"))
     estimator, estimate_logger = add_estimator(
         builder, scenario, basis, vehicle, reference, planner.GetOutputPort("desired_state"),
         metric)
-    learned = isinstance(planner, MlMpc)
+    if whole:
+        nominal_state = builder.AddSystem(NominalEquivalentState(basis, scenario.quadrotor))
+        nominal_state.set_name("nominal_state")
+        builder.Connect(measured, nominal_state.GetInputPort("state"))
+        builder.Connect(estimator.GetOutputPort("adaptation"),
+                        nominal_state.GetInputPort("adaptation"))
+        builder.Connect(vehicle.attitude.GetOutputPort("thrust_torque"),
+                        nominal_state.GetInputPort("thrust_torque"))
+        if surface is not None:
+            builder.Connect(surface, nominal_state.GetInputPort("surface_state"))
+        builder.Connect(nominal_state.GetOutputPort("nominal_state"),
+                        planner.GetInputPort("state"))
     if learned:
         builder.Connect(estimator.GetOutputPort("adaptation"), planner.GetInputPort("adaptation"))
         builder.Connect(estimator.GetOutputPort("covariance"), planner.GetInputPort("covariance"))

@@ -38,6 +38,9 @@ def build_nominal_mpc(scenario: Scenario, meshcat: Optional[Meshcat] = None,
     vehicle = add_scenario_vehicle(builder, scenario, surface, disturbance)
     add_tracking(builder, vehicle, scenario.quadrotor, scenario.tracking,
                  planner.GetOutputPort("desired_state"), planner.GetOutputPort("desired_input"))
+    if scenario.tracking.has_integral:
+        builder.Connect(reference.GetOutputPort("reference"),
+                        vehicle.tracking.GetInputPort("reference"))
     builder.Connect(vehicle.measured, planner.GetInputPort("state"))
     builder.Connect(reference.GetOutputPort("reference_horizon"),
                     planner.GetInputPort("reference_horizon"))

@@ -74,10 +74,19 @@ def add_reference(builder: DiagramBuilder, scenario: Scenario) -> ReferenceSourc
 
 
 def wind_ground_effect(scenario: Scenario) -> WindGroundEffectSource:
-    """The built-in disturbance source of a scenario: its wind's drag and the ground effect
-    on the simulated vehicle."""
+    """The built-in disturbance source of a scenario: its wind's drag (by the law of
+    ``scenario.truth``, with Dryden turbulence for ``truth.kind == "dryden"``) and the
+    ground effect on the simulated vehicle."""
+    truth = scenario.truth
+    gusts = None
+    if truth.kind == "dryden":
+        from ..turbulence import DrydenGusts
+        mean = scenario.wind.speed * scenario.wind.unit_direction
+        gusts = DrydenGusts(mean, scenario.duration + 1.0, truth.turbulence,
+                            truth.turbulence_altitude, truth.turbulence_seed,
+                            truth.turbulence_period)
     return WindGroundEffectSource(scenario.simulated_quadrotor, scenario.wind, scenario.aero,
-                                  scenario.ground_effect)
+                                  scenario.ground_effect, truth, gusts)
 
 
 def make_disturbance(scenario: Scenario, disturbance: Optional[DisturbanceFactory] = None):

@@ -12,7 +12,7 @@ Model files are ``.npz`` archives read with ``allow_pickle=False``: weights
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Optional, Tuple
 
 import numpy as np
@@ -56,6 +56,31 @@ class DisturbanceBasis:
     def h(self) -> int:
         """Number of adapted coefficients (columns of phi)."""
         return self.h_net + 3
+
+    def without_network(self) -> "DisturbanceBasis":
+        """The ablation phi = [0 | I_3]: the network's output zeroed, the bias block kept,
+        so that phi a is one constant force whatever the state (a disturbance observer).
+        The layout (h) is this basis's, so the same estimator, planner and controller run
+        on it unchanged. The prior is this model's at hover (1 m over the ground, at rest):
+        a_init's force phi(x_h) a_init in the constant block and zero elsewhere, P_init's
+        force covariance phi(x_h) P_init phi(x_h)^T there and the network block's own
+        diagonal elsewhere (those coefficients are never observed)."""
+        x_h = np.zeros((1, 9))
+        x_h[0, 2] = 1.0
+        phi = self.evaluate(x_h, np.zeros(6))[0]
+        a_init = np.zeros(self.h)
+        a_init[self.h_net:] = phi @ self.a_init
+        p_init = np.diag(np.diag(self.p_init)).astype(float)
+        p_init[self.h_net:, self.h_net:] = phi @ self.p_init @ phi.T
+        return replace(self, weights=self.weights[:-1] + (np.zeros_like(self.weights[-1]),),
+                       biases=self.biases[:-1] + (np.zeros_like(self.biases[-1]),),
+                       a_init=a_init, p_init=p_init,
+                       metadata=dict(self.metadata, ablation="phi = [0 | I3]"))
+
+    @property
+    def network_is_zero(self) -> bool:
+        """Whether the network's output is identically zero (phi = [0 | I_3])."""
+        return not (np.any(self.weights[-1]) or np.any(self.biases[-1]))
 
     def _forward(self, z: np.ndarray, jac: Optional[np.ndarray]):
         """MLP forward pass; ``jac`` (K, in, 9) is carried forward-mode.

@@ -6,7 +6,8 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from ..ccm.metric import ContractionMetric
-from ..dynamics import reduced_input_matrix, reduced_input_pseudoinverse, reduced_state
+from ..dynamics import (euler_from_thrust_direction, reduced_input_matrix,
+                        reduced_input_pseudoinverse, reduced_state, thrust_direction)
 from ..learning.basis import DisturbanceBasis
 from ..params import CbacParams, QuadrotorParams
 from .attitude import ATTITUDE_COMMAND_SIZE
@@ -37,11 +38,28 @@ def cbac_control(x: np.ndarray, x_d: np.ndarray, u_d: np.ndarray, a_hat: np.ndar
     return np.asarray(u_d, dtype=float) - K @ (np.asarray(x) - np.asarray(x_d)) - matched
 
 
+def compensated_plan(x_d: np.ndarray, u_d: np.ndarray, force: np.ndarray,
+                     params: QuadrotorParams):
+    """The plan (x_d, u_d) with the whole estimated force taken out of its thrust vector,
+    as Neural-Fly does (f_d = m a_d - f_hat): T = R(eta_d) e3 f_d - f_hat, realised as the
+    thrust |T| and the attitude whose thrust axis is T with the plan's yaw. Its first
+    order along the thrust axis is B^dagger(x) f_hat; the lateral part needs the tilt,
+    which B^dagger cannot reach. T is kept above 1 % of the hover thrust vertically."""
+    T = thrust_direction(np.asarray(x_d[6:9], dtype=float)) * float(u_d[0]) - np.asarray(force)
+    T[2] = max(T[2], 1e-2 * params.hover_thrust)
+    x_c = np.array(x_d, dtype=float)
+    x_c[6:9] = euler_from_thrust_direction(T, float(x_d[8]))
+    u_c = np.array(u_d, dtype=float)
+    u_c[0] = float(np.linalg.norm(T))
+    return x_c, u_c
+
+
 class Cbac(LeafSystem):
     """Contraction-based adaptive controller at 100 Hz (Theorem 1) below a planner.
 
     Every ``period``: u = [f_u, eta_u] from :func:`cbac_control` with the metric M(x, x_d)
-    (and K = R^-1 B^T M), the estimator's a_hat and the learned basis; the output
+    (and K = R^-1 B^T M), the estimator's a_hat and the learned basis (with
+    ``cbac.cancellation == "whole"``, around :func:`compensated_plan` instead); the output
     holds [f_u, eta + lead * eta_u, eta_u] for the geometric attitude loop until the
     next update (the reduced model's input is an Euler rate; the attitude loop
     realises it).
@@ -93,12 +111,23 @@ class Cbac(LeafSystem):
             lambda c, o: o.SetFromVector(c.get_discrete_state(self._index).get_value()[7:]),
             prerequisites_of_calc={self.xd_ticket()})
 
+    @property
+    def cancellation(self) -> str:
+        """What the controller cancels: "difference" (Theorem 1) or "whole"."""
+        return self._cbac.cancellation
+
     def compute(self, x_full, x_d, u_d, a_hat, surface) -> np.ndarray:
         """The clipped reduced input u for the given signals."""
         x = reduced_state(x_full)
-        phi = self._basis.evaluate(np.vstack([x, x_d]), surface)
+        if self._cbac.cancellation == "whole":
+            # The whole force phi(x) a_hat goes into the plan; no difference is left.
+            phi_x = self._basis.evaluate(x[None], surface)[0]
+            x_d, u_d = compensated_plan(x_d, u_d, phi_x @ a_hat, self._params)
+            phi_xd = phi_x
+        else:
+            phi_x, phi_xd = self._basis.evaluate(np.vstack([x, x_d]), surface)
         M = self._metric.metric(x, x_d, float(u_d[0]), self._params)
-        u = cbac_control(x, x_d, u_d, a_hat, phi[0], phi[1], M, self._R, self._params)
+        u = cbac_control(x, x_d, u_d, a_hat, phi_x, phi_xd, M, self._R, self._params)
         p = self._params
         u[0] = np.clip(u[0], p.min_thrust, p.max_thrust)
         u[1:] = np.clip(u[1:], -self._cbac.max_euler_rate, self._cbac.max_euler_rate)
@@ -115,3 +144,54 @@ class Cbac(LeafSystem):
         u = self.compute(x, x_d, u_d, a, s)
         command = np.concatenate([[u[0]], x[6:9] + self._cbac.attitude_lead * u[1:], u[1:]])
         discrete_state.set_value(self._index, np.concatenate([command, u]))
+
+
+class NominalEquivalentState(LeafSystem):
+    """The state a disturbance-unaware planner should plan from when the controller below it
+    cancels the whole learned force (``cancellation == "whole"``).
+
+    That controller tilts the vehicle into the estimated force f_hat = phi(x, x_r) a_hat
+    (:func:`compensated_plan`); a nominal planner that saw the tilted attitude would plan
+    to undo it, and the compensation would be added again on top. The planner is given
+    instead the attitude that produces the same net force without a disturbance: the
+    thrust axis of R(eta) e3 f_u + f_hat, with the measured yaw (f_u: the applied thrust).
+
+    .. pydrake_system::
+
+        name: NominalEquivalentState
+        input_ports:
+        - state
+        - adaptation
+        - thrust_torque
+        - surface_state (optional)
+        output_ports:
+        - nominal_state
+
+    Ports:
+        state (12): measured full state.
+        adaptation (h): a_hat.
+        thrust_torque (4): the applied [f_u, tau_u].
+        surface_state (6): x_r; unconnected: ground at rest.
+        nominal_state (12): the state with eta replaced.
+    """
+
+    def __init__(self, basis: DisturbanceBasis, params: QuadrotorParams = QuadrotorParams()):
+        super().__init__()
+        self._basis, self._params = basis, params
+        self._state = self.DeclareVectorInputPort("state", 12)
+        self._adaptation = self.DeclareVectorInputPort("adaptation", basis.h)
+        self._thrust = self.DeclareVectorInputPort("thrust_torque", 4)
+        self._surface = self.DeclareVectorInputPort("surface_state", 6)
+        self.DeclareVectorOutputPort("nominal_state", 12, self._calc)
+
+    def _calc(self, context, output) -> None:
+        x = np.array(self._state.Eval(context), dtype=float)
+        a = self._adaptation.Eval(context)
+        s = self._surface.Eval(context) if self._surface.HasValue(context) else np.zeros(6)
+        f_u = float(self._thrust.Eval(context)[0])
+        if np.all(np.isfinite(a)) and np.all(np.isfinite(x)):
+            force = self._basis.evaluate(reduced_state(x)[None], s)[0] @ a
+            T = thrust_direction(x[6:9]) * f_u + force
+            T[2] = max(T[2], 1e-2 * self._params.hover_thrust)
+            x[6:9] = euler_from_thrust_direction(T, x[8])
+        output.SetFromVector(x)

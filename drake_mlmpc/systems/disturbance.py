@@ -53,12 +53,18 @@ def check_disturbance_source(system) -> None:
         raise ValueError(f"{label}: output port {name!r} has size "
                          f"{system.GetOutputPort(name).size()}, expected {size}")
 
-from ..disturbances import crosswind_drag_force, ground_effect_force, wind_velocity
-from ..params import AeroParams, GroundEffectParams, QuadrotorParams, WindProfile
+from ..disturbances import (crosswind_drag_force, ground_effect_force, rotor_drag_force,
+                            translational_lift_force, wind_velocity)
+from ..params import AeroParams, GroundEffectParams, QuadrotorParams, TruthModel, WindProfile
 
 
 class WindGroundEffectSource(LeafSystem):
     """The disturbance force on the vehicle: crosswind drag plus Cheeseman-Bennett ground effect.
+
+    ``truth`` picks the drag law: in-class (:func:`~drake_mlmpc.disturbances.crosswind_drag_force`
+    with ``aero``, the law of D_meta) or aero-shift (rotor drag linear in the body-frame
+    airspeed plus translational lift); ``gusts`` (an object with ``velocity(t)``, e.g.
+    :class:`~drake_mlmpc.turbulence.DrydenGusts`) adds to the wind profile's velocity.
 
     .. pydrake_system::
 
@@ -78,18 +84,20 @@ class WindGroundEffectSource(LeafSystem):
         surface_state (6): position [m] and velocity [m/s] of the surface under
             the vehicle; unconnected: the ground plane z = 0 at rest.
         disturbance_force (3): inertial force f_dist [N].
-        wind_velocity (3): the wind w(t) [m/s] (for logging; never an input of
-            the controllers).
+        wind_velocity (3): the wind w(t) [m/s], gusts included (for logging; never an
+            input of the controllers).
     """
 
     def __init__(self, params: QuadrotorParams = QuadrotorParams(),
                  wind: WindProfile = WindProfile(),
                  aero: AeroParams = AeroParams(),
-                 ground_effect: GroundEffectParams = GroundEffectParams()):
+                 ground_effect: GroundEffectParams = GroundEffectParams(),
+                 truth: TruthModel = TruthModel(), gusts=None):
         super().__init__()
         for name, value, cls in (("params", params, QuadrotorParams), ("wind", wind, WindProfile),
                                  ("aero", aero, AeroParams),
-                                 ("ground_effect", ground_effect, GroundEffectParams)):
+                                 ("ground_effect", ground_effect, GroundEffectParams),
+                                 ("truth", truth, TruthModel)):
             if not isinstance(value, cls):
                 raise TypeError(f"{name} must be {cls.__name__}, got {type(value).__name__}")
         if ground_effect.min_height <= params.rotor_radius / 4:
@@ -97,7 +105,10 @@ class WindGroundEffectSource(LeafSystem):
                 f"ground_effect.min_height ({ground_effect.min_height!r} m) must exceed "
                 f"rotor_radius/4 = {params.rotor_radius / 4:.4f} m, where the "
                 "Cheeseman-Bennett ratio diverges")
+        if gusts is not None and not callable(getattr(gusts, "velocity", None)):
+            raise TypeError(f"gusts must have a velocity(t) method, got {gusts!r}")
         self._params, self._wind, self._aero, self._ground = params, wind, aero, ground_effect
+        self._truth, self._gusts = truth, gusts
         self._state = self.DeclareVectorInputPort("state", 12)
         self._thrust = self.DeclareVectorInputPort("thrust_torque", 4)
         self._surface = self.DeclareVectorInputPort("surface_state", 6)
@@ -109,15 +120,29 @@ class WindGroundEffectSource(LeafSystem):
     def wind(self) -> WindProfile:
         return self._wind
 
+    @property
+    def truth(self) -> TruthModel:
+        return self._truth
+
+    def wind_at(self, t: float) -> np.ndarray:
+        """The wind w(t) [m/s]: the profile's, plus the gusts'."""
+        w = wind_velocity(self._wind, t)
+        return w if self._gusts is None else w + self._gusts.velocity(t)
+
     def _calc_wind(self, context, output: BasicVector) -> None:
-        output.SetFromVector(wind_velocity(self._wind, context.get_time()))
+        output.SetFromVector(self.wind_at(context.get_time()))
 
     def _calc_force(self, context, output: BasicVector) -> None:
         x = self._state.Eval(context)
         thrust = self._thrust.Eval(context)[0]
         surface = self._surface.Eval(context) if self._surface.HasValue(context) else np.zeros(6)
-        w = wind_velocity(self._wind, context.get_time())
-        force = crosswind_drag_force(x[3:6], x[6:9], w, self._aero)
+        w = self.wind_at(context.get_time())
+        if self._truth.kind == "aero-shift":
+            force = (rotor_drag_force(x[3:6], x[6:9], w, self._truth.rotor_drag)
+                     + translational_lift_force(x[3:6], x[6:9], w, thrust,
+                                                self._truth.translational_lift))
+        else:
+            force = crosswind_drag_force(x[3:6], x[6:9], w, self._aero)
         force = force + ground_effect_force(x[0:3], x[6:9], thrust, surface[0:3],
                                             self._params, self._ground)
         output.SetFromVector(force)
