@@ -1,4 +1,4 @@
-"""Monte-Carlo campaigns: a grid of scenarios x wind conditions x seeds x configurations.
+"""Monte-Carlo campaigns: a grid of scenarios x truths x wind conditions x seeds x configurations.
 
 A campaign spec (YAML, or the same dict)::
 
@@ -11,13 +11,20 @@ A campaign spec (YAML, or the same dict)::
       - {preset: obstacles}
     winds:                            # one grid axis; drawn per seed where a range is given
       - {speed: [0.0, 12.0], direction: random}
+    truths:                           # optional axis: named scenario overrides, drawn per seed
+      - {name: in-class}
+      - {name: dryden, truth: {kind: dryden, turbulence: moderate}}
+      - {name: mismatch, true_quadrotor: {mass: {uniform: [1.1, 1.2]}}}
     noise: {position_noise: 0.005, velocity_noise: 0.02, attitude_noise: 0.003, rate_noise: 0.02}
     model: out/model.npz              # optional: a model and a metric of your own (paths
     metric: out/metric.npz            # relative to the spec file); default: the shipped ones
 
-Each run draws its wind (a speed uniform in a ``[lo, hi]`` range, a ``random``
-horizontal direction) and its sensor noise from its seed only, so a run's numbers do
-not depend on which worker ran it or in what order. Runs go through an executor (a local
+A scenario entry may carry its own ``winds`` list, which replaces the spec's for it. A
+truth is a name and the fields it changes in the run's scenario (merged at any depth, over
+the drawn wind); a value ``{uniform: [lo, hi]}`` or ``{choice: [a, b, ...]}`` is drawn per
+seed. Each run draws its wind (a speed uniform in a ``[lo, hi]`` range, a ``random``
+horizontal direction), its truth's values, its sensor noise and its turbulence from its
+seed only, so a run's numbers do not depend on which worker ran it or in what order. Runs go through an executor (a local
 process pool, or Dask distributed for a cluster) and stream into one CSV row each as they
 finish; a rerun with the same output skips the runs already in it.
 """
@@ -31,8 +38,8 @@ import sys
 import time
 import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
-from typing import Callable, Dict, Iterable, Iterator, List, Mapping, Optional, Sequence
+from dataclasses import dataclass, field
+from typing import Callable, Dict, Iterable, Iterator, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -40,7 +47,7 @@ from .config import ScenarioFileError, read_yaml, scenario_from_dict
 from .configurations import names as configuration_names
 
 #: Columns of the results table, in order.
-COLUMNS = ("run_id", "scenario", "configuration", "backend", "wind_index", "seed",
+COLUMNS = ("run_id", "scenario", "truth", "configuration", "backend", "wind_index", "seed",
            "wind_speed", "wind_direction_x", "wind_direction_y", "wind_direction_z",
            "duration", "crashed", "error", "nan_state", "rmse", "max_error", "final_error",
            "min_clearance", "obstacle_contacts", "bound_coverage", "fallbacks", "overruns",
@@ -71,6 +78,8 @@ class RunSpec:
     noise: dict
     model: Optional[str] = None
     metric: Optional[str] = None
+    truth_name: str = "in-class"
+    truth: dict = field(default_factory=dict)
 
 
 def _check(condition: bool, message: str) -> None:
@@ -82,7 +91,7 @@ def expand_campaign(spec: Mapping) -> List[RunSpec]:
     """The runs of a campaign spec, validated (every scenario is built once here)."""
     _check(isinstance(spec, Mapping), f"campaign: expected a mapping, got {spec!r}")
     known = {"name", "configurations", "backend", "seeds", "scenarios", "winds", "noise",
-             "output", "model", "metric"}
+             "output", "model", "metric", "truths", "reference"}
     for key in spec:
         _check(key in known, f"campaign: unknown key {key!r}; expected one of {sorted(known)}")
     configs = spec.get("configurations", ["ml-mpc"])
@@ -111,34 +120,102 @@ def expand_campaign(spec: Mapping) -> List[RunSpec]:
     scenarios = spec.get("scenarios")
     _check(isinstance(scenarios, (list, tuple)) and len(scenarios) > 0,
            f"campaign.scenarios: expected a non-empty list of scenarios, got {scenarios!r}")
-    built = []
+    winds = _check_winds(spec.get("winds", [{}]), "campaign.winds")
+    built, scenario_winds = [], []
     for i, sc in enumerate(scenarios):
+        _check(isinstance(sc, Mapping), f"campaign.scenarios[{i}]: expected a mapping, got {sc!r}")
+        sc = dict(sc)
+        scenario_winds.append(_check_winds(sc.pop("winds"), f"campaign.scenarios[{i}].winds")
+                              if "winds" in sc else winds)
         try:
-            built.append(scenario_from_dict(sc, f"campaign.scenarios[{i}]"))
+            built.append((sc, scenario_from_dict(sc, f"campaign.scenarios[{i}]")))
         except ScenarioFileError as err:
             raise CampaignSpecError(str(err)) from err
-    names = [b.name for b in built]
+    names = [b.name for _, b in built]
     _check(len(set(names)) == len(names),
            f"campaign.scenarios: scenario names must differ, got {names}; set 'name'")
-    winds = spec.get("winds", [{}])
-    _check(isinstance(winds, (list, tuple)) and len(winds) > 0,
-           f"campaign.winds: expected a non-empty list, got {winds!r}")
-    for i, w in enumerate(winds):
-        _check(isinstance(w, Mapping), f"campaign.winds[{i}]: expected a mapping, got {w!r}")
-        draw_wind(w, 0, f"campaign.winds[{i}]")  # validates
+    truths = spec.get("truths", [{"name": "in-class"}])
+    _check(isinstance(truths, (list, tuple)) and len(truths) > 0 and
+           all(isinstance(t, Mapping) and isinstance(t.get("name"), str) and t["name"]
+               for t in truths),
+           f"campaign.truths: expected a non-empty list of mappings with a 'name', got "
+           f"{truths!r}")
+    truth_names = [t["name"] for t in truths]
+    _check(len(set(truth_names)) == len(truth_names),
+           f"campaign.truths: truth names must differ, got {truth_names}")
     noise = dict(spec.get("noise", {}) or {})
     for key in noise:
         _check(key in NOISE_KEYS, f"campaign.noise: unknown key {key!r}; expected one of "
                                   f"{list(NOISE_KEYS)}")
+    reference = spec.get("reference")
+    _check(reference is None or reference in configs,
+           f"campaign.reference: expected one of the campaign's configurations {list(configs)}, "
+           f"got {reference!r}")
     runs = []
-    for sc, name in zip(scenarios, names):
-        for wi, w in enumerate(winds):
-            for seed in seeds:
-                for config in configs:
-                    runs.append(RunSpec(f"{name}|{config}|{backend}|wind{wi}|seed{seed}",
-                                        dict(sc), name, config, backend, wi, dict(w), int(seed),
-                                        noise, **files))
+    for (sc, _), name, sc_winds in zip(built, names, scenario_winds):
+        for truth in truths:
+            overrides = {k: v for k, v in truth.items() if k != "name"}
+            for wi, w in enumerate(sc_winds):
+                for seed in seeds:
+                    for config in configs:
+                        runs.append(RunSpec(
+                            f"{name}|{truth['name']}|{config}|{backend}|wind{wi}|seed{seed}",
+                            sc, name, config, backend, wi, dict(w), int(seed), noise,
+                            truth_name=truth["name"], truth=overrides, **files))
+            # Every (scenario, truth, wind) combination must make a valid run: check the first
+            # seed's (the others draw other values from the same ranges).
+            for wi in range(len(sc_winds)):
+                first = next(r for r in runs if r.scenario_name == name and r.wind_index == wi
+                             and r.truth_name == truth["name"])
+                try:
+                    run_scenario(first)
+                except (ScenarioFileError, ValueError, TypeError) as err:
+                    raise CampaignSpecError(f"campaign.truths[{truth_names.index(truth['name'])}] "
+                                            f"({truth['name']!r}) on {name!r}: {err}") from err
     return runs
+
+
+def _check_winds(winds, path: str) -> list:
+    _check(isinstance(winds, (list, tuple)) and len(winds) > 0,
+           f"{path}: expected a non-empty list, got {winds!r}")
+    for i, w in enumerate(winds):
+        _check(isinstance(w, Mapping), f"{path}[{i}]: expected a mapping, got {w!r}")
+        draw_wind(w, 0, f"{path}[{i}]")  # validates
+    return list(winds)
+
+
+def draw_values(value, rng: np.random.Generator, path: str = "truth"):
+    """``value`` with every ``{uniform: [lo, hi]}`` drawn uniformly and every
+    ``{choice: [a, b, ...]}`` replaced by one of its items (itself drawn), at any depth."""
+    if isinstance(value, Mapping):
+        if set(value) == {"uniform"}:
+            bounds = value["uniform"]
+            _check(isinstance(bounds, (list, tuple)) and len(bounds) == 2 and
+                   all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in bounds)
+                   and bounds[0] <= bounds[1],
+                   f"{path}.uniform: expected [lo, hi] with lo <= hi, got {bounds!r}")
+            return float(rng.uniform(bounds[0], bounds[1]))
+        if set(value) == {"choice"}:
+            items = value["choice"]
+            _check(isinstance(items, (list, tuple)) and len(items) > 0,
+                   f"{path}.choice: expected a non-empty list, got {items!r}")
+            k = int(rng.integers(len(items)))
+            return draw_values(items[k], rng, f"{path}.choice[{k}]")
+        return {k: draw_values(v, rng, f"{path}.{k}") for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [draw_values(v, rng, f"{path}[{i}]") for i, v in enumerate(value)]
+    return value
+
+
+def _merge(base: dict, changes: Mapping) -> dict:
+    """``base`` with ``changes`` merged in at any depth (mappings merge, the rest replaces)."""
+    out = dict(base)
+    for key, value in changes.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = value
+    return out
 
 
 def draw_wind(wind: Mapping, seed: int, path: str = "wind") -> dict:
@@ -168,10 +245,17 @@ def draw_wind(wind: Mapping, seed: int, path: str = "wind") -> dict:
 
 
 def run_scenario(run: RunSpec):
-    """The validated Scenario of a run (its wind, noise seed and back end applied)."""
+    """The validated Scenario of a run: its wind, its truth's overrides (drawn from the
+    seed), its noise, the seeds of noise and turbulence, and its back end applied."""
     from .runner import with_backend
     data = dict(run.scenario)
-    data["wind"] = draw_wind(run.wind, run.seed)
+    data["wind"] = _merge(dict(data.get("wind", {}) or {}), draw_wind(run.wind, run.seed))
+    if run.truth:
+        rng = np.random.default_rng((int(run.seed), 13))
+        data = _merge(data, draw_values(run.truth, rng, f"truth {run.truth_name!r}"))
+    truth = dict(data.get("truth", {}) or {})
+    truth.setdefault("turbulence_seed", run.seed)
+    data["truth"] = truth
     faults = dict(data.get("faults", {}) or {})
     faults.update(run.noise)
     faults["seed"] = run.seed
@@ -194,7 +278,8 @@ def _artefacts(model: Optional[str] = None, metric: Optional[str] = None):
 def execute_run(run: RunSpec) -> Dict[str, object]:
     """Runs one campaign run and returns its table row; never raises (a crash is a row)."""
     row: Dict[str, object] = {c: float("nan") for c in COLUMNS}
-    row.update(run_id=run.run_id, scenario=run.scenario_name, configuration=run.configuration,
+    row.update(run_id=run.run_id, scenario=run.scenario_name, truth=run.truth_name,
+               configuration=run.configuration,
                backend=run.backend, wind_index=run.wind_index, seed=run.seed, crashed=0,
                error="", nan_state=0, obstacle_contacts=0, model=run.model or "",
                metric=run.metric or "")
@@ -286,8 +371,8 @@ def read_table(path: str) -> List[Dict[str, object]]:
         rows = []
         for row in csv.DictReader(f):
             for key, value in row.items():
-                if key in ("run_id", "scenario", "configuration", "backend", "error", "model",
-                           "metric"):
+                if key in ("run_id", "scenario", "truth", "configuration", "backend", "error",
+                           "model", "metric"):
                     continue
                 try:
                     row[key] = float(value)
@@ -342,30 +427,72 @@ def _progress(i: int, n: int, skipped: int, crashed: int, start: float) -> None:
     sys.stderr.flush()
 
 
-def summarize(rows: Iterable[Mapping]) -> List[Dict[str, object]]:
-    """Per (scenario, configuration): counts and mean/percentiles of the table's numbers."""
+def _finite(group: Sequence[Mapping], name: str) -> np.ndarray:
+    v = np.array([float(r.get(name, float("nan"))) for r in group], dtype=float)
+    return v[np.isfinite(v)]
+
+
+def mean_ci(values: np.ndarray, confidence: float = 0.95,
+            resamples: int = 2000) -> Tuple[float, float, float]:
+    """(mean, lo, hi): the mean of ``values`` and its percentile bootstrap interval
+    (scipy.stats.bootstrap, fixed seed); NaNs without values, the mean itself for one."""
+    values = np.asarray(values, dtype=float)
+    if len(values) == 0:
+        return float("nan"), float("nan"), float("nan")
+    mean = float(np.mean(values))
+    if len(values) < 2 or np.all(values == values[0]):
+        return mean, mean, mean
+    from scipy.stats import bootstrap
+    ci = bootstrap((values,), np.mean, confidence_level=confidence, n_resamples=resamples,
+                   method="percentile", rng=np.random.default_rng(0)).confidence_interval
+    return mean, float(ci.low), float(ci.high)
+
+
+def summarize(rows: Iterable[Mapping], reference: Optional[str] = None) -> List[Dict[str, object]]:
+    """Per (scenario, truth, configuration): counts, the mean RMSE and max error with 95 %
+    bootstrap intervals, percentiles, clearances, fallbacks, saturation and coverage;
+    with a ``reference`` configuration, also the paired ratio of RMSE to the reference's
+    on the same seed and wind (mean and interval over the pairs, and how often this
+    configuration's RMSE was the lower)."""
+    rows = list(rows)
     groups: Dict[tuple, List[Mapping]] = {}
     for row in rows:
-        groups.setdefault((row["scenario"], row["configuration"]), []).append(row)
+        groups.setdefault((row["scenario"], row.get("truth") or "in-class",
+                           row["configuration"]), []).append(row)
+    by_pair = {(r["scenario"], r.get("truth") or "in-class", r["wind_index"], r["seed"]): r
+               for r in rows if r["configuration"] == reference and not float(r["crashed"])}
     out = []
-    for (scenario, config), group in sorted(groups.items()):
-        def col(name):
-            v = np.array([float(r[name]) for r in group], dtype=float)
-            return v[np.isfinite(v)]
-        rmse, clear, fb, cov = col("rmse"), col("min_clearance"), col("fallbacks"), \
-            col("bound_coverage")
-        out.append({
-            "scenario": scenario, "configuration": config, "runs": len(group),
+    for (scenario, truth, config), group in sorted(groups.items()):
+        rmse, max_error = _finite(group, "rmse"), _finite(group, "max_error")
+        clear, fb, cov = (_finite(group, k) for k in ("min_clearance", "fallbacks",
+                                                      "bound_coverage"))
+        sat = _finite(group, "saturated_samples")
+        entry = {
+            "scenario": scenario, "truth": truth, "configuration": config, "runs": len(group),
             "crashes": int(sum(float(r["crashed"]) > 0 for r in group)),
             "contacts": int(sum(float(r["obstacle_contacts"]) > 0 for r in group)),
-            "rmse_mean": _stat(np.mean, rmse), "rmse_p50": _stat(np.median, rmse),
+            "rmse_p50": _stat(np.median, rmse),
             "rmse_p90": _stat(lambda v: np.percentile(v, 90), rmse),
             "rmse_max": _stat(np.max, rmse),
             "clearance_min": _stat(np.min, clear),
             "clearance_p10": _stat(lambda v: np.percentile(v, 10), clear),
             "fallbacks_mean": _stat(np.mean, fb), "fallbacks_max": _stat(np.max, fb),
+            "saturated_mean": _stat(np.mean, sat),
             "coverage_mean": _stat(np.mean, cov), "coverage_min": _stat(np.min, cov),
-        })
+        }
+        entry["rmse_mean"], entry["rmse_lo"], entry["rmse_hi"] = mean_ci(rmse)
+        entry["max_error_mean"], entry["max_error_lo"], entry["max_error_hi"] = mean_ci(max_error)
+        if reference is not None:
+            ratios = []
+            for r in group:
+                ref = by_pair.get((scenario, truth, r["wind_index"], r["seed"]))
+                if ref is not None and not float(r["crashed"]) and float(ref["rmse"]) > 0:
+                    ratios.append(float(r["rmse"]) / float(ref["rmse"]))
+            ratios = np.array(ratios)
+            entry["ratio_pairs"] = len(ratios)
+            entry["ratio_mean"], entry["ratio_lo"], entry["ratio_hi"] = mean_ci(ratios)
+            entry["ratio_better"] = float(np.mean(ratios < 1.0)) if len(ratios) else float("nan")
+        out.append(entry)
     return out
 
 
@@ -374,19 +501,41 @@ def _stat(fn, values: np.ndarray) -> float:
 
 
 def format_summary(summary: Sequence[Mapping]) -> str:
-    """The summary as a fixed-width table."""
-    head = (f"{'scenario':<22}{'configuration':<14}{'runs':>5}{'crashes':>8}{'contacts':>9}"
-            f"{'RMSE mean':>10}{'p50':>8}{'p90':>8}{'max':>8}{'clear min':>10}{'p10':>8}"
-            f"{'fallb mean':>11}{'max':>6}{'cover mean':>11}{'min':>7}")
+    """The summary as a fixed-width table: RMSE and max error [m] as mean [95 % interval],
+    the paired RMSE ratio to the reference (where there is one) with the fraction of
+    pairs it was below 1, then crashes, obstacle contacts, fallbacks and saturated
+    samples per run (means), and the tube coverage (mean)."""
+    paired = any("ratio_mean" in s for s in summary)
+    head = (f"{'scenario':<18}{'truth':<12}{'configuration':<14}{'runs':>4}"
+            f"{'RMSE mean [95% CI]':>26}{'max err mean [95% CI]':>24}")
+    if paired:
+        head += f"{'RMSE / ref [95% CI]':>22}{'<1':>5}"
+    head += f"{'crash':>6}{'cont':>5}{'fallb':>6}{'sat':>6}{'cover':>7}"
     lines = [head]
     for s in summary:
-        lines.append(
-            f"{s['scenario']:<22}{s['configuration']:<14}{s['runs']:>5d}{s['crashes']:>8d}"
-            f"{s['contacts']:>9d}{s['rmse_mean']:>10.4f}{s['rmse_p50']:>8.4f}{s['rmse_p90']:>8.4f}"
-            f"{s['rmse_max']:>8.4f}{s['clearance_min']:>10.3f}{s['clearance_p10']:>8.3f}"
-            f"{s['fallbacks_mean']:>11.2f}{s['fallbacks_max']:>6.0f}{s['coverage_mean']:>11.4f}"
-            f"{s['coverage_min']:>7.4f}")
+        line = (f"{s['scenario'][:17]:<18}{s['truth'][:11]:<12}{s['configuration']:<14}"
+                f"{s['runs']:>4d}"
+                f"{s['rmse_mean']:>9.4f} [{s['rmse_lo']:.4f}, {s['rmse_hi']:.4f}]"
+                f"{s['max_error_mean']:>8.3f} [{s['max_error_lo']:.3f}, {s['max_error_hi']:.3f}]")
+        if paired:
+            if s.get("ratio_pairs"):
+                line += (f"{s['ratio_mean']:>7.2f} [{s['ratio_lo']:.2f}, {s['ratio_hi']:.2f}]"
+                         f"{s['ratio_better']:>5.2f}")
+            else:
+                line += f"{'-':>22}{'-':>5}"
+        line += (f"{s['crashes']:>6d}{s['contacts']:>5d}{s['fallbacks_mean']:>6.1f}"
+                 f"{s['saturated_mean']:>6.0f}{s['coverage_mean']:>7.3f}")
+        lines.append(line)
     return "\n".join(lines)
+
+
+def campaign_reference(spec: Mapping) -> Optional[str]:
+    """The configuration ratios are paired against: the spec's ``reference``, else ml-mpc
+    when the campaign flies it and another configuration."""
+    if spec.get("reference"):
+        return spec["reference"]
+    configs = spec.get("configurations", ["ml-mpc"])
+    return "ml-mpc" if "ml-mpc" in configs and len(configs) > 1 else None
 
 
 def load_campaign(path: str) -> dict:

@@ -96,8 +96,8 @@ def main(argv=None) -> int:
 
 def _run(args) -> int:
     if args.command == "campaign":
-        from .campaign import (DaskExecutor, LocalExecutor, format_summary, load_campaign,
-                               run_campaign, summarize)
+        from .campaign import (DaskExecutor, LocalExecutor, campaign_reference, format_summary,
+                               load_campaign, run_campaign, summarize)
         spec = load_campaign(args.spec)
         for key in ("model", "metric"):
             if getattr(args, key) is not None:
@@ -111,7 +111,7 @@ def _run(args) -> int:
         finally:
             if isinstance(executor, DaskExecutor):
                 executor.close()
-        print(format_summary(summarize(rows)))
+        print(format_summary(summarize(rows, campaign_reference(spec))))
         print(f"wrote {output} ({len(rows)} runs)")
     elif args.command == "run":
         from .configurations import describe, get, names

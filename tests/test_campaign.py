@@ -168,3 +168,93 @@ def test_a_campaign_flies_the_model_its_spec_names(tmp_path, capsys, basis):
     assert main(["campaign", str(path), "--output", str(out), "--model",
                  str(tmp_path / "bad.npz")]) == 1
     assert "bad.npz" in capsys.readouterr().err and len(read_table(str(out))) == 2
+
+
+# -- truths, draws and the evaluation summary ---------------------------------------------
+
+def test_truth_values_are_drawn_per_seed_at_any_depth():
+    from drake_mlmpc.campaign import draw_values
+    spec = {"true_quadrotor": {"mass": {"uniform": [1.1, 1.2]}, "inertia": [1, 2, 3]},
+            "wind": {"choice": [{"kind": "gust", "duration": {"uniform": [1.0, 3.0]}},
+                                {"kind": "sinusoid"}]}}
+    draws = [draw_values(spec, np.random.default_rng((s, 13))) for s in range(60)]
+    assert draws[5] == draw_values(spec, np.random.default_rng((5, 13)))
+    masses = [d["true_quadrotor"]["mass"] for d in draws]
+    assert 1.1 <= min(masses) and max(masses) <= 1.2 and np.std(masses) > 0.02
+    assert all(d["true_quadrotor"]["inertia"] == [1, 2, 3] for d in draws)
+    kinds = [d["wind"]["kind"] for d in draws]
+    assert 15 < kinds.count("gust") < 45
+    assert all(1.0 <= d["wind"]["duration"] <= 3.0 for d in draws if d["wind"]["kind"] == "gust")
+    with pytest.raises(CampaignSpecError, match=r"t.mass.uniform: expected \[lo, hi\]"):
+        draw_values({"mass": {"uniform": [2.0, 1.0]}}, np.random.default_rng(0), "t")
+
+
+EVALUATION = dict(SPEC, configurations=["nominal", "ml-mpc"], seeds=[1, 2],
+                  scenarios=[{"preset": "figure8", "name": "figure8", "duration": 0.4},
+                             {"preset": "landing_ground", "name": "landing", "duration": 0.4,
+                              "winds": [{"speed": 3.0}, {"speed": 5.0}]}],
+                  truths=[{"name": "in-class"},
+                          {"name": "heavy", "true_quadrotor": {"mass": {"uniform": [1.1, 1.2]}}},
+                          {"name": "dryden", "truth": {"kind": "dryden"}}])
+
+
+def test_the_truth_axis_multiplies_the_grid_and_reaches_each_run():
+    from drake_mlmpc.campaign import run_scenario
+    runs = expand_campaign(EVALUATION)
+    # figure8: 1 wind; landing: its own 2 winds; x 3 truths x 2 seeds x 2 configurations.
+    assert len(runs) == (1 + 2) * 3 * 2 * 2 == len({r.run_id for r in runs})
+    assert {r.truth_name for r in runs} == {"in-class", "heavy", "dryden"}
+    landing = [r for r in runs if r.scenario_name == "landing"]
+    assert {r.wind_index for r in landing} == {0, 1}
+    heavy = [run_scenario(r) for r in runs if r.truth_name == "heavy"]
+    assert all(1.1 <= s.true_quadrotor.mass <= 1.2 and s.quadrotor.mass == 1.0 for s in heavy)
+    dryden = run_scenario(next(r for r in runs if r.truth_name == "dryden" and r.seed == 2))
+    assert dryden.truth.kind == "dryden" and dryden.truth.turbulence_seed == 2
+    assert run_scenario(landing[-1]).wind.speed == 5.0
+    bad = dict(EVALUATION, truths=[{"name": "in-class"}, {"name": "storm",
+                                                          "truth": {"kind": "storm"}}])
+    with pytest.raises(CampaignSpecError, match=r"campaign.truths\[1\] \('storm'\).*truth kind"):
+        expand_campaign(bad)
+    with pytest.raises(CampaignSpecError, match="truth names must differ"):
+        expand_campaign(dict(EVALUATION, truths=[{"name": "a"}, {"name": "a"}]))
+    with pytest.raises(CampaignSpecError, match="campaign.reference"):
+        expand_campaign(dict(EVALUATION, reference="ml-cbac"))
+
+
+def test_the_summary_pairs_ratios_by_seed_and_bootstraps_intervals():
+    rows = []
+    rng = np.random.default_rng(0)
+    for seed in range(30):
+        base = rng.uniform(0.01, 0.03)
+        for config, factor in (("ml-mpc", 1.0), ("nominal", 3.0)):
+            rows.append({"scenario": "s", "truth": "t", "configuration": config,
+                         "wind_index": 0.0, "seed": float(seed), "crashed": 0.0,
+                         "obstacle_contacts": 0.0, "rmse": base * factor,
+                         "max_error": 2 * base * factor})
+    summary = {s["configuration"]: s for s in summarize(rows, reference="ml-mpc")}
+    nominal = summary["nominal"]
+    # The same 3x on every seed: the paired ratio is exactly 3 though the RMSEs spread.
+    assert nominal["ratio_pairs"] == 30
+    assert nominal["ratio_mean"] == pytest.approx(3.0) == nominal["ratio_lo"] == nominal["ratio_hi"]
+    assert nominal["ratio_better"] == 0.0 and summary["ml-mpc"]["ratio_mean"] == 1.0
+    rmse = np.array([r["rmse"] for r in rows if r["configuration"] == "nominal"])
+    assert nominal["rmse_mean"] == pytest.approx(rmse.mean())
+    assert nominal["rmse_lo"] < rmse.mean() < nominal["rmse_hi"]
+    # The 95 % interval of a mean of 30 is about +-2 standard errors wide.
+    half = 1.96 * rmse.std(ddof=1) / np.sqrt(30)
+    assert (nominal["rmse_hi"] - nominal["rmse_lo"]) / 2 == pytest.approx(half, rel=0.25)
+    assert "RMSE / ref" in format_summary(summarize(rows, reference="ml-mpc"))
+
+
+@pytest.mark.slow
+def test_the_evaluation_smoke_spec_runs_every_cell(tmp_path, capsys):
+    import os
+    spec = os.path.join(os.path.dirname(__file__), "..", "examples", "campaigns",
+                        "evaluation-smoke.yaml")
+    out = tmp_path / "smoke.csv"
+    assert main(["campaign", spec, "--output", str(out), "--workers", "2"]) == 0
+    rows = read_table(str(out))
+    assert len(rows) == 25 and all(r["crashed"] == 0 for r in rows)
+    assert {r["truth"] for r in rows} == {"in-class", "aero-shift", "dryden", "gusts", "mismatch"}
+    printed = capsys.readouterr().out
+    assert printed.count("figure8") == 25 and "RMSE / ref" in printed
