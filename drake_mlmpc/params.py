@@ -341,7 +341,8 @@ class TrackingGains:
         k_integral: integral gain per inertial axis on the integrated position error
             to the reference [1/s^3]; all zero (the default): a PD with no integral state.
         max_integral_acceleration: anti-windup: the integrator is clamped so that
-            its term commands at most this acceleration per axis [m/s^2].
+            its term commands at most this acceleration per axis [m/s^2]. Default 5:
+            above the 4.3 N of an 18 m/s crosswind on the 1 kg vehicle.
         integral_period: the integrator's update period [s].
 
     Defaults: 4 rad/s, damping 0.9 per axis, no integral action.
@@ -351,7 +352,7 @@ class TrackingGains:
     k_velocity: Vector3 = (7.2, 7.2, 7.2)
     max_tilt: float = math.radians(45.0)
     k_integral: Vector3 = (0.0, 0.0, 0.0)
-    max_integral_acceleration: float = 3.0
+    max_integral_acceleration: float = 5.0
     integral_period: float = 0.01
 
     def __post_init__(self):
