@@ -5,7 +5,8 @@ Continuous law (eqs. adapt_law, dotP):
     P_dot     = -2 sigma P + Q - P phi^T R^-1 phi P
 
 Discrete two-step form run at the estimator's rate dt (the paper's 100 Hz, after
-Neural-Fly's supplement S4):
+Neural-Fly's supplement S4); optionally on s = [a; a_dot] with a first-order model of
+a_dot (:func:`kalman_predict_with_rate`), y = [phi 0] s:
     predict:  a^- = (1 - sigma dt) a,   P^- = (1 - sigma dt)^2 P + Q dt
     update:   K = P^- phi^T (phi P^- phi^T + R_d)^-1,  R_d = R / dt,
               a = a^- + K (y - phi a^-) + dt P^- (B B^dagger phi_tilde)^T M e,
@@ -76,6 +77,30 @@ def kalman_predict(a_hat: np.ndarray, P: np.ndarray, sigma: float, Q: np.ndarray
     """Prediction step of the discrete law: a^- = (1 - sigma dt) a, P^- = (1 - sigma dt)^2 P + Q dt."""
     decay = 1.0 - sigma * dt
     return decay * a_hat, decay * decay * P + Q * dt
+
+
+def kalman_predict_with_rate(s: np.ndarray, P: np.ndarray, sigma: float, tau: float,
+                             Q: np.ndarray, Q_rate: np.ndarray, dt: float
+                             ) -> Tuple[np.ndarray, np.ndarray]:
+    """Prediction step for s = [a; a_dot] (2h) with a first-order model of a_dot:
+    a^- = (1 - sigma dt) a + dt a_dot, a_dot^- = (1 - dt / tau) a_dot, and
+    P^- = F P F^T + diag(Q, Q_rate) dt with F that transition."""
+    h = len(s) // 2
+    F = np.zeros((2 * h, 2 * h))
+    F[:h, :h] = (1.0 - sigma * dt) * np.eye(h)
+    F[:h, h:] = dt * np.eye(h)
+    F[h:, h:] = (1.0 - dt / tau) * np.eye(h)
+    W = np.zeros((2 * h, 2 * h))
+    W[:h, :h], W[h:, h:] = Q * dt, Q_rate * dt
+    return F @ s, F @ P @ F.T + W
+
+
+def predicted_coefficients(a_hat: np.ndarray, a_dot: np.ndarray, tau: float,
+                           offsets: np.ndarray) -> np.ndarray:
+    """E[a(t + s)] = a + a_dot tau (1 - exp(-s / tau)) under the first-order model of
+    a_dot, at the time ``offsets`` s (K,) ahead: (K, h)."""
+    grow = tau * (1.0 - np.exp(-np.asarray(offsets, dtype=float) / tau))
+    return np.asarray(a_hat)[None, :] + grow[:, None] * np.asarray(a_dot)[None, :]
 
 
 def kalman_update(a_pred: np.ndarray, P_pred: np.ndarray, phi: np.ndarray, y: np.ndarray,

@@ -471,12 +471,27 @@ class EstimatorParams:
         measurement_noise: R = measurement_noise * I, spectral density of the
             residual's noise [N^2 s]; 0.02 matches velocity noise of 0.01 m/s
             differenced at 100 Hz on a 1 kg vehicle.
+        rate_time_constant: tau of a first-order model of a_dot [s]: the filter then
+            also estimates a_dot, itself an Ornstein-Uhlenbeck process (a_dot' =
+            -a_dot / tau + noise), so that a drifting a is tracked without a lag and the
+            ML-MPC predicts a(t + s) = a + a_dot tau (1 - exp(-s / tau)) over its horizon.
+            0 (the default): a is a random walk, the paper's law.
+        rate_process_noise: spectral density of the noise driving a_dot [1/s^3]
+            (with rate_time_constant > 0; a_dot's stationary variance is this times
+            tau / 2).
     """
 
     period: float = 0.01
     sigma: float = 0.01
     process_noise: float = 0.5
     measurement_noise: float = 0.02
+    rate_time_constant: float = 0.0
+    rate_process_noise: float = 0.0
+
+    @property
+    def models_rate(self) -> bool:
+        """Whether the filter estimates a_dot (rate_time_constant > 0)."""
+        return self.rate_time_constant > 0
 
     def __post_init__(self):
         _check_positive("period", self.period)
@@ -486,6 +501,14 @@ class EstimatorParams:
                              f"period={self.period!r}")
         _check_positive("process_noise", self.process_noise)
         _check_positive("measurement_noise", self.measurement_noise)
+        _check_nonnegative("rate_time_constant", self.rate_time_constant)
+        _check_nonnegative("rate_process_noise", self.rate_process_noise)
+        if self.models_rate and not self.rate_time_constant > self.period:
+            raise ValueError(f"rate_time_constant must exceed the period ({self.period!r} s), "
+                             f"got {self.rate_time_constant!r}")
+        if self.models_rate and not self.rate_process_noise > 0:
+            raise ValueError("rate_process_noise must be positive with a rate_time_constant, "
+                             f"got {self.rate_process_noise!r}")
 
 
 #: What the CBAC cancels: Theorem 1's difference, or the whole learned force.

@@ -73,6 +73,9 @@ def build_adaptive_configuration(scenario: Scenario, planner, basis, metric, lab
     if learned:
         builder.Connect(estimator.GetOutputPort("adaptation"), planner.GetInputPort("adaptation"))
         builder.Connect(estimator.GetOutputPort("covariance"), planner.GetInputPort("covariance"))
+        if scenario.estimator.models_rate:
+            builder.Connect(estimator.GetOutputPort("adaptation_rate"),
+                            planner.GetInputPort("adaptation_rate"))
     cbac = builder.AddSystem(Cbac(metric, basis, scenario.quadrotor, scenario.cbac))
     cbac.set_name("cbac")
     builder.Connect(measured, cbac.GetInputPort("state"))
@@ -125,6 +128,7 @@ def build_ml_mpc(scenario: Scenario, meshcat: Optional[Meshcat] = None, basis=No
     with the estimator feeding a_hat and P to both the planner and the CBAC;
     ``disturbance`` as in :func:`~drake_mlmpc.diagrams.build_nominal_mpc`."""
     basis, metric, obstacles = _defaults(scenario, basis, metric, obstacles)
-    planner = MlMpc(scenario.quadrotor, scenario.mpc, basis, obstacles, tube, scenario.faults)
+    planner = MlMpc(scenario.quadrotor, scenario.mpc, basis, obstacles, tube, scenario.faults,
+                    scenario.estimator.rate_time_constant)
     return build_adaptive_configuration(scenario, planner, basis, metric, "ml-mpc", meshcat,
                                         disturbance, tube)

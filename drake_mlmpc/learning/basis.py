@@ -135,7 +135,8 @@ class DisturbanceBasis:
         return np.einsum("kij,j->ki", self.evaluate(x, surface), np.asarray(a, dtype=float))
 
     def force_and_jacobian(self, x: np.ndarray, surface: np.ndarray, a: np.ndarray):
-        """(f_d = phi a (K, 3) [N], d f_d / d x (K, 3, 9)) for a fixed ``a``.
+        """(f_d = phi a (K, 3) [N], d f_d / d x (K, 3, 9)) for a fixed ``a`` (h), or one
+        ``a`` per sample (K, h).
 
         What the planner needs, at a fraction of :meth:`evaluate_with_jacobian`'s cost:
         ``a`` is folded into the last layer first, so the network has 3 outputs, and
@@ -146,8 +147,8 @@ class DisturbanceBasis:
         z, dz = features_and_jacobian(x, surface)
         K = z.shape[0]
         h_net = self.h_net
-        W_out = np.einsum("ijn,j->in", self.weights[-1].reshape(3, h_net, -1), a[:h_net])
-        b_out = self.biases[-1].reshape(3, h_net) @ a[:h_net] + a[h_net:]
+        W_last = self.weights[-1].reshape(3, h_net, -1)
+        b_last = self.biases[-1].reshape(3, h_net)
         act = z.T
         masks = []
         for W, b in zip(self.weights[:-1], self.biases[:-1]):
@@ -155,8 +156,17 @@ class DisturbanceBasis:
             active = act > 0
             act = act * active
             masks.append(active.T)  # (K, units)
-        force = (W_out @ act).T + b_out
-        G = np.broadcast_to(W_out, (K, 3, W_out.shape[1]))
+        if a.ndim == 1:
+            W_out = np.einsum("ijn,j->in", W_last, a[:h_net])
+            b_out = b_last @ a[:h_net] + a[h_net:]
+            force = (W_out @ act).T + b_out
+            G = np.broadcast_to(W_out, (K, 3, W_out.shape[1]))
+        else:  # one a per sample (K, h)
+            if a.shape != (K, self.h):
+                raise ValueError(f"a must have shape ({self.h},) or ({K}, {self.h}), got "
+                                 f"{a.shape}")
+            G = np.einsum("ijn,kj->kin", W_last, a[:, :h_net])
+            force = np.einsum("kin,nk->ki", G, act) + a[:, :h_net] @ b_last.T + a[:, h_net:]
         for W, active in zip(reversed(self.weights[:-1]), reversed(masks)):
             G = ((G * active[:, None, :]).reshape(3 * K, -1) @ W).reshape(K, 3, -1)
         return force, G @ dz
@@ -244,7 +254,9 @@ class LearnedDisturbance:
     """The force model f_d(x) = phi(x, x_r) a for the planner (see ``dynamics.DisturbanceModel``).
 
     ``a`` and ``surface`` are plain attributes so that a planner can update them
-    before each solve.
+    before each solve. ``a`` is one vector (h), or one per step of the horizon (N, h):
+    then a batch of N states (the horizon's knots, in order) takes one each, and any
+    other batch (the one-step rollout of a cold start) takes the first.
     """
 
     basis: DisturbanceBasis
@@ -252,4 +264,7 @@ class LearnedDisturbance:
     surface: np.ndarray = field(default_factory=lambda: np.zeros(6))
 
     def __call__(self, x: np.ndarray):
-        return self.basis.force_and_jacobian(x, self.surface, self.a)
+        a = self.a
+        if a.ndim == 2 and len(a) != len(x):
+            a = a[0]
+        return self.basis.force_and_jacobian(x, self.surface, a)

@@ -7,7 +7,8 @@ from typing import Callable, Optional
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from ..adaptation import kalman_predict, kalman_update, measured_residual, tracking_term
+from ..adaptation import (kalman_predict, kalman_predict_with_rate, kalman_update,
+                          measured_residual, tracking_term)
 from ..dynamics import reduced_state, thrust_direction
 from ..learning.basis import DisturbanceBasis
 from ..params import EstimatorParams, QuadrotorParams
@@ -23,9 +24,11 @@ class AdaptiveEstimator(LeafSystem):
     y = m (v_k - v_{k-1}) / dt - (mean R(eta) e3 f_u - m g e3), updates a_hat and
     P (see :mod:`drake_mlmpc.adaptation`). With a ``metric`` and a connected
     ``desired_state`` the tracking term P (B B^dagger phi_tilde)^T M e is added;
-    without them it is left out. A sample with non-finite inputs, or an update
-    that would make a_hat or P non-finite, is skipped and counted; a_hat and P
-    keep their last good values.
+    without them it is left out. With ``estimator.rate_time_constant`` > 0 the filter
+    runs on [a; a_dot] with a first-order model of a_dot
+    (:func:`~drake_mlmpc.adaptation.kalman_predict_with_rate`) and outputs a_dot too.
+    A sample with non-finite inputs, or an update that would make a_hat or P
+    non-finite, is skipped and counted; a_hat and P keep their last good values.
 
     .. pydrake_system::
 
@@ -38,6 +41,7 @@ class AdaptiveEstimator(LeafSystem):
         output_ports:
         - adaptation
         - covariance
+        - adaptation_rate
         - disturbance_estimate
         - skipped_updates
 
@@ -47,7 +51,8 @@ class AdaptiveEstimator(LeafSystem):
         surface_state (6): x_r, the surface under the vehicle; unconnected: ground at rest.
         desired_state (9): x_d for the tracking term; unconnected: no tracking term.
         adaptation (h): a_hat.
-        covariance (h*h): P, row-major.
+        covariance (h*h): P (of a_hat), row-major.
+        adaptation_rate (h): a_dot_hat (zero without the rate model).
         disturbance_estimate (3): phi(x, x_r) a_hat [N] (direct feedthrough of state).
         skipped_updates (1): number of skipped samples.
     """
@@ -67,15 +72,24 @@ class AdaptiveEstimator(LeafSystem):
                 0.5 * (P0 + P0.T)).min() <= 0:
             raise ValueError(f"p_init must be a symmetric positive-definite ({h}, {h}) matrix")
         self._Q = estimator.process_noise * np.eye(h)
+        self._Q_rate = estimator.rate_process_noise * np.eye(h)
         self._R = estimator.measurement_noise * np.eye(3)
-        # Discrete state: [a_hat (h), P (h*h), v_prev (3), thrust_vec_prev (3), have_prev, skipped].
-        self._ia = slice(0, h)
-        self._iP = slice(h, h + h * h)
-        o = h + h * h
+        n = 2 * h if estimator.models_rate else h
+        self._n = n
+        # Discrete state: [s = a_hat (or a_hat, a_dot_hat) (n), P (n*n), v_prev (3),
+        # thrust_vec_prev (3), have_prev, skipped].
+        self._ia = slice(0, n)
+        self._iP = slice(n, n + n * n)
+        o = n + n * n
         self._iv, self._iT, self._iok, self._iskip = slice(o, o + 3), slice(o + 3, o + 6), o + 6, o + 7
         x0 = np.zeros(o + 8)
-        x0[self._ia] = a0
-        x0[self._iP] = P0.ravel()
+        x0[0:h] = a0
+        P_full = np.zeros((n, n))
+        P_full[:h, :h] = P0
+        if estimator.models_rate:  # a_dot starts at its stationary spread
+            P_full[h:, h:] = 0.5 * estimator.rate_process_noise * estimator.rate_time_constant \
+                * np.eye(h)
+        x0[self._iP] = P_full.ravel()
         self._xd_index = self.DeclareDiscreteState(x0)
         self._state = self.DeclareVectorInputPort("state", 12)
         self._thrust = self.DeclareVectorInputPort("thrust_torque", 4)
@@ -85,6 +99,8 @@ class AdaptiveEstimator(LeafSystem):
         xd = {self.xd_ticket()}
         self.DeclareVectorOutputPort("adaptation", h, self._calc_a, prerequisites_of_calc=xd)
         self.DeclareVectorOutputPort("covariance", h * h, self._calc_P, prerequisites_of_calc=xd)
+        self.DeclareVectorOutputPort("adaptation_rate", h, self._calc_rate,
+                                     prerequisites_of_calc=xd)
         self.DeclareVectorOutputPort(
             "disturbance_estimate", 3, self._calc_force,
             prerequisites_of_calc={self.xd_ticket(), self._state.ticket(), self._surface.ticket()})
@@ -115,12 +131,18 @@ class AdaptiveEstimator(LeafSystem):
             dt = self._est.period
             y = measured_residual(x[3:6] - z[self._iv], dt, 0.5 * (z[self._iT] + thrust_vec),
                                   self._params)
-            a, P = z[self._ia], z[self._iP].reshape(self._h, self._h)
+            a, P = z[self._ia], z[self._iP].reshape(self._n, self._n)
             xr = reduced_state(x)
             use_tracking = self._metric is not None and x_d is not None
             phis = self._basis.evaluate(np.vstack([xr, x_d]) if use_tracking else xr[None], s)
+            if self._est.models_rate:  # y = [phi 0] [a; a_dot]
+                phis = np.concatenate([phis, np.zeros_like(phis)], axis=2)
+                a_pred, P_pred = kalman_predict_with_rate(
+                    a, P, self._est.sigma, self._est.rate_time_constant, self._Q, self._Q_rate,
+                    dt)
+            else:
+                a_pred, P_pred = kalman_predict(a, P, self._est.sigma, self._Q, dt)
             phi = phis[0]
-            a_pred, P_pred = kalman_predict(a, P, self._est.sigma, self._Q, dt)
             tracking = None
             if use_tracking:
                 tracking = tracking_term(P_pred, phi, phis[1], xr, x_d, self._metric(xr, x_d),
@@ -137,13 +159,18 @@ class AdaptiveEstimator(LeafSystem):
         discrete_state.set_value(self._xd_index, z)
 
     def _calc_a(self, context, output: BasicVector) -> None:
-        output.SetFromVector(context.get_discrete_state(self._xd_index).get_value()[self._ia])
+        output.SetFromVector(context.get_discrete_state(self._xd_index).get_value()[:self._h])
 
     def _calc_P(self, context, output: BasicVector) -> None:
-        output.SetFromVector(context.get_discrete_state(self._xd_index).get_value()[self._iP])
+        P = context.get_discrete_state(self._xd_index).get_value()[self._iP]
+        output.SetFromVector(P.reshape(self._n, self._n)[:self._h, :self._h].ravel())
+
+    def _calc_rate(self, context, output: BasicVector) -> None:
+        z = context.get_discrete_state(self._xd_index).get_value()
+        output.SetFromVector(z[self._h:2 * self._h] if self._n > self._h else np.zeros(self._h))
 
     def _calc_force(self, context, output: BasicVector) -> None:
-        a = context.get_discrete_state(self._xd_index).get_value()[self._ia]
+        a = context.get_discrete_state(self._xd_index).get_value()[:self._h]
         x = self._state.Eval(context)
         if not np.all(np.isfinite(x)):
             output.SetFromVector(np.full(3, np.nan))

@@ -212,6 +212,7 @@ class MlMpc(NominalMpc):
         - adaptation
         - covariance
         - surface_state (optional)
+        - adaptation_rate (optional)
         output_ports:
         - desired_state
         - desired_input
@@ -222,16 +223,23 @@ class MlMpc(NominalMpc):
         adaptation (h): a_hat; non-finite values keep the previous a_hat.
         covariance (h*h): P, for the tube.
         surface_state (6): x_r; unconnected: ground at rest.
+        adaptation_rate (h): a_dot_hat of an estimator with a first-order model of a_dot;
+            with ``rate_time_constant`` > 0 and this input connected, step k predicts with
+            a(t_k) = a_hat + a_dot_hat tau (1 - exp(-t_k / tau)) at its midpoint t_k
+            (:func:`~drake_mlmpc.adaptation.predicted_coefficients`); unconnected: a_hat
+            throughout, the paper's planner.
 
     Args:
         basis: the learned basis phi.
         obstacles: :class:`~drake_mlmpc.planning.Obstacle` s.
         tube: callable (offsets (N,) [s], a_hat, P) -> e_bar_k (N,), the margins
             that inflate the obstacles; None: no inflation.
+        rate_time_constant: tau of the estimator's model of a_dot [s] (0: no rate).
     """
 
     def __init__(self, params: QuadrotorParams, mpc: MpcParams, basis, obstacles=(),
-                 tube=None, faults: FaultParams = FaultParams()):
+                 tube=None, faults: FaultParams = FaultParams(),
+                 rate_time_constant: float = 0.0):
         from ..learning.basis import LearnedDisturbance
         disturbance = LearnedDisturbance(basis, np.array(basis.a_init, dtype=float), np.zeros(6))
         problem = MpcProblem(params, mpc, disturbance, obstacles)
@@ -241,12 +249,22 @@ class MlMpc(NominalMpc):
         self._adaptation = self.DeclareVectorInputPort("adaptation", h)
         self._covariance = self.DeclareVectorInputPort("covariance", h * h)
         self._surface = self.DeclareVectorInputPort("surface_state", 6)
+        self._rate = self.DeclareVectorInputPort("adaptation_rate", h)
+        self._tau = float(rate_time_constant)
         self._offsets = mpc.time_step * np.arange(1, mpc.horizon + 1)
+        self._midpoints = mpc.time_step * (np.arange(mpc.horizon) + 0.5)
 
     def _before_solve(self, context, t: float) -> None:
+        from ..adaptation import predicted_coefficients
+        disturbance = self._problem.disturbance
         a = self._adaptation.Eval(context)
         if np.all(np.isfinite(a)):
-            self._problem.disturbance.a = np.array(a)
+            disturbance.a = np.array(a)
+            if self._tau > 0 and self._rate.HasValue(context):
+                rate = self._rate.Eval(context)
+                if np.all(np.isfinite(rate)):
+                    disturbance.a = predicted_coefficients(a, rate, self._tau, self._midpoints)
+        a_now = disturbance.a if disturbance.a.ndim == 1 else disturbance.a[0]
         if self._surface.HasValue(context):
             s = self._surface.Eval(context)
             if np.all(np.isfinite(s)):
@@ -254,4 +272,4 @@ class MlMpc(NominalMpc):
         if self._tube is not None and self._problem.obstacles:
             h = self._basis.h
             P = self._covariance.Eval(context).reshape(h, h)
-            self._problem.set_obstacle_margins(self._tube(self._offsets, self._problem.disturbance.a, P))
+            self._problem.set_obstacle_margins(self._tube(self._offsets, a_now, P))
