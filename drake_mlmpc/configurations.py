@@ -82,9 +82,13 @@ def describe() -> str:
 
 # -- the paper's configurations and the baselines a practitioner would fly instead -----------
 
-#: The integral gain of ``nominal-pid`` [1/s^3]: with the default K_p = 16, K_v = 7.2 the
-#: position loop's poles are -3.9 and -1.7 +- 0.6j (damping 0.95).
-PID_INTEGRAL_GAIN = (12.0, 12.0, 12.0)
+#: The integral gain of ``nominal-pid`` [1/s^3]. Alone, with K_p = 16 and K_v = 7.2, the
+#: position loop's poles would be -3.4 +- 1.2j and -0.5. Above a planner that re-plans
+#: from the measured state the integrator and the plan act together: measured on the
+#: figure-8 (RTI), 12 1/s^3 oscillated in an 18 m/s wind (RMSE 0.46 m, 60 clipped samples)
+#: and 8 clipped it; 6 is the largest gain that stayed smooth in 12 and 18 m/s and takes a
+#: hover in a steady 12 m/s wind to 2.4 mm in 6 s.
+PID_INTEGRAL_GAIN = (6.0, 6.0, 6.0)
 
 
 def _shipped(basis, metric):

@@ -202,7 +202,7 @@ def test_a_steady_force_leaves_no_steady_error_with_the_pid_or_the_cancellation(
     """A hover in a steady 12 m/s crosswind (about 2 N): the position PD keeps the
     vehicle downwind by about F / (m K_p); integral action and the whole-force
     cancellation remove the offset (measured over the last second of 6 s: PD 16.1 cm,
-    PID 0.07 cm, ml-cbac 0.02 cm)."""
+    PID 0.24 cm, ml-cbac 0.02 cm)."""
     hover = Scenario(name="hover", duration=6.0, wind=WindProfile(speed=12.0),
                      reference=Figure8(centre=(0.0, 0.0, 1.0), amplitude_x=0.0,
                                        amplitude_z=0.0))

@@ -48,7 +48,12 @@ class SynthesisConfig:
         thrust_scale: grid of f_u as multiples of m g [-].
         alphas: candidate contraction rates of the line search [1/s], all > 0.
         nu_max: bound on nu (and so on the gain) [-].
-        input_weight: diagonal of R in K = R^-1 B^T M [-].
+        input_weight: diagonal of R in K = R^-1 B^T M [-] over [f_u, roll, pitch, yaw
+            rates]. The yaw rate's weight is 10: the yaw block of the contraction LMI is
+            decoupled, the condition holds with it as with 1 (checked on held-out points),
+            and it divides the yaw gain (143 1/s with 1) by 10. With a weight of 1, 3 mrad
+            of attitude noise made 1.3 rad/s of yaw-rate command noise and, at 3x the
+            campaign's noise, clipped the 0.2 N m yaw torque in 30 % of the samples.
         margin: relative margin on alpha used in the synthesis [-].
         smoothing: weight pulling each pointwise W_bar towards the reference metric [-].
         score_tolerance: the line search takes the fastest alpha whose score
@@ -65,7 +70,7 @@ class SynthesisConfig:
     thrust_scale: Tuple[float, ...] = (0.7, 1.0, 1.3)
     alphas: Tuple[float, ...] = (1.0, 1.3, 1.6, 2.0)
     nu_max: float = 150.0
-    input_weight: Tuple[float, ...] = (1.0, 1.0, 1.0, 1.0)
+    input_weight: Tuple[float, ...] = (1.0, 1.0, 1.0, 10.0)
     margin: float = 0.1
     smoothing: float = 10.0
     score_tolerance: float = 0.1
