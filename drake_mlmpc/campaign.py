@@ -32,13 +32,14 @@ finish; a rerun with the same output skips the runs already in it.
 from __future__ import annotations
 
 import csv
+import itertools
 import math
 import os
 import sys
 import time
 import traceback
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable, Dict, Iterable, Iterator, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
@@ -162,16 +163,18 @@ def expand_campaign(spec: Mapping) -> List[RunSpec]:
                             f"{name}|{truth['name']}|{config}|{backend}|wind{wi}|seed{seed}",
                             sc, name, config, backend, wi, dict(w), int(seed), noise,
                             truth_name=truth["name"], truth=overrides, **files))
-            # Every (scenario, truth, wind) combination must make a valid run: check the first
-            # seed's (the others draw other values from the same ranges).
+            # Every (scenario, truth, wind) combination must make a valid run for every value
+            # its draws can take: each choice, both ends of each range (and the first seed's
+            # wind and draws).
             for wi in range(len(sc_winds)):
                 first = next(r for r in runs if r.scenario_name == name and r.wind_index == wi
                              and r.truth_name == truth["name"])
-                try:
-                    run_scenario(first)
-                except (ScenarioFileError, ValueError, TypeError) as err:
-                    raise CampaignSpecError(f"campaign.truths[{truth_names.index(truth['name'])}] "
-                                            f"({truth['name']!r}) on {name!r}: {err}") from err
+                where = f"campaign.truths[{truth_names.index(truth['name'])}] ({truth['name']!r})"
+                for variant in [overrides] + _extremes(overrides, where):
+                    try:
+                        run_scenario(replace(first, truth=variant))
+                    except (ScenarioFileError, ValueError, TypeError) as err:
+                        raise CampaignSpecError(f"{where} on {name!r}: {err}") from err
     return runs
 
 
@@ -205,6 +208,34 @@ def draw_values(value, rng: np.random.Generator, path: str = "truth"):
     if isinstance(value, (list, tuple)):
         return [draw_values(v, rng, f"{path}[{i}]") for i, v in enumerate(value)]
     return value
+
+
+def _extremes(value, path: str, limit: int = 256) -> list:
+    """Every combination of the values ``value``'s draws can take at their extremes: each
+    item of a ``choice``, each end of a ``uniform``; at most ``limit`` combinations."""
+    if isinstance(value, Mapping):
+        if set(value) == {"uniform"}:
+            draw_values(value, np.random.default_rng(0), path)  # validates the bounds
+            return [float(value["uniform"][0]), float(value["uniform"][1])]
+        if set(value) == {"choice"}:
+            draw_values(value, np.random.default_rng(0), path)
+            out = []
+            for k, item in enumerate(value["choice"]):
+                out += _extremes(item, f"{path}.choice[{k}]", limit) or [item]
+            return out
+        keys = list(value)
+        options = [_extremes(value[k], f"{path}.{k}", limit) or [value[k]] for k in keys]
+        if all(len(o) == 1 and o[0] is value[k] for o, k in zip(options, keys)):
+            return []
+        combos = [dict(zip(keys, c)) for c in itertools.islice(itertools.product(*options),
+                                                               limit)]
+        return combos
+    if isinstance(value, (list, tuple)):
+        options = [_extremes(v, f"{path}[{i}]", limit) or [v] for i, v in enumerate(value)]
+        if all(len(o) == 1 and o[0] is v for o, v in zip(options, value)):
+            return []
+        return [list(c) for c in itertools.islice(itertools.product(*options), limit)]
+    return []
 
 
 def _merge(base: dict, changes: Mapping) -> dict:
@@ -385,14 +416,18 @@ def read_table(path: str) -> List[Dict[str, object]]:
 def run_campaign(spec: Mapping, output: str, executor=None, progress: bool = True,
                  limit: Optional[int] = None) -> List[Dict[str, object]]:
     """Runs the campaign's runs not yet in ``output`` (CSV), appending a row per run as it
-    finishes; returns all rows of the table. ``limit``: run at most that many new runs."""
+    finishes; returns this campaign's rows of the table (other runs a shared table holds
+    are left out). ``limit``: run at most that many new runs. A table written with other
+    columns (another version) is refused, not appended to."""
     runs = expand_campaign(spec)
     for model, metric in {(r.model, r.metric) for r in runs}:
         _artefacts(model, metric)  # a bad model or metric file fails here, before any run
+    _check_header(output)
     # A row is done for this campaign if it was flown with the same model and metric files.
-    done = {(row["run_id"], row.get("model") or "", row.get("metric") or "")
+    keys = {_row_key(r.run_id, r.model, r.metric) for r in runs}
+    done = {_row_key(row["run_id"], row.get("model"), row.get("metric"))
             for row in read_table(output)}
-    todo = [r for r in runs if (r.run_id, r.model or "", r.metric or "") not in done]
+    todo = [r for r in runs if _row_key(r.run_id, r.model, r.metric) not in done]
     skipped = len(runs) - len(todo)
     if limit is not None:
         todo = todo[:limit]
@@ -416,7 +451,24 @@ def run_campaign(spec: Mapping, output: str, executor=None, progress: bool = Tru
                 _progress(i, len(todo), skipped, crashed, start)
     if progress:
         sys.stderr.write("\n")
-    return read_table(output)
+    return [row for row in read_table(output)
+            if _row_key(row["run_id"], row.get("model"), row.get("metric")) in keys]
+
+
+def _row_key(run_id, model, metric) -> tuple:
+    return (run_id, model or "", metric or "")
+
+
+def _check_header(path: str) -> None:
+    if not os.path.exists(path) or os.path.getsize(path) == 0:
+        return
+    with open(path, newline="", encoding="utf-8") as f:
+        header = next(csv.reader(f), [])
+    if tuple(header) != COLUMNS:
+        raise CampaignSpecError(
+            f"{path}: its columns are not this version's ({len(header)} against "
+            f"{len(COLUMNS)}: {sorted(set(COLUMNS) ^ set(header))} differ); write the "
+            f"campaign to a new --output")
 
 
 def _progress(i: int, n: int, skipped: int, crashed: int, start: float) -> None:
@@ -427,8 +479,25 @@ def _progress(i: int, n: int, skipped: int, crashed: int, start: float) -> None:
     sys.stderr.flush()
 
 
+def row_truth(row: Mapping) -> str:
+    """A row's truth ("in-class" for tables of campaigns without a truth axis)."""
+    return row.get("truth") or "in-class"
+
+
+def _flown_with(row: Mapping) -> tuple:
+    return (row.get("backend") or "", row.get("model") or "", row.get("metric") or "")
+
+
+def _number(value) -> float:
+    """A table cell as a float; an empty or unreadable cell is NaN."""
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return float("nan")
+
+
 def _finite(group: Sequence[Mapping], name: str) -> np.ndarray:
-    v = np.array([float(r.get(name, float("nan"))) for r in group], dtype=float)
+    v = np.array([_number(r.get(name)) for r in group], dtype=float)
     return v[np.isfinite(v)]
 
 
@@ -449,28 +518,32 @@ def mean_ci(values: np.ndarray, confidence: float = 0.95,
 
 
 def summarize(rows: Iterable[Mapping], reference: Optional[str] = None) -> List[Dict[str, object]]:
-    """Per (scenario, truth, configuration): counts, the mean RMSE and max error with 95 %
-    bootstrap intervals, percentiles, clearances, fallbacks, saturation and coverage;
-    with a ``reference`` configuration, also the paired ratio of RMSE to the reference's
-    on the same seed and wind (mean and interval over the pairs, and how often this
-    configuration's RMSE was the lower)."""
+    """Per (scenario, truth, configuration) (and back end, model and metric files, which
+    are never pooled): counts, the mean RMSE and max error with 95 % bootstrap intervals,
+    percentiles, clearances, fallbacks, saturation and coverage. With a ``reference``
+    configuration, also the paired ratio of RMSE to the reference's on the same seed and
+    wind: its geometric mean (the mean of the log-ratios, so that 0.5 and 2 average to 1)
+    with a 95 % interval, how often this configuration's RMSE was the lower, and the pairs
+    left out because one side crashed (``ratio_crashed_pairs``; the crashes themselves
+    are counted in ``crashes``)."""
     rows = list(rows)
     groups: Dict[tuple, List[Mapping]] = {}
     for row in rows:
-        groups.setdefault((row["scenario"], row.get("truth") or "in-class",
-                           row["configuration"]), []).append(row)
-    by_pair = {(r["scenario"], r.get("truth") or "in-class", r["wind_index"], r["seed"]): r
-               for r in rows if r["configuration"] == reference and not float(r["crashed"])}
+        groups.setdefault((row["scenario"], row_truth(row), row["configuration"],
+                           _flown_with(row)), []).append(row)
+    by_pair = {(r["scenario"], row_truth(r), _flown_with(r), r["wind_index"], r["seed"]): r
+               for r in rows if r["configuration"] == reference}
     out = []
-    for (scenario, truth, config), group in sorted(groups.items()):
+    for (scenario, truth, config, flown_with), group in sorted(groups.items()):
         rmse, max_error = _finite(group, "rmse"), _finite(group, "max_error")
         clear, fb, cov = (_finite(group, k) for k in ("min_clearance", "fallbacks",
                                                       "bound_coverage"))
         sat = _finite(group, "saturated_samples")
         entry = {
             "scenario": scenario, "truth": truth, "configuration": config, "runs": len(group),
-            "crashes": int(sum(float(r["crashed"]) > 0 for r in group)),
-            "contacts": int(sum(float(r["obstacle_contacts"]) > 0 for r in group)),
+            "backend": flown_with[0],
+            "crashes": int(sum(_number(r["crashed"]) > 0 for r in group)),
+            "contacts": int(sum(_number(r["obstacle_contacts"]) > 0 for r in group)),
             "rmse_p50": _stat(np.median, rmse),
             "rmse_p90": _stat(lambda v: np.percentile(v, 90), rmse),
             "rmse_max": _stat(np.max, rmse),
@@ -483,15 +556,22 @@ def summarize(rows: Iterable[Mapping], reference: Optional[str] = None) -> List[
         entry["rmse_mean"], entry["rmse_lo"], entry["rmse_hi"] = mean_ci(rmse)
         entry["max_error_mean"], entry["max_error_lo"], entry["max_error_hi"] = mean_ci(max_error)
         if reference is not None:
-            ratios = []
+            logs, crashed_pairs = [], 0
             for r in group:
-                ref = by_pair.get((scenario, truth, r["wind_index"], r["seed"]))
-                if ref is not None and not float(r["crashed"]) and float(ref["rmse"]) > 0:
-                    ratios.append(float(r["rmse"]) / float(ref["rmse"]))
-            ratios = np.array(ratios)
-            entry["ratio_pairs"] = len(ratios)
-            entry["ratio_mean"], entry["ratio_lo"], entry["ratio_hi"] = mean_ci(ratios)
-            entry["ratio_better"] = float(np.mean(ratios < 1.0)) if len(ratios) else float("nan")
+                ref = by_pair.get((scenario, truth, flown_with, r["wind_index"], r["seed"]))
+                if ref is None:
+                    continue
+                if _number(r["crashed"]) or _number(ref["crashed"]):
+                    crashed_pairs += 1
+                elif _number(ref["rmse"]) > 0 and _number(r["rmse"]) > 0:
+                    logs.append(math.log(_number(r["rmse"]) / _number(ref["rmse"])))
+            logs = np.array(logs)
+            mean, lo, hi = mean_ci(logs)
+            entry["ratio_pairs"] = len(logs)
+            entry["ratio_crashed_pairs"] = crashed_pairs
+            entry["ratio_mean"], entry["ratio_lo"], entry["ratio_hi"] = \
+                (math.exp(v) if np.isfinite(v) else float("nan") for v in (mean, lo, hi))
+            entry["ratio_better"] = float(np.mean(logs < 0.0)) if len(logs) else float("nan")
         out.append(entry)
     return out
 
@@ -506,6 +586,9 @@ def format_summary(summary: Sequence[Mapping]) -> str:
     pairs it was below 1, then crashes, obstacle contacts, fallbacks and saturated
     samples per run (means), and the tube coverage (mean)."""
     paired = any("ratio_mean" in s for s in summary)
+    several_backends = len({s.get("backend") for s in summary}) > 1
+    if several_backends:  # label each row with its back end
+        summary = [dict(s, configuration=f"{s['configuration']}/{s['backend']}") for s in summary]
     head = (f"{'scenario':<18}{'truth':<12}{'configuration':<14}{'runs':>4}"
             f"{'RMSE mean [95% CI]':>26}{'max err mean [95% CI]':>24}")
     if paired:
@@ -527,6 +610,39 @@ def format_summary(summary: Sequence[Mapping]) -> str:
                  f"{s['saturated_mean']:>6.0f}{s['coverage_mean']:>7.3f}")
         lines.append(line)
     return "\n".join(lines)
+
+
+def format_pivot(summary: Sequence[Mapping], value: str = "rmse",
+                 truths: Optional[Sequence[str]] = None) -> str:
+    """One table per scenario: a row per configuration, a column per truth, each cell the
+    mean of ``value`` ("rmse", "max_error" or "ratio") with its 95 % interval.
+    Configurations are in registry order; truths in the order ``truths`` gives (default:
+    the summary's)."""
+    from .configurations import names as registered
+    order = {name: i for i, name in enumerate(registered())}
+    scenarios = list(dict.fromkeys(s["scenario"] for s in summary))
+    truths = list(truths) if truths is not None else \
+        list(dict.fromkeys(s["truth"] for s in summary))
+    configs = sorted({s["configuration"] for s in summary}, key=lambda c: (order.get(c, 99), c))
+    cells = {(s["scenario"], s["truth"], s["configuration"]): s for s in summary}
+    digits = 2 if value == "ratio" else 4
+    width = 21 if value != "ratio" else 17
+    lines = []
+    for scenario in scenarios:
+        lines.append(f"{scenario}: {value} mean [95% CI]")
+        lines.append(f"{'configuration':<14}" + "".join(f"{t[:width - 1]:>{width}}" for t in truths))
+        for config in configs:
+            row = f"{config:<14}"
+            for truth in truths:
+                s = cells.get((scenario, truth, config))
+                if s is None or value == "ratio" and not s.get("ratio_pairs"):
+                    row += f"{'-':>{width}}"
+                    continue
+                mean, lo, hi = (s[f"{value}_mean"], s[f"{value}_lo"], s[f"{value}_hi"])
+                row += f"{f'{mean:.{digits}f} [{lo:.{digits}f},{hi:.{digits}f}]':>{width}}"
+            lines.append(row)
+        lines.append("")
+    return "\n".join(lines).rstrip()
 
 
 def campaign_reference(spec: Mapping) -> Optional[str]:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from . import __version__
@@ -55,6 +56,14 @@ def _parser() -> argparse.ArgumentParser:
                       help="learned disturbance model (overrides the spec's 'model')")
     camp.add_argument("--metric", default=None, metavar="FILE",
                       help="contraction metric (overrides the spec's 'metric')")
+
+    summ = sub.add_parser("summary", help="summarise a campaign's results table again: per "
+                          "scenario, truth and configuration, with 95 % intervals")
+    summ.add_argument("table", help="results table (CSV) written by 'drake-mlmpc campaign'")
+    summ.add_argument("--reference", default="ml-mpc",
+                      help="configuration the paired RMSE ratios are against ('' for none)")
+    summ.add_argument("--pivot", nargs="*", default=[], choices=["rmse", "max_error", "ratio"],
+                      help="also print a configuration x truth table per scenario of these")
 
     train = sub.add_parser("train", help="generate D_meta, train phi with DAIML, save the model")
     train.add_argument("--output", default="out/disturbance_model.npz",
@@ -113,6 +122,25 @@ def _run(args) -> int:
                 executor.close()
         print(format_summary(summarize(rows, campaign_reference(spec))))
         print(f"wrote {output} ({len(rows)} runs)")
+    elif args.command == "summary":
+        from .campaign import format_pivot, format_summary, read_table, row_truth, summarize
+        if not os.path.exists(args.table):
+            raise FileNotFoundError(f"{args.table}: no such results table")
+        rows = read_table(args.table)
+        files = {(r.get("model") or "", r.get("metric") or "") for r in rows}
+        if len(files) > 1:
+            raise ValueError(f"{args.table}: holds runs flown with several model and metric "
+                             f"files {sorted(files)}; summarise each campaign's own table")
+        reference = args.reference or None
+        if reference is not None and not any(r["configuration"] == reference for r in rows):
+            reference = None
+        summary = summarize(rows, reference)
+        print(format_summary(summary))
+        for value in args.pivot:
+            if value == "ratio" and reference is None:
+                continue
+            print()
+            print(format_pivot(summary, value, list(dict.fromkeys(row_truth(r) for r in rows))))
     elif args.command == "run":
         from .configurations import describe, get, names
         if args.config == ["list"]:

@@ -92,10 +92,8 @@ PID_INTEGRAL_GAIN = (6.0, 6.0, 6.0)
 
 
 def _shipped(basis, metric):
-    from .ccm import load_shipped_metric
-    from .learning import load_shipped_model
-    return (load_shipped_model() if basis is None else basis,
-            load_shipped_metric() if metric is None else metric)
+    from .runner import load_artefacts
+    return load_artefacts(basis=basis, metric=metric)
 
 
 def _with_cancellation(scenario, cancellation: str):

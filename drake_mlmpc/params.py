@@ -277,7 +277,11 @@ class TruthModel:
             12 m/s crosswind on the level vehicle, as in-class gives.
         translational_lift: c of aero-shift [s/m]. Default 0.004: +4.8 % thrust at
             12 m/s of in-plane airspeed.
-        turbulence: "light", "moderate" or "severe" (W20 = 15, 30, 45 kt).
+        turbulence: "light", "moderate" or "severe" (W20 = 15, 30, 45 kt). The
+            intensity is the standard's category, not derived from the mean wind: a
+            calm mean wind with "moderate" gusts is a 3 m/s-sigma field convected at the
+            1 m/s airspeed floor, nearly a slow drift. The realisation covers the
+            scenario's duration plus 1 s and holds its last sample after that.
         turbulence_altitude: height for the scale lengths [m] (at least 10 ft is used).
         turbulence_seed: seeds the realisation [-].
         turbulence_period: the realisation's time grid [s].

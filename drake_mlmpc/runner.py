@@ -65,12 +65,15 @@ class Run:
     metrics: Dict[str, float]
 
 
-def load_artefacts(model: Optional[str] = None, metric: Optional[str] = None):
-    """(basis, metric) read from the files ``model`` and ``metric`` (None: the shipped ones);
-    a file that cannot be used raises ModelFileError or MetricFileError naming it."""
+def load_artefacts(model: Optional[str] = None, metric_file: Optional[str] = None,
+                   basis=None, metric=None):
+    """(basis, metric): the given ``basis`` and ``metric`` objects, else read from the
+    files ``model`` and ``metric_file`` (None: the shipped ones); a file that cannot be
+    used raises ModelFileError or MetricFileError naming it."""
     from .ccm import load_metric
     from .learning import load_model
-    return load_model(model), load_metric(metric)
+    return (load_model(model) if basis is None else basis,
+            load_metric(metric_file) if metric is None else metric)
 
 
 def build(configuration: str, scenario: Scenario, meshcat=None, basis=None, metric=None,
@@ -143,10 +146,7 @@ def run_experiment(name: str, configurations: Optional[Sequence[str]] = None,
     configurations = configuration_names() if configurations is None else tuple(configurations)
     for c in configurations:
         get_configuration(c)  # an unknown name fails before any flight
-    if basis is None or metric is None:
-        shipped_basis, shipped_metric = load_artefacts()
-        basis = shipped_basis if basis is None else basis
-        metric = shipped_metric if metric is None else metric
+    basis, metric = load_artefacts(basis=basis, metric=metric)
     if scenarios is None:
         scenarios = experiment_scenarios(name, backend, duration)
     else:

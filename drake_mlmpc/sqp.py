@@ -124,9 +124,11 @@ class SqpSolver:
     def _rollout(self, x0: np.ndarray, U: np.ndarray) -> np.ndarray:
         X = np.zeros((self._N + 1, NX))
         X[0] = x0
+        disturbance = self._p.disturbance
+        step = getattr(disturbance, "step", None)  # a model that varies along the horizon
         for k in range(self._N):
             X[k + 1] = rk4_step(X[k][None], U[k][None], self._d.mpc.time_step, self._d.params,
-                                self._p.disturbance)[0][0]
+                                step(k) if step is not None else disturbance)[0][0]
         return X
 
     def _linearize(self, Xb: np.ndarray, Ub: np.ndarray, margins: np.ndarray) -> None:

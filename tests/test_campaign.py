@@ -258,3 +258,73 @@ def test_the_evaluation_smoke_spec_runs_every_cell(tmp_path, capsys):
     assert {r["truth"] for r in rows} == {"in-class", "aero-shift", "dryden", "gusts", "mismatch"}
     printed = capsys.readouterr().out
     assert printed.count("figure8") == 25 and "RMSE / ref" in printed
+
+
+def test_the_summary_command_reads_a_table_and_pivots_it(tmp_path, capsys):
+    import csv
+    path = tmp_path / "table.csv"
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=COLUMNS)
+        writer.writeheader()
+        for truth in ("in-class", "dryden"):
+            for seed in range(5):
+                for config, rmse in (("ml-mpc", 0.02), ("offset-free", 0.03)):
+                    row = {c: "" for c in COLUMNS}
+                    row.update(run_id=f"s|{truth}|{config}|rti|wind0|seed{seed}", scenario="s",
+                               truth=truth, configuration=config, backend="rti", wind_index=0,
+                               seed=seed, crashed=0, obstacle_contacts=0,
+                               rmse=rmse * (1 + 0.1 * seed), max_error=0.1, fallbacks=0,
+                               saturated_samples=3)
+                    writer.writerow(row)
+    assert main(["summary", str(path), "--pivot", "rmse", "ratio"]) == 0
+    out = capsys.readouterr().out
+    assert "s: rmse mean [95% CI]" in out and "s: ratio mean [95% CI]" in out
+    ratio_table = out[out.index("s: ratio mean"):].splitlines()
+    assert ratio_table[1].split() == ["configuration", "in-class", "dryden"]
+    offset_free = next(line for line in ratio_table if line.startswith("offset-free"))
+    assert offset_free.split()[1] == "1.50" and offset_free.split()[3] == "1.50"
+    assert main(["summary", str(tmp_path / "missing.csv")]) == 1
+
+
+def _row(config, seed, rmse, crashed=0, model="", truth="t", backend="rti"):
+    return {"scenario": "s", "truth": truth, "configuration": config, "wind_index": 0.0,
+            "seed": float(seed), "crashed": float(crashed), "obstacle_contacts": 0.0,
+            "rmse": rmse, "max_error": rmse, "model": model, "metric": "", "backend": backend}
+
+
+def test_paired_ratios_are_geometric_never_pool_models_and_count_crashes():
+    rows = [_row("ml-mpc", 0, 0.02), _row("ml-mpc", 1, 0.02),
+            _row("other", 0, 0.01), _row("other", 1, 0.04)]
+    other = next(s for s in summarize(rows, "ml-mpc") if s["configuration"] == "other")
+    assert other["ratio_mean"] == pytest.approx(1.0)  # 0.5 and 2 average to 1, not 1.25
+    assert other["ratio_better"] == 0.5
+    # Two models in one table: each configuration is summarised and paired per model.
+    rows = [_row("ml-mpc", 0, 0.10, model="old"), _row("ml-mpc", 0, 0.40, model="new"),
+            _row("nominal", 0, 0.20, model="old"), _row("nominal", 0, 0.20, model="new")]
+    nominal = [s for s in summarize(rows, "ml-mpc") if s["configuration"] == "nominal"]
+    assert sorted(s["ratio_mean"] for s in nominal) == pytest.approx([0.5, 2.0])
+    assert all(s["runs"] == 1 for s in summarize(rows, "ml-mpc"))
+    # A crash is not a pair: it is counted, and the crashes column has it.
+    rows = [_row("ml-mpc", k, 0.02) for k in range(4)] + \
+        [_row("other", k, 0.03, crashed=int(k > 0)) for k in range(4)]
+    other = next(s for s in summarize(rows, "ml-mpc") if s["configuration"] == "other")
+    assert other["ratio_pairs"] == 1 and other["ratio_crashed_pairs"] == 3
+    assert other["crashes"] == 3
+
+
+def test_every_value_a_truth_can_draw_is_validated_before_any_run():
+    bad_branch = dict(EVALUATION, truths=[{"name": "gusts", "wind": {"choice": [
+        {"kind": "gust"}, {"kind": "sinusoid", "amplitude": 50.0}]}}])
+    with pytest.raises(CampaignSpecError, match=r"truths\[0\] \('gusts'\).*amplitude"):
+        expand_campaign(bad_branch)
+    bad_end = dict(EVALUATION, truths=[{"name": "light",
+                                        "true_quadrotor": {"mass": {"uniform": [-0.1, 1.2]}}}])
+    with pytest.raises(CampaignSpecError, match=r"truths\[0\] \('light'\).*mass"):
+        expand_campaign(bad_end)
+
+
+def test_a_table_of_another_layout_is_refused(tmp_path):
+    path = tmp_path / "old.csv"
+    path.write_text("run_id,scenario,configuration\nx,y,z\n")
+    with pytest.raises(CampaignSpecError, match="old.csv: its columns are not this version"):
+        run_campaign(SPEC, str(path), LocalExecutor(1), progress=False)

@@ -146,6 +146,25 @@ def test_per_step_coefficients_give_each_knot_its_own_force(basis):
         dx[:, i] = e
         fd = (LearnedDisturbance(basis, A)(x + dx)[0] - LearnedDisturbance(basis, A)(x - dx)[0]) / (2 * e)
         np.testing.assert_allclose(J[:, :, i], fd, atol=1e-5)
-    # A batch of another length (a one-step rollout) takes the first step's coefficients.
-    f1, _ = LearnedDisturbance(basis, A)(x[:1])
-    np.testing.assert_allclose(f1[0], basis.force_and_jacobian(x[:1], np.zeros(6), A[0])[0][0])
+    # A batch of another length is an error; step(k) is the model of step k alone.
+    with pytest.raises(ValueError, match="6 per-step coefficient vectors for a batch of 1"):
+        LearnedDisturbance(basis, A)(x[:1])
+    f3, _ = LearnedDisturbance(basis, A).step(3)(x[3:4])
+    np.testing.assert_allclose(f3[0], f[3], atol=1e-12)
+
+
+def test_a_cold_start_rolls_out_each_step_with_its_own_coefficients(basis):
+    from drake_mlmpc.dynamics import hover_input, rk4_step
+    from drake_mlmpc.planning import MpcProblem
+    from drake_mlmpc.sqp import SqpSolver
+    mpc = MpcParams()
+    N = mpc.horizon
+    A = np.tile(basis.a_init, (N, 1)) + np.linspace(0, 1, N)[:, None] * 0.3
+    problem = MpcProblem(PARAMS, mpc, LearnedDisturbance(basis, A))
+    x0 = np.zeros(9)
+    x0[2] = 1.0
+    U = np.tile(hover_input(PARAMS), (N, 1))
+    X = SqpSolver(problem)._rollout(x0, U)
+    # The horizon in one batch, one coefficient vector per step, agrees with that rollout.
+    x_next = rk4_step(X[:-1], U, mpc.time_step, PARAMS, problem.disturbance)[0]
+    np.testing.assert_allclose(X[1:], x_next, atol=1e-12)

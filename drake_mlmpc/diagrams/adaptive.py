@@ -107,7 +107,9 @@ def build_mpc_ml_cbac(scenario: Scenario, meshcat: Optional[Meshcat] = None, bas
                       metric=None, obstacles=None,
                       disturbance: Optional[DisturbanceFactory] = None) -> BuiltDiagram:
     """Configuration 2: reference -> NominalMpc -> Cbac (M from ``metric``, a_hat from the
-    estimator) -> geometric attitude loop -> plant. ``basis``/``metric`` default to the
+    estimator) -> geometric attitude loop -> plant. The Cbac cancels what
+    ``scenario.cbac.cancellation`` says: "whole" is the registry's ``ml-cbac``
+    (Neural-Fly-like), "difference" (the default of CbacParams) its ``ml-cbac-diff``. ``basis``/``metric`` default to the
     shipped model and metric; ``obstacles`` (default: the scenario's) are kept out of the
     plan without inflation (the nominal planner has no tube); ``disturbance`` as in
     :func:`~drake_mlmpc.diagrams.build_nominal_mpc`. Systems are named as in

@@ -255,8 +255,8 @@ class LearnedDisturbance:
 
     ``a`` and ``surface`` are plain attributes so that a planner can update them
     before each solve. ``a`` is one vector (h), or one per step of the horizon (N, h):
-    then a batch of N states (the horizon's knots, in order) takes one each, and any
-    other batch (the one-step rollout of a cold start) takes the first.
+    then a batch must hold the N steps' states, in order (:meth:`step` gives one step's
+    model, for a rollout step by step).
     """
 
     basis: DisturbanceBasis
@@ -264,7 +264,12 @@ class LearnedDisturbance:
     surface: np.ndarray = field(default_factory=lambda: np.zeros(6))
 
     def __call__(self, x: np.ndarray):
-        a = self.a
-        if a.ndim == 2 and len(a) != len(x):
-            a = a[0]
-        return self.basis.force_and_jacobian(x, self.surface, a)
+        if self.a.ndim == 2 and len(self.a) != len(x):
+            raise ValueError(f"{len(self.a)} per-step coefficient vectors for a batch of "
+                             f"{len(x)} states; use step(k) for one step")
+        return self.basis.force_and_jacobian(x, self.surface, self.a)
+
+    def step(self, k: int) -> "LearnedDisturbance":
+        """The model of step ``k`` alone (itself when ``a`` is one vector)."""
+        return self if self.a.ndim == 1 else LearnedDisturbance(self.basis, self.a[k],
+                                                                self.surface)

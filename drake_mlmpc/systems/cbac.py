@@ -42,9 +42,9 @@ def compensated_plan(x_d: np.ndarray, u_d: np.ndarray, force: np.ndarray,
                      params: QuadrotorParams):
     """The plan (x_d, u_d) with the whole estimated force taken out of its thrust vector,
     as Neural-Fly does (f_d = m a_d - f_hat): T = R(eta_d) e3 f_d - f_hat, realised as the
-    thrust |T| and the attitude whose thrust axis is T with the plan's yaw. Its first
-    order along the thrust axis is B^dagger(x) f_hat; the lateral part needs the tilt,
-    which B^dagger cannot reach. T is kept above 1 % of the hover thrust vertically."""
+    thrust |T| and the attitude whose thrust axis is T with the plan's yaw. To first order
+    the thrust changes by -r3 . f_hat, the matched cancellation B^dagger(x) f_hat of
+    Theorem 1's form; the lateral part needs the tilt, which B^dagger cannot reach. T is kept above 1 % of the hover thrust vertically."""
     T = thrust_direction(np.asarray(x_d[6:9], dtype=float)) * float(u_d[0]) - np.asarray(force)
     T[2] = max(T[2], 1e-2 * params.hover_thrust)
     x_c = np.array(x_d, dtype=float)
