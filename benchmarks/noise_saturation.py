@@ -33,8 +33,8 @@ def main(argv=None):
         sc = replace(figure8(18.0, duration=8.0), faults=faults)
         sc = replace(sc, mpc=replace(sc.mpc, backend="rti", period=0.02))
         cells = [fly(c, sc, basis, metric).metrics for c in configs]
-        print(f"{k:<7g}" + "".join(f"{m['saturated_samples']:>7d} ({m['rmse']:.4f})" for m in cells),
-              flush=True)
+        print(f"{k:<7g}" + "".join(f"{str(m['saturated_samples']) + ' (' + format(m['rmse'], '.4f') + ')':>19}"
+                                   for m in cells), flush=True)
 
 
 if __name__ == "__main__":

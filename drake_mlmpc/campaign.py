@@ -626,7 +626,7 @@ def format_pivot(summary: Sequence[Mapping], value: str = "rmse",
     configs = sorted({s["configuration"] for s in summary}, key=lambda c: (order.get(c, 99), c))
     cells = {(s["scenario"], s["truth"], s["configuration"]): s for s in summary}
     digits = 2 if value == "ratio" else 4
-    width = 21 if value != "ratio" else 17
+    width = 24 if value != "ratio" else 18
     lines = []
     for scenario in scenarios:
         lines.append(f"{scenario}: {value} mean [95% CI]")
