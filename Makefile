@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= out
 
-.PHONY: demo test test-fast bench benchmark model metric clean
+.PHONY: demo test test-fast bench benchmark model metric tube clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -38,6 +38,14 @@ model: $(STAMP)
 # Regenerates the contraction metric shipped in the package (Problem 1, about 30 s).
 metric: $(STAMP)
 	$(PY) -m drake_mlmpc.cli ccm --output drake_mlmpc/data/contraction_metric.npz
+
+# Recalibrates the obstacle course's tube shipped in the package (460 flights, about
+# 25 min on 2 cores; rerunning resumes) and tests it on 400 held-out flights.
+tube: $(STAMP)
+	$(PY) -m drake_mlmpc.cli tube calibrate examples/tubes/obstacles-calibration.yaml
+	$(PY) -m drake_mlmpc.cli tube calibrate examples/tubes/obstacles-calibration.yaml \
+		--delta 0.1 --output $(OUT)/tube-obstacles-delta0.1.npz
+	$(PY) -m drake_mlmpc.cli tube test examples/tubes/obstacles-test.yaml
 
 clean:
 	rm -rf $(OUT) .pytest_cache

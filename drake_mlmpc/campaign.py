@@ -5,7 +5,7 @@ A campaign spec (YAML, or the same dict)::
     name: reliability
     configurations: [ml-mpc]          # names of drake_mlmpc.configurations (--config list)
     backend: rti                      # ipopt | sqp | rti (rti re-plans at 50 Hz)
-    seeds: 50                         # 0..49, or an explicit list
+    seeds: 50                         # 0..49, an explicit list, or {start: 100, count: 50}
     scenarios:                        # scenario files' contents (see drake_mlmpc.config)
       - {preset: figure8}
       - {preset: obstacles}
@@ -53,7 +53,13 @@ COLUMNS = ("run_id", "scenario", "truth", "configuration", "backend", "wind_inde
            "duration", "crashed", "error", "nan_state", "rmse", "max_error", "final_error",
            "min_clearance", "obstacle_contacts", "bound_coverage", "fallbacks", "overruns",
            "saturated_samples", "skipped_estimator_updates", "solves",
-           "solve_time_median_ms", "wall_time", "realtime_factor", "model", "metric")
+           "solve_time_median_ms", "wall_time", "realtime_factor", "model", "metric",
+           "time_to_goal", "tube", "heuristic_tube_exceeded", "heuristic_tube_width",
+           "calibrated_tube_exceeded", "calibrated_tube_width", "plan_errors",
+           "plan_errors_cov")
+#: Text columns (the rest are numbers).
+TEXT_COLUMNS = ("run_id", "scenario", "truth", "configuration", "backend", "error", "model",
+                "metric", "tube", "plan_errors", "plan_errors_cov")
 #: Columns that depend on the machine, not on the run's inputs.
 TIMING_COLUMNS = ("solve_time_median_ms", "wall_time", "realtime_factor")
 BACKENDS = ("ipopt", "sqp", "rti")
@@ -92,7 +98,7 @@ def expand_campaign(spec: Mapping) -> List[RunSpec]:
     """The runs of a campaign spec, validated (every scenario is built once here)."""
     _check(isinstance(spec, Mapping), f"campaign: expected a mapping, got {spec!r}")
     known = {"name", "configurations", "backend", "seeds", "scenarios", "winds", "noise",
-             "output", "model", "metric", "truths", "reference"}
+             "output", "model", "metric", "truths", "reference", "tube"}
     for key in spec:
         _check(key in known, f"campaign: unknown key {key!r}; expected one of {sorted(known)}")
     configs = spec.get("configurations", ["ml-mpc"])
@@ -112,6 +118,12 @@ def expand_campaign(spec: Mapping) -> List[RunSpec]:
     _check(backend in BACKENDS, f"campaign.backend: expected one of {list(BACKENDS)}, "
                                 f"got {backend!r}")
     seeds = spec.get("seeds", 1)
+    if isinstance(seeds, Mapping):
+        _check(set(seeds) == {"start", "count"} and
+               all(isinstance(seeds[k], int) and not isinstance(seeds[k], bool)
+                   for k in ("start", "count")) and seeds["start"] >= 0 and seeds["count"] >= 1,
+               f"campaign.seeds: expected {{start: first seed >= 0, count: >= 1}}, got {seeds!r}")
+        seeds = list(range(seeds["start"], seeds["start"] + seeds["count"]))
     if isinstance(seeds, int) and not isinstance(seeds, bool):
         _check(seeds >= 1, f"campaign.seeds: expected a positive count, got {seeds!r}")
         seeds = list(range(seeds))
@@ -338,7 +350,12 @@ def execute_run(run: RunSpec) -> Dict[str, object]:
                    saturated_samples=m.get("saturated_samples", 0),
                    skipped_estimator_updates=m.get("skipped_estimator_updates", float("nan")),
                    solves=m["solves"], solve_time_median_ms=m["solve_time_median_ms"],
-                   realtime_factor=m["realtime_factor"])
+                   realtime_factor=m["realtime_factor"],
+                   time_to_goal=m.get("time_to_goal", float("nan")),
+                   **{k: m[k] for k in COLUMNS if k in m and (k.endswith("_tube_exceeded")
+                                                               or k.endswith("_tube_width")
+                                                               or k.startswith("plan_errors"))})
+        row["tube"] = m.get("tube", "")
     except Exception as err:  # a crash is a result, not the end of the campaign
         row.update(crashed=1, error=f"{type(err).__name__}: {err}".replace("\n", " ")[:300])
         traceback.print_exc(file=sys.stderr)
@@ -402,8 +419,7 @@ def read_table(path: str) -> List[Dict[str, object]]:
         rows = []
         for row in csv.DictReader(f):
             for key, value in row.items():
-                if key in ("run_id", "scenario", "truth", "configuration", "backend", "error",
-                           "model", "metric"):
+                if key in TEXT_COLUMNS:
                     continue
                 try:
                     row[key] = float(value)

@@ -57,6 +57,25 @@ def _parser() -> argparse.ArgumentParser:
     camp.add_argument("--metric", default=None, metavar="FILE",
                       help="contraction metric (overrides the spec's 'metric')")
 
+    tube = sub.add_parser("tube", help="calibrate the planner's tube by split conformal "
+                          "prediction on a campaign, or test a tube's coverage on one")
+    tube.add_argument("action", choices=["calibrate", "test"],
+                      help="calibrate: fly the spec's campaign and write the tube; test: fly "
+                           "it and report each --tube's held-out coverage")
+    tube.add_argument("spec", help="campaign spec (YAML) with a 'tube' block: delta, "
+                                   "shape_runs, output, normalisation (none | covariance)")
+    tube.add_argument("--tube", nargs="+", default=[], metavar="FILE",
+                      help="test: the tube files to score (default: the spec's tube.files)")
+    tube.add_argument("--delta", type=float, default=None,
+                      help="calibrate: the miscoverage 1 - coverage (overrides tube.delta)")
+    tube.add_argument("--output", default=None, metavar="FILE",
+                      help="calibrate: the tube file (.npz, with a .json beside it; "
+                           "overrides tube.output)")
+    tube.add_argument("--workers", type=int, default=None,
+                      help="local worker processes (default: one per CPU)")
+    tube.add_argument("--scheduler", default=None,
+                      help="run on a Dask distributed cluster at tcp://HOST:PORT instead")
+
     summ = sub.add_parser("summary", help="summarise a campaign's results table again: per "
                           "scenario, truth and configuration, with 95 % intervals")
     summ.add_argument("table", help="results table (CSV) written by 'drake-mlmpc campaign'")
@@ -103,6 +122,81 @@ def main(argv=None) -> int:
         return 1
 
 
+def _tube(args) -> int:
+    import time
+    from . import __version__
+    from .campaign import (DaskExecutor, LocalExecutor, expand_campaign, load_campaign,
+                           run_campaign)
+    from .conformal import calibrate_rows, coverage_lines, load_tube
+    spec = load_campaign(args.spec)
+    block = dict(spec.get("tube") or {})
+    known = {"delta", "shape_runs", "output", "normalisation", "files"}
+    for key in block:
+        if key not in known:
+            raise ValueError(f"{args.spec}: tube: unknown key {key!r}; expected one of "
+                             f"{sorted(known)}")
+    runs = expand_campaign(spec)
+    seeds = sorted({r.seed for r in runs})
+    output = spec.get("output") or f"out/{spec.get('name', 'tube')}.csv"
+    files = args.tube or list(block.get("files") or [])
+    if args.action == "test":
+        if not files:
+            raise ValueError("tube test: name the tube files (--tube FILE or tube.files)")
+        tubes = {f: load_tube(f) for f in files}  # a bad file fails before any run
+    executor = DaskExecutor(args.scheduler) if args.scheduler else LocalExecutor(args.workers)
+    start = time.perf_counter()
+    try:
+        rows = run_campaign(spec, output, executor)
+    finally:
+        if isinstance(executor, DaskExecutor):
+            executor.close()
+    elapsed = time.perf_counter() - start
+    print(f"{len(rows)} runs in {output} ({elapsed:.0f} s now, "
+          f"{sum(float(r['wall_time']) for r in rows):.0f} s of runs in all)")
+    if args.action == "test":
+        from .campaign import row_truth
+        groups = {}
+        for row in rows:
+            groups.setdefault((str(row["scenario"]), row_truth(row)), []).append(row)
+        for (scenario, truth), group in groups.items():
+            print(f"\n{scenario} / {truth}: {flight_line(group)}")
+            print("\n".join(coverage_lines(group, tubes)))
+        return 0
+    delta = float(args.delta if args.delta is not None else block.get("delta", 0.05))
+    target = args.output or block.get("output") or f"out/{spec.get('name', 'tube')}.npz"
+    shape_runs = int(block.get("shape_runs", max(1, len(seeds) // 5)))
+    from .campaign import run_scenario
+    time_step = run_scenario(runs[0]).mpc.time_step
+    meta = {"spec": spec, "spec_file": os.path.basename(args.spec), "version": __version__,
+            "seeds": [seeds[0], seeds[-1]], "runs": len(rows),
+            "wall_time_s": round(sum(float(r["wall_time"]) for r in rows), 1)}
+    tube = calibrate_rows(rows, seeds, delta, float(time_step), shape_runs,
+                          str(block.get("normalisation", "none")), meta)
+    tube.save(target)
+    print(f"n = {tube.n} calibration runs (+ {shape_runs} shape runs), delta = {delta:g}: "
+          f"q = {tube.quantile:.3f}")
+    print("margins e_k [m], k = 0..N: " + " ".join(f"{v:.3f}" for v in tube.margins))
+    print("\n".join(coverage_lines([r for r in rows if int(r["seed"]) not in
+                                    set(seeds[:shape_runs])], {"calibrated (in-sample)": tube})))
+    print(f"wrote {target}")
+    return 0
+
+
+def flight_line(rows) -> str:
+    """Contacts, closest approach, time to goal and the flown tube of a group of runs."""
+    import numpy as np
+    clear = np.array([float(r["min_clearance"]) for r in rows], dtype=float)
+    goal = np.array([float(r.get("time_to_goal", "nan") or "nan") for r in rows], dtype=float)
+    contacts = sum(int(float(r["obstacle_contacts"] or 0)) > 0 for r in rows)
+    crashed = sum(int(float(r["crashed"] or 0)) for r in rows)
+    flown = sorted({str(r.get("tube", "")) for r in rows})
+    reached = np.isfinite(goal)
+    return (f"{len(rows)} runs, flown tube {'/'.join(flown)}; crashed {crashed}, runs with a "
+            f"contact {contacts}; closest approach min {np.nanmin(clear):.3f} m, mean "
+            f"{np.nanmean(clear):.3f} m; reached the goal {int(reached.sum())}"
+            + (f", time to goal mean {goal[reached].mean():.2f} s" if reached.any() else ""))
+
+
 def _run(args) -> int:
     if args.command == "campaign":
         from .campaign import (DaskExecutor, LocalExecutor, campaign_reference, format_summary,
@@ -122,6 +216,8 @@ def _run(args) -> int:
                 executor.close()
         print(format_summary(summarize(rows, campaign_reference(spec))))
         print(f"wrote {output} ({len(rows)} runs)")
+    elif args.command == "tube":
+        return _tube(args)
     elif args.command == "summary":
         from .campaign import format_pivot, format_summary, read_table, row_truth, summarize
         if not os.path.exists(args.table):

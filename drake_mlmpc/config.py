@@ -2,7 +2,7 @@
 
 A scenario file names a preset and overrides any field, at any depth::
 
-    preset: obstacles          # figure8 | landing_ground | landing_platform | obstacles
+    preset: obstacles          # figure8 | landing_ground | landing_platform | obstacles | gap
     duration: 6.0
     wind: {kind: step, speed: 12.0, start_time: 1.0}
     mpc: {backend: rti, period: 0.02}
@@ -28,7 +28,7 @@ from typing import Callable, Dict, Mapping
 
 from . import references as _references
 from .planning import Obstacle
-from .scenarios import Scenario, figure8, landing_on, obstacle_course
+from .scenarios import Scenario, figure8, landing_on, obstacle_course, obstacle_gap
 
 
 class ScenarioFileError(ValueError):
@@ -41,6 +41,7 @@ PRESETS: Dict[str, Callable[[], Scenario]] = {
     "landing_ground": lambda: landing_on("ground"),
     "landing_platform": lambda: landing_on("platform"),
     "obstacles": lambda: obstacle_course(12.0),
+    "gap": lambda: obstacle_gap(8.0),
 }
 
 #: Reference kinds for ``reference: {kind: ...}``.

@@ -13,6 +13,7 @@ configuration is one :func:`register` call with its builder::
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from typing import Callable, Dict, Tuple
 
@@ -128,19 +129,57 @@ def _ml_cbac_diff(scenario, meshcat=None, basis=None, metric=None, disturbance=N
                              basis=basis, metric=metric, disturbance=disturbance)
 
 
-def _ml_mpc(scenario, meshcat=None, basis=None, metric=None, disturbance=None):
+def planner_tubes(scenario, basis, metric, configuration: str = "ml-mpc"):
+    """(the tube the planner flies, {name: tube} to score) for an ML-MPC configuration.
+
+    ``scenario.mpc.tube``: "heuristic" (:func:`~drake_mlmpc.ccm.tube.planning_tube`),
+    "calibrated" (:func:`~drake_mlmpc.conformal.load_tube` of ``tube_file``; an error if
+    it was calibrated for another configuration or back end), "none", or "auto": the
+    calibrated tube where its file was calibrated for this configuration and back end,
+    else the heuristic one. Both tubes are scored on every run where they apply (the
+    calibrated one only for its own configuration)."""
     from .ccm.tube import planning_tube
+    from .conformal import SHIPPED_TUBE, load_tube
+    mpc = scenario.mpc
+    heuristic = planning_tube(metric, basis, mass=scenario.quadrotor.mass)
+    tubes = {"heuristic": heuristic}
+    calibrated = None
+    path = mpc.tube_file or SHIPPED_TUBE
+    if mpc.tube == "calibrated" or mpc.tube_file is not None or os.path.exists(path):
+        calibrated = load_tube(path)
+        if calibrated.normalisation == "covariance":
+            calibrated = calibrated.with_basis(heuristic.phi_hover)
+        meta = calibrated.metadata
+        made_for = (meta.get("configuration"), meta.get("backend"))
+        if made_for[0] == configuration:
+            tubes["calibrated"] = calibrated
+        if mpc.tube == "calibrated" and made_for != (configuration, mpc.backend):
+            raise ValueError(f"{path}: calibrated for configuration {made_for[0]!r} on back end "
+                             f"{made_for[1]!r}, not {configuration!r} on {mpc.backend!r}; "
+                             f"calibrate one (drake-mlmpc tube calibrate) or use tube: heuristic")
+        if mpc.tube == "auto" and made_for != (configuration, mpc.backend):
+            calibrated = None
+    flown = {"heuristic": heuristic, "calibrated": calibrated, "none": None,
+             "auto": calibrated if calibrated is not None else heuristic}[mpc.tube]
+    return flown, tubes
+
+
+def _ml_mpc(scenario, meshcat=None, basis=None, metric=None, disturbance=None,
+            configuration: str = "ml-mpc"):
     from .diagrams import build_ml_mpc
     basis, metric = _shipped(basis, metric)
     scenario = _with_cancellation(scenario, "difference")
-    tube = planning_tube(metric, basis, mass=scenario.quadrotor.mass)
-    return build_ml_mpc(scenario, meshcat=meshcat, basis=basis, metric=metric, tube=tube,
-                        disturbance=disturbance)
+    tube, tubes = planner_tubes(scenario, basis, metric, configuration)
+    built = build_ml_mpc(scenario, meshcat=meshcat, basis=basis, metric=metric, tube=tube,
+                         disturbance=disturbance)
+    built.tubes = tubes
+    return built
 
 
 def _offset_free(scenario, meshcat=None, basis=None, metric=None, disturbance=None):
     basis, metric = _shipped(basis, metric)
-    return _ml_mpc(scenario, meshcat, basis.without_network(), metric, disturbance)
+    return _ml_mpc(scenario, meshcat, basis.without_network(), metric, disturbance,
+                   configuration="offset-free")
 
 
 register(Configuration("nominal", "the paper's configuration 1: nominal MPC + position PD "

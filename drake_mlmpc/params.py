@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Tuple
+from typing import Optional, Tuple
 
 import numpy as np
 
@@ -404,6 +404,18 @@ class MpcParams:
         backend: "ipopt" (the paper's), "sqp" (Gauss-Newton SQP with OSQP) or "rti"
             (its real-time iteration: one QP per period).
         sqp_iterations: QP iterations per solve of the "sqp" back end.
+        tube: the tube that inflates obstacles (eq. ch6_p_2): "auto" (the calibrated
+            tube where ``tube_file`` was calibrated for this configuration and back end,
+            else the heuristic one), "heuristic" (the
+            Corollary 2-shaped :func:`~drake_mlmpc.ccm.tube.planning_tube`),
+            "calibrated" (a split-conformal tube from ``tube_file``,
+            :mod:`drake_mlmpc.conformal`) or "none" (obstacles not inflated).
+        tube_file: the calibrated tube's file (None: the shipped one, calibrated on
+            the obstacle course).
+        terminal_position_tolerance: half-width of the terminal box on the planned final
+            position, |p_d(N) - p_r(N)|_inf <= this (eq. ocp_goal, X_goal) [m]
+            (``inf``: no terminal set, the default except for the landings).
+        terminal_velocity_tolerance: the same on the final velocity [m/s].
     """
 
     horizon: int = 20
@@ -424,10 +436,26 @@ class MpcParams:
     ipopt_options: tuple = ()
     backend: str = "ipopt"
     sqp_iterations: int = 5
+    tube: str = "auto"
+    tube_file: Optional[str] = None
+    terminal_position_tolerance: float = math.inf
+    terminal_velocity_tolerance: float = math.inf
 
     def __post_init__(self):
         if self.backend not in ("ipopt", "sqp", "rti"):
             raise ValueError(f"backend must be 'ipopt', 'sqp' or 'rti', got {self.backend!r}")
+        if self.tube not in ("auto", "heuristic", "calibrated", "none"):
+            raise ValueError(f"tube must be 'auto', 'heuristic', 'calibrated' or 'none', "
+                             f"got {self.tube!r}")
+        if self.tube_file is not None and not (isinstance(self.tube_file, str)
+                                               and self.tube_file):
+            raise ValueError(f"tube_file must be a file path or None, got {self.tube_file!r}")
+        for name in ("terminal_position_tolerance", "terminal_velocity_tolerance"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and not isinstance(value, bool)
+                    and value > 0):
+                raise ValueError(f"{name} must be positive (inf: no terminal set) [m, m/s], "
+                                 f"got {value!r}")
         _check_integer("sqp_iterations", self.sqp_iterations, 1)
         for item in self.ipopt_options:
             if not (isinstance(item, tuple) and len(item) == 2 and isinstance(item[0], str)):

@@ -242,6 +242,29 @@ class ProblemDescription:
         prog.AddBoundingBoxConstraint(-tilt, tilt, X[1:, 6:8].ravel())
         return initial
 
+    @property
+    def has_terminal_set(self) -> bool:
+        """Whether Problem 2 carries the terminal set X_goal (eq. ocp_goal)."""
+        return (math.isfinite(self.mpc.terminal_position_tolerance)
+                or math.isfinite(self.mpc.terminal_velocity_tolerance))
+
+    def add_terminal_set(self, prog: MathematicalProgram, X):
+        """Adds the terminal set of eq. ocp_goal as a box on x_N's position and velocity
+        (its bounds set per solve by :meth:`terminal_bounds`); None without one."""
+        if not self.has_terminal_set:
+            return None
+        return prog.AddBoundingBoxConstraint(np.full(6, -np.inf), np.full(6, np.inf),
+                                             X[self.horizon, 0:6])
+
+    def terminal_bounds(self, reference: np.ndarray):
+        """X_goal(x_r(N)) of eq. ocp_goal, the paper's ball |x_d(N) - x_r(N)| <= eps_l taken
+        as a box: |p_d(N) - p_r(N)|_inf <= terminal_position_tolerance and the same on the
+        velocity. Returns (lower (6,), upper (6,)) for x_N[0:6]."""
+        r = np.asarray(reference, dtype=float)[self.horizon, 0:6]
+        tol = np.array([self.mpc.terminal_position_tolerance] * 3
+                       + [self.mpc.terminal_velocity_tolerance] * 3)
+        return r - tol, r + tol
+
 
 class MpcProblem:
     """Problem 2 of the paper on the reduced model, built once, solved many times.
@@ -316,6 +339,7 @@ class MpcProblem:
             for k in range(N)]
 
         self._initial = d.add_bounds(prog, self._X, self._U)
+        self._terminal = d.add_terminal_set(prog, self._X)
 
         # Obstacles inflated by the tube (eq. ch6_p_2): |S_j (p_k - o_j)| >= r_j + e_k (the
         # distance itself, not its square: unit gradients keep Ipopt well scaled).
@@ -468,6 +492,8 @@ class MpcProblem:
                                          math.inf, math.inf)
         self._cache_key = None  # the disturbance parameters may have changed since
         self._initial.evaluator().set_bounds(x0, x0)
+        if self._terminal is not None:
+            self._terminal.evaluator().set_bounds(*self._description.terminal_bounds(reference))
         for k, cost in enumerate(self._state_costs):
             w, r = self._description.state_weights[k], reference[k]
             cost.evaluator().UpdateCoefficients(2.0 * np.diag(w), -2.0 * w * r,

@@ -91,13 +91,22 @@ def fly(configuration: str, scenario: Scenario, basis=None, metric=None, meshcat
     if given) and scores it (:func:`run_metrics`, with the planner's tube)."""
     built = build(configuration, scenario, meshcat, basis, metric, disturbance)
     result = simulate(built, meshcat=meshcat, progress=progress)
-    return Run(configuration, scenario, result, run_metrics(result, scenario, built.tube))
+    return Run(configuration, scenario, result,
+               run_metrics(result, scenario, built.tube, getattr(built, "tubes", None)))
 
 
-def run_metrics(result: RunResult, scenario: Scenario, tube=None) -> Dict[str, float]:
+def run_metrics(result: RunResult, scenario: Scenario, tube=None,
+                tubes: Optional[Dict[str, object]] = None) -> Dict[str, object]:
     """The numbers reported for one run; with the planner's ``tube``, also the fraction of
     samples where the position error to the plan, |p - p_d|, left the tube e_bar(tau)
-    at the time tau since the last replan."""
+    at the time tau since the last replan.
+
+    With a logged ``plan_positions`` signal: ``plan_errors``, the run's largest error m_k
+    of every knot k = 0..N (:func:`~drake_mlmpc.conformal.run_plan_errors`, the tube's
+    calibration data; ``plan_errors_cov`` the same per unit sigma_F when a tube knows phi),
+    and for every tube in ``tubes`` (name -> tube): ``{name}_tube_exceeded`` (1 if any
+    error of the run left it) and ``{name}_tube_width`` (its mean radius at the horizon's
+    end [m])."""
     err = np.linalg.norm(result.states[:, 0:3] - result.references[:, 0:3], axis=1)
     last = result.times >= result.times[-1] - 1.0
     ms = 1000 * np.asarray(result.solve_times)
@@ -118,6 +127,10 @@ def run_metrics(result: RunResult, scenario: Scenario, tube=None) -> Dict[str, f
         k = min(int(np.searchsorted(result.times, t_touch)), len(result.times) - 1)
         surface_vz = motion.surface(result.times[k])[0, 5]
         m["touchdown_vertical_speed"] = float(result.states[k, 5] - surface_vz)
+    goal = getattr(scenario.reference, "goal", None)
+    if goal is not None:  # a transit: the first time within 0.1 m of the goal [s]
+        near = np.linalg.norm(result.states[:, 0:3] - np.asarray(goal), axis=1) < 0.1
+        m["time_to_goal"] = float(result.times[np.argmax(near)]) if near.any() else float("nan")
     if scenario.obstacles:
         for i, o in enumerate(scenario.obstacles):
             m[f"min_clearance_{i}"] = float(o.clearance(result.states[:, 0:3]).min())
@@ -128,7 +141,55 @@ def run_metrics(result: RunResult, scenario: Scenario, tube=None) -> Dict[str, f
             tau, result.signals["adaptation"], result.signals["covariance"])])
         off = np.linalg.norm(result.states[:, 0:3] - result.signals["desired_state"][:, 0:3], axis=1)
         m["tube_violation_fraction"] = float(np.mean(off > radius))
+    if "plan_positions" in result.signals and "desired_state" in result.signals:
+        m.update(plan_error_metrics(result, scenario, tubes or {}))
+        if tubes:
+            m["tube"] = next((name for name, t in tubes.items() if t is tube),
+                             "none" if tube is None else "other")
     return m
+
+
+def plan_error_metrics(result: RunResult, scenario: Scenario,
+                       tubes: Dict[str, object]) -> Dict[str, object]:
+    """The tube metrics of :func:`run_metrics` (see there)."""
+    from .conformal import WARMUP, force_std, format_errors, plan_errors, run_plan_errors
+    sig = result.signals
+    dt, period = scenario.mpc.time_step, scenario.mpc.period
+    times, positions = result.times, result.states[:, 0:3]
+    plans = sig["plan_positions"]
+    out: Dict[str, object] = {}
+    maxima = run_plan_errors(times, positions, sig["desired_state"], plans, dt)
+    out["plan_errors"] = format_errors(maxima)
+    phi = next((getattr(t, "phi_hover", None) for t in tubes.values()
+                if getattr(t, "phi_hover", None) is not None), None)
+    have_P = "covariance" in sig and "adaptation" in sig
+    if have_P:
+        h = int(round(np.sqrt(sig["covariance"].shape[1])))
+        Ps = sig["covariance"].reshape(-1, h, h)
+    if phi is not None and have_P:
+        sigma = np.array([force_std(phi, P) for P in Ps])
+        out["plan_errors_cov"] = format_errors(
+            run_plan_errors(times, positions, sig["desired_state"], plans, dt, sigma))
+    if not tubes or not have_P:
+        return out
+    starts, errors = plan_errors(times, positions, plans, dt)
+    keep = starts >= WARMUP - 1e-9
+    starts, errors = starts[keep], errors[keep]
+    late = times >= WARMUP - 1e-9
+    within = np.linalg.norm(positions - sig["desired_state"][:, 0:3], axis=1)[late]
+    tau = np.mod(times, period)[late]
+    at_start = np.clip(np.searchsorted(times, starts - 1e-9), 0, len(times) - 1)
+    offsets = dt * np.arange(errors.shape[1])
+    for name, t in tubes.items():
+        radii = np.array([t(offsets, sig["adaptation"][i], Ps[i]) for i in at_start]
+                         ).reshape(len(at_start), len(offsets))
+        beyond = bool(np.any((errors[:, 1:] > radii[:, 1:]) & np.isfinite(errors[:, 1:])))
+        r0 = np.array([t(np.array([tt]), a, P)[0]
+                       for tt, a, P in zip(tau, sig["adaptation"][late], Ps[late])])
+        beyond = beyond or bool(np.any(within > r0))
+        out[f"{name}_tube_exceeded"] = int(beyond)
+        out[f"{name}_tube_width"] = float(np.mean(radii[:, -1])) if len(radii) else float("nan")
+    return out
 
 
 def run_experiment(name: str, configurations: Optional[Sequence[str]] = None,
@@ -182,7 +243,8 @@ def results_json(runs: List[Run], experiment: str, backend: str) -> dict:
 
 
 def format_table(runs: List[Run]) -> str:
-    extra = sorted({k for r in runs for k in r.metrics} - set(RUN_KEYS))
+    extra = sorted({k for r in runs for k, v in r.metrics.items()
+                    if isinstance(v, (int, float, np.number))} - set(RUN_KEYS))
     head = (f"{'configuration':<14}{'scenario':<20}{'RMSE m':>9}{'max m':>8}{'final m':>9}"
             f"{'solve med ms':>13}{'p90 ms':>8}{'fallbacks':>10}{'overruns':>9}{'saturated':>10}"
             f"{'RTF':>6}")

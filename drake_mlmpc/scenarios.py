@@ -125,13 +125,18 @@ def landing(wind_speed: float = 0.0, duration: float = 8.0, **kwargs) -> Scenari
 def landing_on(surface: str = "ground", wind_speed: float = 0.0, duration: float = 8.0,
                **kwargs) -> Scenario:
     """Soft landing (Fig. 4 of the paper): descend from 1 m to touch the surface (final
-    height 0) at 0.25 m/s, on the ground or on a platform moving at 0.3 m/s."""
+    height 0) at 0.25 m/s, on the ground or on a platform moving at 0.3 m/s. The planner
+    keeps its final knot in the terminal set X_goal: within 5 cm and 0.1 m/s of the
+    reference there (eq. ocp_goal)."""
     moving = surface == "platform"
     if surface not in ("ground", "platform"):
         raise ValueError(f"surface must be 'ground' or 'platform', got {surface!r}")
     motion = PlatformMotion(velocity=(0.3, 0.0, 0.0) if moving else (0.0, 0.0, 0.0),
                             start_height=1.0, descent_rate=0.25, final_height=0.0,
                             radius=0.6 if moving else 100.0)
+    # The paper's terminal set X_goal (eq. ocp_goal) around the reference's final state.
+    kwargs.setdefault("mpc", MpcParams(terminal_position_tolerance=0.05,
+                                       terminal_velocity_tolerance=0.1))
     return Scenario(name=f"landing_{surface}", duration=duration, reference=motion,
                     wind=WindProfile(kind="constant", speed=wind_speed, direction=(0.0, 1.0, 0.0)),
                     **kwargs)
@@ -148,10 +153,31 @@ def obstacle_course(wind_speed: float = 12.0, duration: float = 12.0, **kwargs) 
     """
     obstacles = (Obstacle((0.0, 0.35, 1.0), 0.2, "cylinder"),
                  Obstacle((1.5, -1.6, 1.0), 0.25, "sphere"))
+    return _transit_past(f"obstacles_wind{wind_speed:g}", obstacles, wind_speed, duration,
+                         **kwargs)
+
+
+def _transit_past(name: str, obstacles, wind_speed: float, duration: float, **kwargs):
+    """The 5 m rest-to-rest transit at 1 m height in 10 s past ``obstacles``, with the
+    crosswind along +y, the estimator's process noise 0.05 and Ipopt's cap at 150."""
     kwargs.setdefault("estimator", EstimatorParams(process_noise=0.05))
     # Obstacles make the problem non-convex: Ipopt needs more than the default 40 iterations.
     kwargs.setdefault("mpc", MpcParams(max_iterations=150))
-    return Scenario(name=f"obstacles_wind{wind_speed:g}", duration=duration,
+    return Scenario(name=name, duration=duration,
                     reference=Transit((-2.5, 0.0, 1.0), (2.5, 0.0, 1.0), 10.0),
                     wind=WindProfile(kind="constant", speed=wind_speed, direction=(0.0, 1.0, 0.0)),
                     obstacles=obstacles, **kwargs)
+
+
+def obstacle_gap(wind_speed: float = 8.0, duration: float = 12.0, **kwargs) -> Scenario:
+    """The obstacle course's transit through a 0.6 m gap between two vertical cylinders
+    (radius 0.4 m, centres 1.4 m apart), with the crosswind along +y, across the gap: a
+    tube wider than 0.3 m where the plan crosses the gap closes it, and the plan must go
+    round both cylinders (|y| > 1.1 m plus the tube).
+
+    The estimator's process noise is 0.05 and Ipopt may take up to 150 iterations, as in
+    :func:`obstacle_course`.
+    """
+    obstacles = (Obstacle((0.0, 0.7, 1.0), 0.4, "cylinder"),
+                 Obstacle((0.0, -0.7, 1.0), 0.4, "cylinder"))
+    return _transit_past(f"gap_wind{wind_speed:g}", obstacles, wind_speed, duration, **kwargs)

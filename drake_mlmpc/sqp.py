@@ -44,7 +44,9 @@ class SqpSolver:
         problem: the problem definition (weights, bounds, disturbance, obstacles).
         max_iterations: QP iterations per solve in converged mode.
         step_tolerance: stop when the largest input change of an iteration is below it.
-        rti: real-time iteration (exactly one QP per solve).
+        rti: real-time iteration: one QP per solve, except a solve without a previous plan
+            (no ``guess_inputs``), which iterates up to ``max_iterations`` QPs as the
+            converged mode does: there is nothing for a single iteration to refine yet.
         defect_tolerance: largest dynamics defect (of the nonlinear model, at the returned
             plan) for a converged-mode solve to count as a success; default 10 times the
             problem's ``accept_tolerance``. RTI does not check it (its single
@@ -61,6 +63,7 @@ class SqpSolver:
             raise ValueError(f"max_iterations must be >= 1, got {max_iterations!r}")
         self._p = problem
         self._max_iter = 1 if rti else int(max_iterations)
+        self._first_iter = int(max_iterations)
         self._tol = step_tolerance
         self.rti = rti
         d = problem.description
@@ -106,6 +109,7 @@ class SqpSolver:
         self._csc_indices, self._csc_indptr = A0.indices.copy(), A0.indptr.copy()
         self._dyn = qp.AddLinearEqualityConstraint(A0, np.zeros(N * NX), self._vars)
         self._initial = d.add_bounds(qp, X, U)
+        self._terminal = d.add_terminal_set(qp, X)
         self._obs = None
         J = len(d.obstacles)
         if J:
@@ -170,6 +174,8 @@ class SqpSolver:
         self._cost.evaluator().UpdateCoefficients(-2.0 * self._w * target,
                                                   float(target @ (self._w * target)))
         self._initial.evaluator().set_bounds(x0, x0)
+        if self._terminal is not None:
+            self._terminal.evaluator().set_bounds(*self._d.terminal_bounds(reference))
         Ub = (np.tile(self._d.input_reference, (N, 1)) if guess_inputs is None
               else np.array(guess_inputs, dtype=float))
         Xb = (np.array(guess_states, dtype=float) if guess_states is not None
@@ -178,7 +184,8 @@ class SqpSolver:
         margins = self._p.obstacle_margins
         status, iterations, step = "not run", 0, math.inf
         try:
-            for iterations in range(1, self._max_iter + 1):
+            cap = self._first_iter if guess_inputs is None else self._max_iter
+            for iterations in range(1, cap + 1):
                 self._linearize(Xb, Ub, margins)
                 guess = np.empty(self._nz)  # in the program's variable order
                 guess[self._order] = np.concatenate([Xb.ravel(), Ub.ravel()])

@@ -113,4 +113,5 @@ def planning_tube(metric, basis, delta: float = 0.05, d_bar: float = 0.1, e0: fl
         return c_p * (e0 * decay + (1 - decay) * w_bar / alpha)
 
     tube.position_factor = c_p
+    tube.phi_hover = phi
     return tube

@@ -37,7 +37,7 @@ def build_adaptive_configuration(scenario: Scenario, planner, basis, metric, lab
     and P to the planner) and using the plan's desired_state and ``metric`` for its
     tracking term. With ``scenario.cbac.cancellation == "whole"`` (a NominalMpc only), the
     planner plans from the NominalEquivalentState ("nominal_state") of the measured state.
-    Logs desired_state, adaptation, covariance and control. ``tube``: the planner's tube,
+    Logs desired_state, adaptation, covariance, control and plan_positions. ``tube``: the planner's tube,
     recorded in the result for scoring."""
     builder = DiagramBuilder()
     reference = add_reference(builder, scenario)
@@ -96,6 +96,10 @@ def build_adaptive_configuration(scenario: Scenario, planner, basis, metric, lab
                        ("control", cbac.GetOutputPort("control"))):
         extra[name] = LogVectorOutput(port, builder, scenario.log_period)
         extra[name].set_name(f"{name}_logger")
+    # Every plan's start time and knot positions, for the tube's scores (see conformal.py).
+    extra["plan_positions"] = LogVectorOutput(planner.GetOutputPort("plan_positions"), builder,
+                                              scenario.mpc.period)
+    extra["plan_positions"].set_name("plan_positions_logger")
     if meshcat is not None:
         add_visualization(builder, scenario, meshcat, vehicle.plant, planner, reference)
     diagram = builder.Build()

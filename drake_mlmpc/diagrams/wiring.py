@@ -48,6 +48,8 @@ class BuiltDiagram:
             "covariance"); :func:`~drake_mlmpc.simulation.simulate` returns their data.
         tube: the position tube the planner claims, a callable (offsets [s], a_hat, P)
             -> e_bar [m] (None: the planner claims none).
+        tubes: {name: tube} scored on the run besides the flown one (e.g. "heuristic"
+            and "calibrated" for the ML-MPC), see :func:`~drake_mlmpc.runner.run_metrics`.
     """
 
     diagram: Diagram
@@ -59,6 +61,7 @@ class BuiltDiagram:
     estimate_logger: Optional[VectorLogSink] = None
     loggers: dict = field(default_factory=dict)
     tube: Optional[Callable] = None
+    tubes: dict = field(default_factory=dict)
 
     def system(self, name: str):
         return self.diagram.GetSubsystemByName(name)

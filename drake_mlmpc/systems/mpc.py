@@ -68,6 +68,7 @@ class NominalMpc(LeafSystem):
         - desired_state
         - desired_input
         - plan
+        - plan_positions
         - solver_stats
 
     Ports:
@@ -76,6 +77,8 @@ class NominalMpc(LeafSystem):
         desired_state (9): x_d(t) interpolated from the plan.
         desired_input (4): u_d(t) = [f_u, eta_u] from the plan.
         plan (abstract :class:`~drake_mlmpc.planning.Plan`): the current plan.
+        plan_positions (1 + 3 (N+1)): [t_0, p_0, ..., p_N], the current plan's start time
+            [s] and knot positions [m], for logging (the tube's calibration scores it).
         solver_stats (5): [solves, failures, last_solve_time [s], last_defect, overruns].
 
     The outputs depend only on time and the plan: no direct feedthrough.
@@ -112,6 +115,9 @@ class NominalMpc(LeafSystem):
                                      prerequisites_of_calc=deps)
         self.DeclareAbstractOutputPort(
             "plan", lambda: AbstractValue.Make(initial.plan), self._calc_plan,
+            prerequisites_of_calc={self.abstract_state_ticket(self._plan_index)})
+        self.DeclareVectorOutputPort(
+            "plan_positions", 1 + 3 * (N + 1), self._calc_plan_positions,
             prerequisites_of_calc={self.abstract_state_ticket(self._plan_index)})
         self.DeclareVectorOutputPort(
             "solver_stats", len(SOLVER_STATS), self._calc_stats,
@@ -190,6 +196,12 @@ class NominalMpc(LeafSystem):
     def _calc_plan(self, context, output) -> None:
         output.set_value(self.planner_state(context).plan)
 
+    def _calc_plan_positions(self, context, output: BasicVector) -> None:
+        plan = self.planner_state(context).plan
+        out = output.get_mutable_value()
+        out[0] = plan.start_time
+        out[1:] = plan.states[:, 0:3].ravel()
+
     def _calc_stats(self, context, output: BasicVector) -> None:
         s = self.planner_state(context)
         output.SetFromVector([s.solves, s.failures, s.last_solve_time, s.last_defect, s.overruns])
@@ -217,6 +229,7 @@ class MlMpc(NominalMpc):
         - desired_state
         - desired_input
         - plan
+        - plan_positions
         - solver_stats
 
     Ports (beyond NominalMpc's):

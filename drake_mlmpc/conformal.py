@@ -1,0 +1,387 @@
+"""A calibrated tube: split conformal prediction of the plan's position error, per flight.
+
+The planner inflates obstacles at knot k of a plan solved at t by a margin e_k (eq.
+ch6_p_2). What the margin must bound is the plan's k-step position error
+
+    e_k(t) = |p(t + k dt) - p_k(plan solved at t)|,  k = 1..N,
+
+and, between re-plans, the error to the plan being flown, e_0(t) = |p(t) - p_d(t)|.
+Split conformal prediction (Vovk et al. 2005; Angelopoulos & Bates 2021; for
+trajectories Lindemann et al. 2023) turns flights into a margin with a finite-sample
+guarantee:
+
+1. *shape*: a first, disjoint set of runs fixes the normalisation s_k, the mean over
+   those runs of each run's largest e_k (so the score weighs every k alike);
+2. *score*: each of the n calibration runs scores r = max_k max_t e_k(t) / s_k, the
+   largest normalised error of the whole flight;
+3. *quantile*: q is the ceil((n + 1)(1 - delta))-th smallest score
+   (:func:`conformal_quantile`) and the tube is e_k = q s_k.
+
+If a new flight is exchangeable with the calibration flights (drawn from the same
+distribution of winds, truths and noise, on the same configuration and back end),
+then P(every error of the flight lies inside the tube) >= 1 - delta, and for continuous
+scores <= 1 - delta + 1 / (n + 1). The guarantee is per flight, not per sample, and
+holds for no other distribution: a shift (turbulence, a gust) the calibration did not
+include voids it (the README reports how far it degrades).
+
+With ``normalisation="covariance"`` the errors are divided by the estimated force's
+standard deviation sigma_F = sqrt(lambda_max(phi P phi^T)) (phi at hover) at the plan's
+solve time, and the tube scales with it.
+
+A tube is stored as an npz (the margins) with a JSON sidecar (delta, n, the conditions
+and seeds, the project's version): :meth:`CalibratedTube.save`, :func:`load_tube`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from typing import Mapping, Optional, Sequence
+
+import numpy as np
+
+
+#: Where the shipped tube lives (calibrated on the obstacle course, see its JSON).
+SHIPPED_TUBE = os.path.join(os.path.dirname(__file__), "data", "tube_obstacles.npz")
+
+#: Plans solved before this [s] are not scored: the estimator starts from the model's
+#: prior a_init, and the first plans predict with it (k-step errors of metres at 2 s in a
+#: 12 m/s wind) until its first updates arrive. The tube is claimed from then on.
+WARMUP = 0.5
+
+#: The file format's version.
+FORMAT = 1
+
+
+class TubeFileError(ValueError):
+    """A tube file that cannot be read; the message names the file."""
+
+
+def conformal_rank(n: int, delta: float) -> int:
+    """k = ceil((n + 1)(1 - delta)), the rank of split conformal prediction's quantile.
+
+    Raises ValueError when n calibration scores are too few for 1 - delta (k > n)."""
+    if not 0 < delta < 1:
+        raise ValueError(f"delta must lie in (0, 1), got {delta!r}")
+    if not (isinstance(n, (int, np.integer)) and n >= 1):
+        raise ValueError(f"n must be a positive count of calibration scores, got {n!r}")
+    # The small epsilon keeps (n + 1)(1 - delta) = an integer from rounding up.
+    k = int(math.ceil((n + 1) * (1 - delta) - 1e-9))
+    if k > n:
+        need = int(math.ceil((1 - delta) / delta - 1e-9))
+        raise ValueError(f"{n} calibration scores cannot give 1 - delta = {1 - delta:g}: "
+                         f"split conformal prediction needs n >= {need}")
+    return k
+
+
+def conformal_quantile(scores: Sequence[float], delta: float) -> float:
+    """The ceil((n + 1)(1 - delta))-th smallest of the n ``scores``: a new exchangeable
+    score is <= it with probability >= 1 - delta. Non-finite scores (a crashed run) count
+    as the largest."""
+    s = np.asarray(scores, dtype=float).ravel()
+    s = np.where(np.isfinite(s), s, np.inf)
+    k = conformal_rank(len(s), delta)
+    return float(np.sort(s)[k - 1])
+
+
+def plan_errors(times: np.ndarray, positions: np.ndarray, plans: np.ndarray,
+                time_step: float) -> tuple:
+    """The k-step position errors of every plan of a run.
+
+    Args:
+        times: (T,) log times [s]; positions: (T, 3) the vehicle's positions [m].
+        plans: (S, 1 + 3 (N+1)) logged ``plan_positions`` rows [t_0, p_0, ..., p_N];
+            repeated rows (a plan kept over a failed solve) count once.
+        time_step: the plan's dt [s].
+    Returns (starts (S',), errors (S', N+1)): e_k = |p(t_0 + k dt) - p_k| for k = 0..N
+    (k = 0: the plan's start against the vehicle there), NaN past the end of the log.
+    """
+    plans = np.asarray(plans, dtype=float)
+    starts, first = np.unique(plans[:, 0], return_index=True)
+    knots = plans[first, 1:].reshape(len(first), -1, 3)
+    N = knots.shape[1] - 1
+    at = starts[:, None] + time_step * np.arange(N + 1)[None, :]
+    actual = np.stack([np.interp(at, times, positions[:, i]) for i in range(3)], axis=-1)
+    errors = np.linalg.norm(actual - knots, axis=-1)
+    errors[at > times[-1] + 1e-9] = np.nan
+    return starts, errors
+
+
+def run_plan_errors(times: np.ndarray, positions: np.ndarray, desired: np.ndarray,
+                    plans: np.ndarray, time_step: float,
+                    scale: Optional[np.ndarray] = None, warmup: float = WARMUP) -> np.ndarray:
+    """A run's largest errors m_k, k = 0..N, from ``warmup`` [s] on: m_0 = max_t
+    |p(t) - p_d(t)| (the error to the plan being flown), m_k = max over plans solved from
+    ``warmup`` on of e_k (:func:`plan_errors`).
+
+    ``scale``: (T,) a per-sample normalisation (e.g. sigma_F at the plan's solve time);
+    the errors are divided by it before the maxima."""
+    within = np.linalg.norm(np.asarray(positions) - np.asarray(desired)[:, 0:3], axis=1)
+    starts, errors = plan_errors(times, positions, plans, time_step)
+    if scale is not None:
+        scale = np.maximum(np.asarray(scale, dtype=float), 1e-12)
+        within = within / scale
+        errors = errors / np.interp(starts, times, scale)[:, None]
+    within = within[np.asarray(times) >= warmup - 1e-9]
+    errors = errors[starts >= warmup - 1e-9]
+    out = np.full(errors.shape[1], np.nan)
+    out[0] = np.max(within) if len(within) else np.nan
+    with np.errstate(invalid="ignore"):
+        for k in range(1, errors.shape[1]):
+            col = errors[:, k][np.isfinite(errors[:, k])]
+            if len(col):
+                out[k] = col.max()
+    return out
+
+
+def format_errors(values: np.ndarray) -> str:
+    """A run's m_k as one campaign-table cell (space-separated)."""
+    return " ".join(f"{v:.6g}" for v in np.asarray(values, dtype=float))
+
+
+def parse_errors(cell) -> np.ndarray:
+    """The m_k of a campaign-table cell (empty: an empty array)."""
+    if cell is None or (isinstance(cell, float) and math.isnan(cell)) or str(cell).strip() == "":
+        return np.zeros(0)
+    return np.array([float(v) for v in str(cell).split()])
+
+
+def run_scores(maxima: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """Per run, r = max_k m_k / s_k (NaN entries, past the log's end, are skipped;
+    a run with no finite entry scores inf)."""
+    maxima = np.atleast_2d(np.asarray(maxima, dtype=float))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = maxima / np.asarray(scale, dtype=float)[None, :]
+    ratio = np.where(np.isfinite(ratio), ratio, -np.inf)
+    score = ratio.max(axis=1)
+    return np.where(score == -np.inf, np.inf, score)
+
+
+@dataclass(frozen=True)
+class CalibratedTube:
+    """A split-conformal tube of the plan's position error (see the module's docstring).
+
+    Fields:
+        margins: (N+1,) e_k [m] for k = 0..N (k = 0: the error to the flown plan); with
+            ``normalisation == "covariance"``, per unit of sigma_F [m/N].
+        time_step: the plans' dt [s].
+        delta: the miscoverage the tube was calibrated for [-].
+        n: calibration runs [-]; quantile: q, the conformal quantile of their scores [-].
+        scale: (N+1,) the normalisation s_k from the shape runs [m].
+        normalisation: "none" or "covariance".
+        metadata: the calibration's conditions (spec, seeds, version, wall time, ...).
+    """
+
+    margins: np.ndarray
+    time_step: float
+    delta: float
+    n: int
+    quantile: float
+    scale: np.ndarray
+    normalisation: str = "none"
+    metadata: dict = field(default_factory=dict)
+    force_basis: Optional[np.ndarray] = None
+
+    def __post_init__(self):
+        m = np.asarray(self.margins, dtype=float)
+        if m.ndim != 1 or len(m) < 2 or not np.all(np.isfinite(m)) or np.any(m < 0):
+            raise ValueError(f"margins must be (N+1,) finite and non-negative, got {m!r}")
+        if self.normalisation not in ("none", "covariance"):
+            raise ValueError(f"normalisation must be 'none' or 'covariance', "
+                             f"got {self.normalisation!r}")
+        if not self.time_step > 0:
+            raise ValueError(f"time_step must be positive [s], got {self.time_step!r}")
+
+    @property
+    def horizon(self) -> int:
+        return len(self.margins) - 1
+
+    def with_basis(self, phi_hover: np.ndarray) -> "CalibratedTube":
+        """The tube with phi at hover (3 x h) for sigma_F (covariance normalisation)."""
+        from dataclasses import replace
+        return replace(self, force_basis=np.asarray(phi_hover, dtype=float))
+
+    def force_std(self, P: np.ndarray) -> float:
+        """sigma_F = sqrt(lambda_max(phi P phi^T)) [N] (needs :meth:`with_basis`)."""
+        if self.force_basis is None:
+            raise ValueError("a covariance-normalised tube needs phi at hover: with_basis()")
+        return force_std(self.force_basis, P)
+
+    def __call__(self, offsets, a_hat=None, P=None) -> np.ndarray:
+        """The margins at ``offsets`` [s] after the plan's solve, interpolated between
+        knots (the planner's interface: (offsets, a_hat, P) -> e_bar)."""
+        knots = self.time_step * np.arange(len(self.margins))
+        out = np.interp(np.asarray(offsets, dtype=float), knots, self.margins)
+        if self.normalisation == "covariance":
+            out = out * self.force_std(P)
+        return out
+
+    def save(self, path: str) -> None:
+        """Writes the npz (margins, scale and the metadata as JSON inside) atomically, and
+        the same metadata as a readable JSON sidecar (same name, .json)."""
+        from .npzfile import save_npz
+        folder = os.path.dirname(os.path.abspath(path))
+        os.makedirs(folder, exist_ok=True)
+        meta = dict(self.metadata, format_version=FORMAT, delta=self.delta, n=self.n,
+                    quantile=self.quantile, time_step=self.time_step,
+                    normalisation=self.normalisation,
+                    margins_m=[round(float(v), 6) for v in self.margins],
+                    scale_m=[round(float(v), 6) for v in self.scale])
+        save_npz(path, {"margins": np.asarray(self.margins, dtype=float),
+                        "scale": np.asarray(self.scale, dtype=float)}, meta)
+        side = sidecar(path)
+        with open(side + ".tmp", "w", encoding="utf-8") as f:
+            json.dump(meta, f, indent=1, sort_keys=True)
+            f.write("\n")
+        os.replace(side + ".tmp", side)
+
+
+def sidecar(path: str) -> str:
+    """The JSON metadata file of a tube file."""
+    root, _ = os.path.splitext(path)
+    return root + ".json"
+
+
+def force_std(phi: np.ndarray, P: np.ndarray) -> float:
+    """sqrt(lambda_max(phi P phi^T)) [N]: the estimated force's largest standard deviation."""
+    P = 0.5 * (np.asarray(P, dtype=float) + np.asarray(P, dtype=float).T)
+    return math.sqrt(max(float(np.linalg.eigvalsh(phi @ P @ phi.T)[-1]), 0.0))
+
+
+def load_tube(path: Optional[str] = None) -> CalibratedTube:
+    """Reads a tube file written by :meth:`CalibratedTube.save` (None: the shipped one)."""
+    from .npzfile import load_npz
+    path = SHIPPED_TUBE if path is None else path
+    arrays, meta = load_npz(path, TubeFileError, "tube", FORMAT)
+    try:
+        return CalibratedTube(
+            arrays["margins"], float(meta["time_step"]), float(meta["delta"]), int(meta["n"]),
+            float(meta["quantile"]), arrays["scale"], str(meta.get("normalisation", "none")),
+            {k: v for k, v in meta.items() if k not in ("margins_m", "scale_m")})
+    except (KeyError, TypeError, ValueError) as err:
+        raise TubeFileError(f"{path}: not a tube file ({err!r})") from err
+
+
+def calibrate(shape_maxima: np.ndarray, maxima: np.ndarray, delta: float, time_step: float,
+              normalisation: str = "none", metadata: Optional[Mapping] = None
+              ) -> CalibratedTube:
+    """The tube from the shape runs' and the calibration runs' m_k ((runs, N+1) each):
+    s_k = the shape runs' mean m_k, q = the conformal quantile of the calibration scores,
+    e_k = q s_k."""
+    shape_maxima = np.atleast_2d(np.asarray(shape_maxima, dtype=float))
+    maxima = np.atleast_2d(np.asarray(maxima, dtype=float))
+    if shape_maxima.shape[1] != maxima.shape[1]:
+        raise ValueError(f"shape runs have {shape_maxima.shape[1]} knots, calibration runs "
+                         f"{maxima.shape[1]}")
+    with np.errstate(invalid="ignore"):
+        scale = np.nanmean(np.where(np.isfinite(shape_maxima), shape_maxima, np.nan), axis=0)
+    if not np.all(np.isfinite(scale) & (scale > 0)):
+        raise ValueError(f"the shape runs give no positive normalisation at every knot: {scale}")
+    q = conformal_quantile(run_scores(maxima, scale), delta)
+    if not math.isfinite(q):
+        raise ValueError(f"the conformal quantile is infinite: more than a fraction {delta:g} "
+                         f"of the calibration runs crashed or logged no plan")
+    return CalibratedTube(q * scale, float(time_step), float(delta), int(len(maxima)), q,
+                          scale, normalisation, dict(metadata or {}))
+
+
+def exceeded(tube: CalibratedTube, maxima: np.ndarray) -> np.ndarray:
+    """Per run, whether any m_k left the tube (0/1); NaN m_k (past the log) are skipped,
+    a run with none finite counts as exceeded."""
+    maxima = np.atleast_2d(np.asarray(maxima, dtype=float))
+    return (run_scores(maxima, tube.margins) > 1.0).astype(int)
+
+
+def binomial_interval(n: int, delta: float, confidence: float = 0.95) -> tuple:
+    """The central ``confidence`` interval of the miscoverage fraction of n runs when
+    each leaves the tube with probability delta (Binomial(n, delta) / n)."""
+    from scipy.stats import binom
+    lo, hi = binom.interval(confidence, n, delta)
+    return float(lo) / n, float(hi) / n
+
+
+def proportion_ci(k: int, n: int, confidence: float = 0.95) -> tuple:
+    """Clopper-Pearson interval of a fraction k / n."""
+    from scipy.stats import binomtest
+    ci = binomtest(int(k), int(n)).proportion_ci(confidence, method="exact")
+    return float(ci.low), float(ci.high)
+
+
+# -- from a campaign's table ------------------------------------------------------------------
+
+def _column(rows: Sequence[Mapping], normalisation: str) -> list:
+    key = "plan_errors_cov" if normalisation == "covariance" else "plan_errors"
+    out = []
+    for row in rows:
+        values = parse_errors(row.get(key)) if not int(row.get("crashed", 0) or 0) else None
+        out.append(values)
+    width = max((len(v) for v in out if v is not None and len(v)), default=0)
+    if width == 0:
+        raise ValueError(f"no run of the table logged '{key}' (is it an ML-MPC campaign?)")
+    # A crashed run, or one without plans, has no finite error: it scores inf.
+    return np.array([v if v is not None and len(v) == width else np.full(width, np.nan)
+                     for v in out])
+
+
+def split_rows(rows: Sequence[Mapping], seeds: Sequence[int], shape_runs: int):
+    """(shape rows, calibration rows): the runs of the first ``shape_runs`` of the spec's
+    ``seeds`` fix the normalisation, the rest are calibration scores."""
+    seeds = list(seeds)
+    if not 1 <= shape_runs < len(seeds):
+        raise ValueError(f"shape_runs must lie in [1, {len(seeds) - 1}] for {len(seeds)} "
+                         f"seeds, got {shape_runs!r}")
+    shape_seeds = set(seeds[:shape_runs])
+    shape = [r for r in rows if int(r["seed"]) in shape_seeds]
+    rest = [r for r in rows if int(r["seed"]) not in shape_seeds]
+    return shape, rest
+
+
+def calibrate_rows(rows: Sequence[Mapping], seeds: Sequence[int], delta: float,
+                   time_step: float, shape_runs: int, normalisation: str = "none",
+                   metadata: Optional[Mapping] = None) -> CalibratedTube:
+    """:func:`calibrate` on a campaign's rows (one configuration, one back end)."""
+    for key in ("configuration", "backend"):
+        values = sorted({str(r[key]) for r in rows})
+        if len(values) != 1:
+            raise ValueError(f"a tube is calibrated for one {key}; the table holds {values}")
+    shape, rest = split_rows(rows, seeds, shape_runs)
+    meta = dict(metadata or {}, configuration=str(rows[0]["configuration"]),
+                backend=str(rows[0]["backend"]), warmup_s=WARMUP,
+                shape_runs=len(shape), crashed_runs=int(sum(int(r.get("crashed", 0) or 0)
+                                                           for r in rows)))
+    return calibrate(_column(shape, normalisation), _column(rest, normalisation), delta,
+                     time_step, normalisation, meta)
+
+
+def coverage_lines(rows: Sequence[Mapping], tubes: Mapping[str, CalibratedTube]) -> list:
+    """A table of each tube's miscoverage on ``rows`` (the fraction of runs with any error
+    outside the tube, with its Clopper-Pearson 95 % interval and the Binomial(n, delta)
+    interval a valid tube's fraction lies in) and the heuristic tube's on the same runs."""
+    n = len(rows)
+    lines = [f"{'tube':<28}{'delta':>7}{'runs':>6}{'left it':>9}{'fraction [95% CI]':>24}"
+             f"{'valid range':>16}{'width 0 / 1 s / 2 s [m]':>26}"]
+    for name, tube in tubes.items():
+        out = exceeded(tube, _column(rows, tube.normalisation))
+        k = int(out.sum())
+        lo, hi = proportion_ci(k, n)
+        blo, bhi = binomial_interval(n, tube.delta)
+        m = tube.margins
+        mid = m[min(len(m) - 1, int(round(1.0 / tube.time_step)))]
+        width = (f"{m[0]:.3f} / {mid:.3f} / {m[-1]:.3f}" if tube.normalisation == "none"
+                 else "x sigma_F")
+        lines.append(f"{name[:27]:<28}{tube.delta:>7g}{n:>6d}{k:>9d}"
+                     f"{f'{k / n:.3f} [{lo:.3f},{hi:.3f}]':>24}{f'[{blo:.3f},{bhi:.3f}]':>16}"
+                     f"{width:>26}")
+    h = [r.get("heuristic_tube_exceeded") for r in rows]
+    h = np.array([float(v) if v not in (None, "") else np.nan for v in h], dtype=float)
+    if np.any(np.isfinite(h)):
+        ok = np.isfinite(h)
+        k = int(np.nansum(h))
+        lo, hi = proportion_ci(k, int(ok.sum()))
+        w = np.array([float(r.get("heuristic_tube_width") or np.nan) for r in rows])
+        lines.append(f"{'heuristic (flown P)':<28}{'0.05':>7}{int(ok.sum()):>6d}{k:>9d}"
+                     f"{f'{k / ok.sum():.3f} [{lo:.3f},{hi:.3f}]':>24}{'-':>16}"
+                     f"{f'- / - / {np.nanmean(w):.3f}':>26}")
+    return lines
