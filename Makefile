@@ -45,6 +45,8 @@ tube: $(STAMP)
 	$(PY) -m drake_mlmpc.cli tube calibrate examples/tubes/obstacles-calibration.yaml
 	$(PY) -m drake_mlmpc.cli tube calibrate examples/tubes/obstacles-calibration.yaml \
 		--delta 0.1 --output $(OUT)/tube-obstacles-delta0.1.npz
+	$(PY) -m drake_mlmpc.cli tube calibrate examples/tubes/obstacles-calibration.yaml \
+		--normalisation covariance --output $(OUT)/tube-obstacles-cov.npz
 	$(PY) -m drake_mlmpc.cli tube test examples/tubes/obstacles-test.yaml
 
 clean:

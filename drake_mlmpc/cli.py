@@ -71,6 +71,9 @@ def _parser() -> argparse.ArgumentParser:
     tube.add_argument("--output", default=None, metavar="FILE",
                       help="calibrate: the tube file (.npz, with a .json beside it; "
                            "overrides tube.output)")
+    tube.add_argument("--normalisation", choices=["none", "covariance"], default=None,
+                      help="calibrate: divide the errors by the estimated force's standard "
+                           "deviation sigma_F before scoring (overrides tube.normalisation)")
     tube.add_argument("--workers", type=int, default=None,
                       help="local worker processes (default: one per CPU)")
     tube.add_argument("--scheduler", default=None,
@@ -171,7 +174,7 @@ def _tube(args) -> int:
             "seeds": [seeds[0], seeds[-1]], "runs": len(rows),
             "wall_time_s": round(sum(float(r["wall_time"]) for r in rows), 1)}
     tube = calibrate_rows(rows, seeds, delta, float(time_step), shape_runs,
-                          str(block.get("normalisation", "none")), meta)
+                          str(args.normalisation or block.get("normalisation", "none")), meta)
     tube.save(target)
     print(f"n = {tube.n} calibration runs (+ {shape_runs} shape runs), delta = {delta:g}: "
           f"q = {tube.quantile:.3f}")

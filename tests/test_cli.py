@@ -3,6 +3,7 @@
 import os
 
 import numpy as np
+import pytest
 
 from drake_mlmpc.benchmarking import planner_solve_times
 from drake_mlmpc.cli import main
@@ -73,3 +74,30 @@ def test_run_flies_a_model_and_a_metric_of_ones_own(tmp_path, capsys, basis, met
         assert main(["run", "figure8", "--config", "ml-mpc", option, str(truncated)]) == 1
         err = capsys.readouterr().err
         assert err.startswith("error: ") and "truncated.npz" in err and err.count("\n") == 1
+
+
+@pytest.mark.slow
+def test_tube_calibrate_then_test_end_to_end(tmp_path, capsys):
+    """11 short flights (1 shape run, 10 scores) give a delta = 0.1 tube (the 10th of 10
+    scores); `tube test` scores it on the same table and reports each group."""
+    import yaml
+    from drake_mlmpc.conformal import load_tube
+    spec = {"name": "t", "output": str(tmp_path / "t.csv"), "configurations": ["ml-mpc"],
+            "backend": "rti", "seeds": {"start": 0, "count": 11},
+            "scenarios": [{"preset": "obstacles", "name": "o", "duration": 2.7,
+                           "mpc": {"tube": "heuristic"}}],
+            "tube": {"delta": 0.1, "shape_runs": 1, "output": str(tmp_path / "t.npz")}}
+    path = tmp_path / "spec.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    assert main(["tube", "calibrate", str(path), "--workers", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "n = 10 calibration runs (+ 1 shape runs), delta = 0.1" in out
+    tube = load_tube(str(tmp_path / "t.npz"))
+    assert tube.n == 10 and tube.metadata["configuration"] == "ml-mpc"
+    assert tube.metadata["backend"] == "rti" and len(tube.margins) == 21
+    # The largest of the 10 scores: no calibration run leaves the tube.
+    assert " 0     0.000 [" in out
+    assert main(["tube", "test", str(path), "--tube", str(tmp_path / "t.npz"),
+                 "--workers", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "o / in-class: 11 runs, flown tube heuristic" in out
