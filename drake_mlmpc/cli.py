@@ -74,6 +74,10 @@ def _parser() -> argparse.ArgumentParser:
     tube.add_argument("--normalisation", choices=["none", "covariance"], default=None,
                       help="calibrate: divide the errors by the estimated force's standard "
                            "deviation sigma_F before scoring (overrides tube.normalisation)")
+    tube.add_argument("--score", choices=["horizon", "within"], default=None,
+                      help="calibrate: claim every knot's k-step error (horizon) or only the "
+                           "error to the flown plan, one margin for every knot (within; "
+                           "overrides tube.score)")
     tube.add_argument("--workers", type=int, default=None,
                       help="local worker processes (default: one per CPU)")
     tube.add_argument("--scheduler", default=None,
@@ -133,7 +137,7 @@ def _tube(args) -> int:
     from .conformal import calibrate_rows, coverage_lines, load_tube
     spec = load_campaign(args.spec)
     block = dict(spec.get("tube") or {})
-    known = {"delta", "shape_runs", "output", "normalisation", "files"}
+    known = {"delta", "shape_runs", "output", "normalisation", "files", "score"}
     for key in block:
         if key not in known:
             raise ValueError(f"{args.spec}: tube: unknown key {key!r}; expected one of "
@@ -174,7 +178,8 @@ def _tube(args) -> int:
             "seeds": [seeds[0], seeds[-1]], "runs": len(rows),
             "wall_time_s": round(sum(float(r["wall_time"]) for r in rows), 1)}
     tube = calibrate_rows(rows, seeds, delta, float(time_step), shape_runs,
-                          str(args.normalisation or block.get("normalisation", "none")), meta)
+                          str(args.normalisation or block.get("normalisation", "none")), meta,
+                          str(args.score or block.get("score", "horizon")))
     tube.save(target)
     print(f"n = {tube.n} calibration runs (+ {shape_runs} shape runs), delta = {delta:g}: "
           f"q = {tube.quantile:.3f}")

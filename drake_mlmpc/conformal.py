@@ -171,6 +171,10 @@ class CalibratedTube:
         n: calibration runs [-]; quantile: q, the conformal quantile of their scores [-].
         scale: (N+1,) the normalisation s_k from the shape runs [m].
         normalisation: "none" or "covariance".
+        score: "horizon": the tube claims every k (the score is the largest normalised
+            e_k over k = 0..N); "within": it claims only the error to the flown plan
+            (k = 0, the score is m_0) and inflates every knot by that one margin, for a
+            planner that re-plans before its plan's later knots are reached.
         metadata: the calibration's conditions (spec, seeds, version, wall time, ...).
     """
 
@@ -183,6 +187,7 @@ class CalibratedTube:
     normalisation: str = "none"
     metadata: dict = field(default_factory=dict)
     force_basis: Optional[np.ndarray] = None
+    score: str = "horizon"
 
     def __post_init__(self):
         m = np.asarray(self.margins, dtype=float)
@@ -191,6 +196,8 @@ class CalibratedTube:
         if self.normalisation not in ("none", "covariance"):
             raise ValueError(f"normalisation must be 'none' or 'covariance', "
                              f"got {self.normalisation!r}")
+        if self.score not in ("horizon", "within"):
+            raise ValueError(f"score must be 'horizon' or 'within', got {self.score!r}")
         if not self.time_step > 0:
             raise ValueError(f"time_step must be positive [s], got {self.time_step!r}")
 
@@ -226,7 +233,7 @@ class CalibratedTube:
         os.makedirs(folder, exist_ok=True)
         meta = dict(self.metadata, format_version=FORMAT, delta=self.delta, n=self.n,
                     quantile=self.quantile, time_step=self.time_step,
-                    normalisation=self.normalisation,
+                    normalisation=self.normalisation, score=self.score,
                     margins_m=[round(float(v), 6) for v in self.margins],
                     scale_m=[round(float(v), 6) for v in self.scale])
         save_npz(path, {"margins": np.asarray(self.margins, dtype=float),
@@ -259,17 +266,18 @@ def load_tube(path: Optional[str] = None) -> CalibratedTube:
         return CalibratedTube(
             arrays["margins"], float(meta["time_step"]), float(meta["delta"]), int(meta["n"]),
             float(meta["quantile"]), arrays["scale"], str(meta.get("normalisation", "none")),
-            {k: v for k, v in meta.items() if k not in ("margins_m", "scale_m")})
+            {k: v for k, v in meta.items() if k not in ("margins_m", "scale_m")},
+            score=str(meta.get("score", "horizon")))
     except (KeyError, TypeError, ValueError) as err:
         raise TubeFileError(f"{path}: not a tube file ({err!r})") from err
 
 
 def calibrate(shape_maxima: np.ndarray, maxima: np.ndarray, delta: float, time_step: float,
-              normalisation: str = "none", metadata: Optional[Mapping] = None
-              ) -> CalibratedTube:
+              normalisation: str = "none", metadata: Optional[Mapping] = None,
+              score: str = "horizon") -> CalibratedTube:
     """The tube from the shape runs' and the calibration runs' m_k ((runs, N+1) each):
     s_k = the shape runs' mean m_k, q = the conformal quantile of the calibration scores,
-    e_k = q s_k."""
+    e_k = q s_k. With ``score="within"`` only m_0 is scored and every knot gets q s_0."""
     shape_maxima = np.atleast_2d(np.asarray(shape_maxima, dtype=float))
     maxima = np.atleast_2d(np.asarray(maxima, dtype=float))
     if shape_maxima.shape[1] != maxima.shape[1]:
@@ -279,19 +287,24 @@ def calibrate(shape_maxima: np.ndarray, maxima: np.ndarray, delta: float, time_s
         scale = np.nanmean(np.where(np.isfinite(shape_maxima), shape_maxima, np.nan), axis=0)
     if not np.all(np.isfinite(scale) & (scale > 0)):
         raise ValueError(f"the shape runs give no positive normalisation at every knot: {scale}")
-    q = conformal_quantile(run_scores(maxima, scale), delta)
+    if score == "within":
+        scale = np.full_like(scale, scale[0])
+        maxima = maxima[:, :1]
+    q = conformal_quantile(run_scores(maxima, scale[:maxima.shape[1]]), delta)
     if not math.isfinite(q):
         raise ValueError(f"the conformal quantile is infinite: more than a fraction {delta:g} "
                          f"of the calibration runs crashed or logged no plan")
     return CalibratedTube(q * scale, float(time_step), float(delta), int(len(maxima)), q,
-                          scale, normalisation, dict(metadata or {}))
+                          scale, normalisation, dict(metadata or {}), score=score)
 
 
 def exceeded(tube: CalibratedTube, maxima: np.ndarray) -> np.ndarray:
     """Per run, whether any m_k left the tube (0/1); NaN m_k (past the log) are skipped,
     a run with none finite counts as exceeded."""
     maxima = np.atleast_2d(np.asarray(maxima, dtype=float))
-    return (run_scores(maxima, tube.margins) > 1.0).astype(int)
+    if tube.score == "within":
+        maxima = maxima[:, :1]
+    return (run_scores(maxima, tube.margins[:maxima.shape[1]]) > 1.0).astype(int)
 
 
 def binomial_interval(n: int, delta: float, confidence: float = 0.95) -> tuple:
@@ -340,7 +353,8 @@ def split_rows(rows: Sequence[Mapping], seeds: Sequence[int], shape_runs: int):
 
 def calibrate_rows(rows: Sequence[Mapping], seeds: Sequence[int], delta: float,
                    time_step: float, shape_runs: int, normalisation: str = "none",
-                   metadata: Optional[Mapping] = None) -> CalibratedTube:
+                   metadata: Optional[Mapping] = None, score: str = "horizon"
+                   ) -> CalibratedTube:
     """:func:`calibrate` on a campaign's rows (one configuration, one back end)."""
     for key in ("configuration", "backend"):
         values = sorted({str(r[key]) for r in rows})
@@ -352,7 +366,7 @@ def calibrate_rows(rows: Sequence[Mapping], seeds: Sequence[int], delta: float,
                 shape_runs=len(shape), crashed_runs=int(sum(int(r.get("crashed", 0) or 0)
                                                            for r in rows)))
     return calibrate(_column(shape, normalisation), _column(rest, normalisation), delta,
-                     time_step, normalisation, meta)
+                     time_step, normalisation, meta, score)
 
 
 def coverage_lines(rows: Sequence[Mapping], tubes: Mapping[str, CalibratedTube]) -> list:

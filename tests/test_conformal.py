@@ -146,3 +146,19 @@ def test_a_configuration_flies_the_tube_it_is_asked_for(tmp_path, basis, metric)
                       "offset-free")
     flown, _ = planner_tubes(replace(rti, mpc=replace(rti.mpc, tube="none")), basis, metric)
     assert flown is None
+
+
+def test_the_within_score_claims_only_the_error_to_the_flown_plan(tmp_path):
+    rng = np.random.default_rng(3)
+    shape = np.linspace(0.02, 0.6, 21)
+    runs = lambda n: rng.lognormal(0.0, 0.3, (n, 1)) * shape * rng.uniform(0.9, 1.1, (n, 21))
+    tube = calibrate(runs(40), runs(100), 0.1, 0.1, score="within")
+    assert tube.score == "within"
+    assert np.allclose(tube.margins, tube.margins[0])  # one margin for every knot
+    # k >= 1 errors far beyond it do not count: only m_0 is claimed.
+    row = np.concatenate([[0.5 * tube.margins[0]], np.full(20, 10.0)])[None, :]
+    assert exceeded(tube, row)[0] == 0
+    row[0, 0] = 1.01 * tube.margins[0]
+    assert exceeded(tube, row)[0] == 1
+    tube.save(str(tmp_path / "w.npz"))
+    assert load_tube(str(tmp_path / "w.npz")).score == "within"
