@@ -6,7 +6,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= out
 
-.PHONY: demo test test-fast bench benchmark model metric tube clean
+.PHONY: demo test test-fast bench benchmark model metric tube tube-eval clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -39,15 +39,33 @@ model: $(STAMP)
 metric: $(STAMP)
 	$(PY) -m drake_mlmpc.cli ccm --output drake_mlmpc/data/contraction_metric.npz
 
-# Recalibrates the obstacle course's tube shipped in the package (460 flights, about
-# 25 min on 2 cores; rerunning resumes) and tests it on 400 held-out flights.
+# Recalibrates the obstacle course's tubes shipped in the package and tests them on held-out
+# flights (1260 flights, about 75 min on 2 cores; every step resumes): from 460 flights that
+# fly the heuristic tube, the one-margin tube (the default) and the k-step tube v1; v1 tested
+# on 400 held-out flights that fly it, and recalibrated on them (the shipped k-step tube);
+# the default tested on 400 more that fly it. `make tube-eval`: the courses and the shifts.
+TUBE_CAL := examples/tubes/obstacles-calibration.yaml
+TUBE_RECAL := examples/tubes/obstacles-recalibration.yaml
 tube: $(STAMP)
-	$(PY) -m drake_mlmpc.cli tube calibrate examples/tubes/obstacles-calibration.yaml
-	$(PY) -m drake_mlmpc.cli tube calibrate examples/tubes/obstacles-calibration.yaml \
-		--delta 0.1 --output $(OUT)/tube-obstacles-delta0.1.npz
-	$(PY) -m drake_mlmpc.cli tube calibrate examples/tubes/obstacles-calibration.yaml \
-		--normalisation covariance --output $(OUT)/tube-obstacles-cov.npz
+	$(PY) -m drake_mlmpc.cli tube calibrate $(TUBE_CAL)
+	$(PY) -m drake_mlmpc.cli tube calibrate $(TUBE_CAL) --delta 0.1 \
+		--output $(OUT)/tube-obstacles-v1-delta0.1.npz
+	$(PY) -m drake_mlmpc.cli tube calibrate $(TUBE_CAL) --normalisation covariance \
+		--output $(OUT)/tube-obstacles-cov.npz
+	$(PY) -m drake_mlmpc.cli tube calibrate $(TUBE_CAL) --score within \
+		--output drake_mlmpc/data/tube_obstacles.npz
+	$(PY) -m drake_mlmpc.cli tube calibrate $(TUBE_CAL) --score within --delta 0.1 \
+		--output $(OUT)/tube-obstacles-within-delta0.1.npz
 	$(PY) -m drake_mlmpc.cli tube test examples/tubes/obstacles-test.yaml
+	$(PY) -m drake_mlmpc.cli tube calibrate $(TUBE_RECAL)
+	$(PY) -m drake_mlmpc.cli tube calibrate $(TUBE_RECAL) --delta 0.1 \
+		--output $(OUT)/tube-obstacles-horizon-delta0.1.npz
+	$(PY) -m drake_mlmpc.cli tube test examples/tubes/obstacles-test-final.yaml
+
+tube-eval: $(STAMP)
+	$(PY) -m drake_mlmpc.cli tube test examples/tubes/obstacles-shift.yaml
+	$(PY) -m drake_mlmpc.cli tube test examples/tubes/course.yaml
+	$(PY) -m drake_mlmpc.cli tube test examples/tubes/gap.yaml
 
 clean:
 	rm -rf $(OUT) .pytest_cache

@@ -137,7 +137,7 @@ def _tube(args) -> int:
     from .conformal import calibrate_rows, coverage_lines, load_tube
     spec = load_campaign(args.spec)
     block = dict(spec.get("tube") or {})
-    known = {"delta", "shape_runs", "output", "normalisation", "files", "score"}
+    known = {"delta", "shape_runs", "output", "normalisation", "files", "score", "shape_from"}
     for key in block:
         if key not in known:
             raise ValueError(f"{args.spec}: tube: unknown key {key!r}; expected one of "
@@ -177,9 +177,14 @@ def _tube(args) -> int:
     meta = {"spec": spec, "spec_file": os.path.basename(args.spec), "version": __version__,
             "seeds": [seeds[0], seeds[-1]], "runs": len(rows),
             "wall_time_s": round(sum(float(r["wall_time"]) for r in rows), 1)}
+    scale = None
+    if block.get("shape_from"):  # recalibrate with an earlier tube's normalisation
+        scale = load_tube(str(block["shape_from"])).scale
+        shape_runs = 0
+        meta["shape_from"] = str(block["shape_from"])
     tube = calibrate_rows(rows, seeds, delta, float(time_step), shape_runs,
                           str(args.normalisation or block.get("normalisation", "none")), meta,
-                          str(args.score or block.get("score", "horizon")))
+                          str(args.score or block.get("score", "horizon")), scale)
     tube.save(target)
     print(f"n = {tube.n} calibration runs (+ {shape_runs} shape runs), delta = {delta:g}: "
           f"q = {tube.quantile:.3f}")

@@ -43,8 +43,13 @@ from typing import Mapping, Optional, Sequence
 import numpy as np
 
 
-#: Where the shipped tube lives (calibrated on the obstacle course, see its JSON).
+#: The shipped tube, ``tube: calibrated``'s default file: the one-margin tube (score
+#: "within") of the full method on RTI over the obstacle course (conditions in its JSON).
 SHIPPED_TUBE = os.path.join(os.path.dirname(__file__), "data", "tube_obstacles.npz")
+#: The shipped k-step tube (score "horizon") of the same flights, recalibrated on flights
+#: that flew the first one; pass it as ``tube_file``.
+SHIPPED_HORIZON_TUBE = os.path.join(os.path.dirname(__file__), "data",
+                                    "tube_obstacles_horizon.npz")
 
 #: Plans solved before this [s] are not scored: the estimator starts from the model's
 #: prior a_init, and the first plans predict with it (k-step errors of metres at 2 s in a
@@ -272,19 +277,27 @@ def load_tube(path: Optional[str] = None) -> CalibratedTube:
         raise TubeFileError(f"{path}: not a tube file ({err!r})") from err
 
 
-def calibrate(shape_maxima: np.ndarray, maxima: np.ndarray, delta: float, time_step: float,
-              normalisation: str = "none", metadata: Optional[Mapping] = None,
-              score: str = "horizon") -> CalibratedTube:
+def calibrate(shape_maxima: Optional[np.ndarray], maxima: np.ndarray, delta: float,
+              time_step: float, normalisation: str = "none",
+              metadata: Optional[Mapping] = None, score: str = "horizon",
+              scale: Optional[np.ndarray] = None) -> CalibratedTube:
     """The tube from the shape runs' and the calibration runs' m_k ((runs, N+1) each):
     s_k = the shape runs' mean m_k, q = the conformal quantile of the calibration scores,
-    e_k = q s_k. With ``score="within"`` only m_0 is scored and every knot gets q s_0."""
-    shape_maxima = np.atleast_2d(np.asarray(shape_maxima, dtype=float))
+    e_k = q s_k. With ``score="within"`` only m_0 is scored and every knot gets q s_0.
+    ``scale``: a given s_k instead of the shape runs' (e.g. an earlier tube's, to
+    recalibrate on flights flown with that tube; ``shape_maxima`` is then None)."""
     maxima = np.atleast_2d(np.asarray(maxima, dtype=float))
-    if shape_maxima.shape[1] != maxima.shape[1]:
-        raise ValueError(f"shape runs have {shape_maxima.shape[1]} knots, calibration runs "
-                         f"{maxima.shape[1]}")
-    with np.errstate(invalid="ignore"):
-        scale = np.nanmean(np.where(np.isfinite(shape_maxima), shape_maxima, np.nan), axis=0)
+    if scale is None:
+        shape_maxima = np.atleast_2d(np.asarray(shape_maxima, dtype=float))
+        if shape_maxima.shape[1] != maxima.shape[1]:
+            raise ValueError(f"shape runs have {shape_maxima.shape[1]} knots, calibration "
+                             f"runs {maxima.shape[1]}")
+        with np.errstate(invalid="ignore"):
+            scale = np.nanmean(np.where(np.isfinite(shape_maxima), shape_maxima, np.nan),
+                               axis=0)
+    scale = np.asarray(scale, dtype=float)
+    if len(scale) != maxima.shape[1]:
+        raise ValueError(f"the normalisation has {len(scale)} knots, the runs {maxima.shape[1]}")
     if not np.all(np.isfinite(scale) & (scale > 0)):
         raise ValueError(f"the shape runs give no positive normalisation at every knot: {scale}")
     if score == "within":
@@ -353,20 +366,22 @@ def split_rows(rows: Sequence[Mapping], seeds: Sequence[int], shape_runs: int):
 
 def calibrate_rows(rows: Sequence[Mapping], seeds: Sequence[int], delta: float,
                    time_step: float, shape_runs: int, normalisation: str = "none",
-                   metadata: Optional[Mapping] = None, score: str = "horizon"
-                   ) -> CalibratedTube:
-    """:func:`calibrate` on a campaign's rows (one configuration, one back end)."""
+                   metadata: Optional[Mapping] = None, score: str = "horizon",
+                   scale: Optional[np.ndarray] = None) -> CalibratedTube:
+    """:func:`calibrate` on a campaign's rows (one configuration, one back end); with a
+    given ``scale`` every row is a calibration score (``shape_runs`` is ignored)."""
     for key in ("configuration", "backend"):
         values = sorted({str(r[key]) for r in rows})
         if len(values) != 1:
             raise ValueError(f"a tube is calibrated for one {key}; the table holds {values}")
-    shape, rest = split_rows(rows, seeds, shape_runs)
+    shape, rest = split_rows(rows, seeds, shape_runs) if scale is None else ([], list(rows))
     meta = dict(metadata or {}, configuration=str(rows[0]["configuration"]),
                 backend=str(rows[0]["backend"]), warmup_s=WARMUP,
                 shape_runs=len(shape), crashed_runs=int(sum(int(r.get("crashed", 0) or 0)
                                                            for r in rows)))
-    return calibrate(_column(shape, normalisation), _column(rest, normalisation), delta,
-                     time_step, normalisation, meta, score)
+    return calibrate(_column(shape, normalisation) if scale is None else None,
+                     _column(rest, normalisation), delta, time_step, normalisation, meta, score,
+                     scale)
 
 
 def coverage_lines(rows: Sequence[Mapping], tubes: Mapping[str, CalibratedTube]) -> list:

@@ -19,5 +19,5 @@ truths:
            duration: {uniform: [1.0, 3.0]}}
 noise: {position_noise: 0.005, velocity_noise: 0.02, attitude_noise: 0.003, rate_noise: 0.02}
 tube:
-  files: [drake_mlmpc/data/tube_obstacles.npz, out/tube-obstacles-delta0.1.npz,
-          drake_mlmpc/data/tube_obstacles_within.npz]
+  files: [drake_mlmpc/data/tube_obstacles.npz, out/tube-obstacles-within-delta0.1.npz,
+          drake_mlmpc/data/tube_obstacles_horizon.npz, out/tube-obstacles-horizon-delta0.1.npz]
