@@ -400,7 +400,8 @@ def coverage_lines(rows: Sequence[Mapping], tubes: Mapping[str, CalibratedTube])
         mid = m[min(len(m) - 1, int(round(1.0 / tube.time_step)))]
         width = (f"{m[0]:.3f} / {mid:.3f} / {m[-1]:.3f}" if tube.normalisation == "none"
                  else "x sigma_F")
-        lines.append(f"{name[:27]:<28}{tube.delta:>7g}{n:>6d}{k:>9d}"
+        label = os.path.basename(name)[:27]  # a file's name, not its folder
+        lines.append(f"{label:<28}{tube.delta:>7g}{n:>6d}{k:>9d}"
                      f"{f'{k / n:.3f} [{lo:.3f},{hi:.3f}]':>24}{f'[{blo:.3f},{bhi:.3f}]':>16}"
                      f"{width:>26}")
     h = [r.get("heuristic_tube_exceeded") for r in rows]
