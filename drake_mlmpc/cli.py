@@ -129,11 +129,21 @@ def main(argv=None) -> int:
         return 1
 
 
+def _fly_campaign(spec, output: str, args, limit=None):
+    """run_campaign on the local pool (``--workers``) or Dask (``--scheduler``)."""
+    from .campaign import DaskExecutor, LocalExecutor, run_campaign
+    executor = DaskExecutor(args.scheduler) if args.scheduler else LocalExecutor(args.workers)
+    try:
+        return run_campaign(spec, output, executor, limit=limit)
+    finally:
+        if isinstance(executor, DaskExecutor):
+            executor.close()
+
+
 def _tube(args) -> int:
     import time
     from . import __version__
-    from .campaign import (DaskExecutor, LocalExecutor, expand_campaign, load_campaign,
-                           run_campaign)
+    from .campaign import expand_campaign, load_campaign
     from .conformal import calibrate_rows, coverage_lines, load_tube
     spec = load_campaign(args.spec)
     block = dict(spec.get("tube") or {})
@@ -150,13 +160,8 @@ def _tube(args) -> int:
         if not files:
             raise ValueError("tube test: name the tube files (--tube FILE or tube.files)")
         tubes = {f: load_tube(f) for f in files}  # a bad file fails before any run
-    executor = DaskExecutor(args.scheduler) if args.scheduler else LocalExecutor(args.workers)
     start = time.perf_counter()
-    try:
-        rows = run_campaign(spec, output, executor)
-    finally:
-        if isinstance(executor, DaskExecutor):
-            executor.close()
+    rows = _fly_campaign(spec, output, args)
     elapsed = time.perf_counter() - start
     print(f"{len(rows)} runs in {output} ({elapsed:.0f} s now, "
           f"{sum(float(r['wall_time']) for r in rows):.0f} s of runs in all)")
@@ -212,21 +217,14 @@ def flight_line(rows) -> str:
 
 def _run(args) -> int:
     if args.command == "campaign":
-        from .campaign import (DaskExecutor, LocalExecutor, campaign_reference, format_summary,
-                               load_campaign, run_campaign, summarize)
+        from .campaign import campaign_reference, format_summary, load_campaign, summarize
         spec = load_campaign(args.spec)
         for key in ("model", "metric"):
             if getattr(args, key) is not None:
                 spec[key] = getattr(args, key)
         output = args.output or spec.get("output") or \
             f"out/{spec.get('name', 'campaign')}.csv"
-        executor = DaskExecutor(args.scheduler) if args.scheduler else \
-            LocalExecutor(args.workers)
-        try:
-            rows = run_campaign(spec, output, executor, limit=args.limit)
-        finally:
-            if isinstance(executor, DaskExecutor):
-                executor.close()
+        rows = _fly_campaign(spec, output, args, limit=args.limit)
         print(format_summary(summarize(rows, campaign_reference(spec))))
         print(f"wrote {output} ({len(rows)} runs)")
     elif args.command == "tube":

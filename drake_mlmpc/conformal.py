@@ -42,6 +42,8 @@ from typing import Mapping, Optional, Sequence
 
 import numpy as np
 
+from .ccm.bounds import force_std
+
 
 #: The shipped tube, ``tube: calibrated``'s default file: the one-margin tube (score
 #: "within") of the full method on RTI over the obstacle course (conditions in its JSON).
@@ -114,31 +116,60 @@ def plan_errors(times: np.ndarray, positions: np.ndarray, plans: np.ndarray,
     return starts, errors
 
 
-def run_plan_errors(times: np.ndarray, positions: np.ndarray, desired: np.ndarray,
-                    plans: np.ndarray, time_step: float,
-                    scale: Optional[np.ndarray] = None, warmup: float = WARMUP) -> np.ndarray:
-    """A run's largest errors m_k, k = 0..N, from ``warmup`` [s] on: m_0 = max_t
-    |p(t) - p_d(t)| (the error to the plan being flown), m_k = max over plans solved from
-    ``warmup`` on of e_k (:func:`plan_errors`).
+@dataclass(frozen=True)
+class ScoredErrors:
+    """A run's errors from the warm-up on (:func:`scored_errors`).
 
-    ``scale``: (T,) a per-sample normalisation (e.g. sigma_F at the plan's solve time);
-    the errors are divided by it before the maxima."""
-    within = np.linalg.norm(np.asarray(positions) - np.asarray(desired)[:, 0:3], axis=1)
-    starts, errors = plan_errors(times, positions, plans, time_step)
-    if scale is not None:
-        scale = np.maximum(np.asarray(scale, dtype=float), 1e-12)
-        within = within / scale
-        errors = errors / np.interp(starts, times, scale)[:, None]
-    within = within[np.asarray(times) >= warmup - 1e-9]
-    errors = errors[starts >= warmup - 1e-9]
-    out = np.full(errors.shape[1], np.nan)
-    out[0] = np.max(within) if len(within) else np.nan
-    with np.errstate(invalid="ignore"):
+    Fields: starts (S,) the scored plans' solve times [s]; errors (S, N+1) their e_k [m]
+    (:func:`plan_errors`); times (T,) the scored log times [s] and within (T,) the error
+    to the flown plan there, |p - p_d| [m]."""
+
+    starts: np.ndarray
+    errors: np.ndarray
+    times: np.ndarray
+    within: np.ndarray
+
+    def largest(self, scale: Optional[np.ndarray] = None) -> np.ndarray:
+        """The run's largest errors m_k, k = 0..N: m_0 = max_t |p - p_d|, m_k = max over
+        the plans of e_k (NaN where no plan reached knot k inside the log).
+
+        ``scale``: (T,) a per-sample normalisation on :attr:`times` (e.g. sigma_F); each
+        error is divided by it (a plan's by its value at the solve time) before the maxima."""
+        within, errors = self.within, self.errors
+        if scale is not None:
+            scale = np.maximum(np.asarray(scale, dtype=float), 1e-12)
+            within = within / scale
+            errors = errors / np.interp(self.starts, self.times, scale)[:, None]
+        out = np.full(errors.shape[1], np.nan)
+        out[0] = np.max(within) if len(within) else np.nan
         for k in range(1, errors.shape[1]):
             col = errors[:, k][np.isfinite(errors[:, k])]
             if len(col):
                 out[k] = col.max()
-    return out
+        return out
+
+
+def scored_errors(times: np.ndarray, positions: np.ndarray, desired: np.ndarray,
+                  plans: np.ndarray, time_step: float, warmup: float = WARMUP) -> ScoredErrors:
+    """The errors a tube is scored on: the k-step errors of the plans solved from ``warmup``
+    [s] on and the error to the flown plan, |p(t) - p_d(t)|, from ``warmup`` on."""
+    times = np.asarray(times, dtype=float)
+    starts, errors = plan_errors(times, positions, plans, time_step)
+    keep = starts >= warmup - 1e-9
+    late = times >= warmup - 1e-9
+    within = np.linalg.norm(np.asarray(positions) - np.asarray(desired)[:, 0:3], axis=1)
+    return ScoredErrors(starts[keep], errors[keep], times[late], within[late])
+
+
+def run_plan_errors(times: np.ndarray, positions: np.ndarray, desired: np.ndarray,
+                    plans: np.ndarray, time_step: float,
+                    scale: Optional[np.ndarray] = None, warmup: float = WARMUP) -> np.ndarray:
+    """A run's largest errors m_k, k = 0..N, from ``warmup`` [s] on
+    (:meth:`ScoredErrors.largest`); ``scale`` (T,) is given on the whole log's times."""
+    scored = scored_errors(times, positions, desired, plans, time_step, warmup)
+    if scale is not None:
+        scale = np.asarray(scale, dtype=float)[np.asarray(times) >= warmup - 1e-9]
+    return scored.largest(scale)
 
 
 def format_errors(values: np.ndarray) -> str:
@@ -254,12 +285,6 @@ def sidecar(path: str) -> str:
     """The JSON metadata file of a tube file."""
     root, _ = os.path.splitext(path)
     return root + ".json"
-
-
-def force_std(phi: np.ndarray, P: np.ndarray) -> float:
-    """sqrt(lambda_max(phi P phi^T)) [N]: the estimated force's largest standard deviation."""
-    P = 0.5 * (np.asarray(P, dtype=float) + np.asarray(P, dtype=float).T)
-    return math.sqrt(max(float(np.linalg.eigvalsh(phi @ P @ phi.T)[-1]), 0.0))
 
 
 def load_tube(path: Optional[str] = None) -> CalibratedTube:

@@ -152,41 +152,33 @@ def run_metrics(result: RunResult, scenario: Scenario, tube=None,
 def plan_error_metrics(result: RunResult, scenario: Scenario,
                        tubes: Dict[str, object]) -> Dict[str, object]:
     """The tube metrics of :func:`run_metrics` (see there)."""
-    from .conformal import WARMUP, force_std, format_errors, plan_errors, run_plan_errors
+    from .conformal import WARMUP, force_std, format_errors, scored_errors
     sig = result.signals
     dt, period = scenario.mpc.time_step, scenario.mpc.period
-    times, positions = result.times, result.states[:, 0:3]
-    plans = sig["plan_positions"]
-    out: Dict[str, object] = {}
-    maxima = run_plan_errors(times, positions, sig["desired_state"], plans, dt)
-    out["plan_errors"] = format_errors(maxima)
-    phi = next((getattr(t, "phi_hover", None) for t in tubes.values()
-                if getattr(t, "phi_hover", None) is not None), None)
-    have_P = "covariance" in sig and "adaptation" in sig
-    if have_P:
-        h = int(round(np.sqrt(sig["covariance"].shape[1])))
-        Ps = sig["covariance"].reshape(-1, h, h)
-    if phi is not None and have_P:
-        sigma = np.array([force_std(phi, P) for P in Ps])
-        out["plan_errors_cov"] = format_errors(
-            run_plan_errors(times, positions, sig["desired_state"], plans, dt, sigma))
-    if not tubes or not have_P:
+    scored = scored_errors(result.times, result.states[:, 0:3], sig["desired_state"],
+                           sig["plan_positions"], dt)
+    out: Dict[str, object] = {"plan_errors": format_errors(scored.largest())}
+    if "covariance" not in sig or "adaptation" not in sig:
         return out
-    starts, errors = plan_errors(times, positions, plans, dt)
-    keep = starts >= WARMUP - 1e-9
-    starts, errors = starts[keep], errors[keep]
-    late = times >= WARMUP - 1e-9
-    within = np.linalg.norm(positions - sig["desired_state"][:, 0:3], axis=1)[late]
-    tau = np.mod(times, period)[late]
-    at_start = np.clip(np.searchsorted(times, starts - 1e-9), 0, len(times) - 1)
-    offsets = dt * np.arange(errors.shape[1])
+    late = result.times >= WARMUP - 1e-9
+    h = int(round(np.sqrt(sig["covariance"].shape[1])))
+    Ps, a_hats = sig["covariance"][late].reshape(-1, h, h), sig["adaptation"][late]
+    phi = next((t.phi_hover for t in tubes.values()
+                if getattr(t, "phi_hover", None) is not None), None)
+    if phi is not None:
+        sigma = np.array([force_std(phi, P) for P in Ps])
+        out["plan_errors_cov"] = format_errors(scored.largest(sigma))
+    at_start = np.clip(np.searchsorted(scored.times, scored.starts - 1e-9), 0,
+                       len(scored.times) - 1)
+    offsets = dt * np.arange(scored.errors.shape[1])
+    tau = np.mod(scored.times, period)
+    errors = scored.errors[:, 1:]
     for name, t in tubes.items():
-        radii = np.array([t(offsets, sig["adaptation"][i], Ps[i]) for i in at_start]
+        radii = np.array([t(offsets, a_hats[i], Ps[i]) for i in at_start]
                          ).reshape(len(at_start), len(offsets))
-        beyond = bool(np.any((errors[:, 1:] > radii[:, 1:]) & np.isfinite(errors[:, 1:])))
-        r0 = np.array([t(np.array([tt]), a, P)[0]
-                       for tt, a, P in zip(tau, sig["adaptation"][late], Ps[late])])
-        beyond = beyond or bool(np.any(within > r0))
+        beyond = bool(np.any((errors > radii[:, 1:]) & np.isfinite(errors)))
+        r0 = np.array([t(np.array([tt]), a, P)[0] for tt, a, P in zip(tau, a_hats, Ps)])
+        beyond = beyond or bool(np.any(scored.within > r0))
         out[f"{name}_tube_exceeded"] = int(beyond)
         out[f"{name}_tube_width"] = float(np.mean(radii[:, -1])) if len(radii) else float("nan")
     return out

@@ -75,6 +75,13 @@ def chi2_radius(P: np.ndarray, delta: float) -> float:
     return math.sqrt(chi2.ppf(1 - delta, P.shape[0]) * float(np.linalg.eigvalsh(P)[-1]))
 
 
+def force_std(phi: np.ndarray, P: np.ndarray) -> float:
+    """sigma_F = sqrt(lambda_max(phi P phi^T)) [N]: the largest standard deviation of the
+    estimated force phi a_hat when a_hat has covariance P (phi 3 x h)."""
+    P = 0.5 * (np.asarray(P, dtype=float) + np.asarray(P, dtype=float).T)
+    return math.sqrt(max(float(np.linalg.eigvalsh(phi @ P @ phi.T)[-1]), 0.0))
+
+
 def in_uncertainty_set(a: np.ndarray, a_hat: np.ndarray, P: np.ndarray, delta: float) -> bool:
     """a in S_P(a_hat, P, delta) = {a : (a - a_hat)^T P^-1 (a - a_hat) <= chi2_k(1 - delta)}."""
     d = np.asarray(a, dtype=float) - np.asarray(a_hat, dtype=float)

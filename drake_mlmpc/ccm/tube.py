@@ -10,7 +10,7 @@ import numpy as np
 
 from ..dynamics import reduced_input_matrix, reduced_state
 from ..params import QuadrotorParams
-from .bounds import (corollary1_bound, corollary2_error_bound, parameter_bound,
+from .bounds import (corollary1_bound, corollary2_error_bound, force_std, parameter_bound,
                      projection_bound, theorem1_rate)
 
 
@@ -106,9 +106,7 @@ def planning_tube(metric, basis, delta: float = 0.05, d_bar: float = 0.1, e0: fl
     q = chi2.ppf(1 - delta, 3)
 
     def tube(offsets, a_hat, P):
-        P = 0.5 * (np.asarray(P) + np.asarray(P).T)
-        force_cov = phi @ P @ phi.T
-        w_bar = (math.sqrt(q * max(float(np.linalg.eigvalsh(force_cov)[-1]), 0.0)) + d_bar) / mass
+        w_bar = (math.sqrt(q) * force_std(phi, P) + d_bar) / mass
         decay = np.exp(-alpha * np.asarray(offsets))
         return c_p * (e0 * decay + (1 - decay) * w_bar / alpha)
 
