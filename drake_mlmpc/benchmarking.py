@@ -55,7 +55,7 @@ def planner_solve_times(mpc: MpcParams, params: QuadrotorParams = QuadrotorParam
     solver = problem
     if backend != "ipopt":
         from .sqp import SqpSolver
-        solver = SqpSolver(problem, mpc.sqp_iterations, rti=backend == "rti")
+        solver = SqpSolver(problem, mpc.sqp_iterations, rti=backend == "rti", qp=mpc.qp)
     offsets = mpc.time_step * np.arange(mpc.horizon + 1)
     times, ok, defects, evaluations, iterations = [], [], [], [], []
     X = U = None

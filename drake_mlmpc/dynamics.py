@@ -20,6 +20,7 @@ so that the planner can evaluate a whole horizon in one call.
 
 from __future__ import annotations
 
+import math
 from typing import Callable, Optional, Tuple
 
 import numpy as np
@@ -61,9 +62,7 @@ def rotation(eta: np.ndarray) -> np.ndarray:
     ``eta`` has shape (..., 3); the result has shape (..., 3, 3).
     """
     eta = np.asarray(eta, dtype=float)
-    cr, sr = np.cos(eta[..., 0]), np.sin(eta[..., 0])
-    cp, sp = np.cos(eta[..., 1]), np.sin(eta[..., 1])
-    cy, sy = np.cos(eta[..., 2]), np.sin(eta[..., 2])
+    cr, sr, cp, sp, cy, sy = _euler_trig(eta)
     R = np.empty(eta.shape[:-1] + (3, 3))
     R[..., 0, 0] = cy * cp
     R[..., 0, 1] = cy * sp * sr - sy * cr
@@ -84,7 +83,12 @@ def thrust_direction(eta: np.ndarray) -> np.ndarray:
 
 
 def _euler_trig(eta: np.ndarray):
-    """(cos, sin) of roll, pitch and yaw: cr, sr, cp, sp, cy, sy."""
+    """(cos, sin) of roll, pitch and yaw: cr, sr, cp, sp, cy, sy (floats for one eta: the
+    math module costs a tenth of numpy's ufuncs on scalars, and every 100 Hz and
+    integrator call is on one state)."""
+    if eta.ndim == 1:
+        r, p, y = eta.tolist()
+        return (math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y))
     return (np.cos(eta[..., 0]), np.sin(eta[..., 0]), np.cos(eta[..., 1]),
             np.sin(eta[..., 1]), np.cos(eta[..., 2]), np.sin(eta[..., 2]))
 
@@ -147,8 +151,8 @@ def euler_rate_matrix(eta: np.ndarray) -> np.ndarray:
     Singular at pitch = +-pi/2, outside the paper's domain T.
     """
     eta = np.asarray(eta, dtype=float)
-    cr, sr = np.cos(eta[..., 0]), np.sin(eta[..., 0])
-    cp, tp = np.cos(eta[..., 1]), np.tan(eta[..., 1])
+    cr, sr, cp, sp, _, _ = _euler_trig(eta)
+    tp = sp / cp
     M = np.zeros(eta.shape[:-1] + (3, 3))
     M[..., 0, 0] = 1.0
     M[..., 0, 1] = sr * tp
@@ -163,8 +167,7 @@ def euler_rate_matrix(eta: np.ndarray) -> np.ndarray:
 def euler_rate_matrix_inverse(eta: np.ndarray) -> np.ndarray:
     """R_T(eta)^-1: maps Euler-angle rates to body angular velocity."""
     eta = np.asarray(eta, dtype=float)
-    cr, sr = np.cos(eta[..., 0]), np.sin(eta[..., 0])
-    cp, sp = np.cos(eta[..., 1]), np.sin(eta[..., 1])
+    cr, sr, cp, sp, _, _ = _euler_trig(eta)
     M = np.zeros(eta.shape[:-1] + (3, 3))
     M[..., 0, 0] = 1.0
     M[..., 0, 2] = -sp
@@ -229,7 +232,7 @@ def full_dynamics(x: np.ndarray, u: np.ndarray, f_dist: np.ndarray,
     xdot[0:3] = v
     xdot[3:6] = (thrust_direction(eta) * f_u + f_dist) / m - g * E3
     xdot[6:9] = euler_rate_matrix(eta) @ omega
-    xdot[9:12] = np.linalg.solve(J, cross3(J @ omega, omega) + tau)
+    xdot[9:12] = params.inertia_inverse @ (cross3(J @ omega, omega) + tau)
     return xdot
 
 

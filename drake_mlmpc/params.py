@@ -10,6 +10,7 @@ Defaults describe a ~1 kg quadrotor with 10-inch propellers (rotor radius
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Optional, Tuple
@@ -17,6 +18,11 @@ from typing import Optional, Tuple
 import numpy as np
 
 Vector3 = Tuple[float, float, float]
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
 
 
 def _check_finite(name: str, value) -> np.ndarray:
@@ -120,10 +126,15 @@ class QuadrotorParams:
                 f"(eigenvalues {eig.tolist()})")
         object.__setattr__(self, "inertia", tuple(tuple(float(v) for v in row) for row in J))
 
-    @property
+    @functools.cached_property
     def inertia_matrix(self) -> np.ndarray:
-        """The 3x3 inertia matrix J [kg m^2]."""
-        return np.array(self.inertia)
+        """The 3x3 inertia matrix J [kg m^2] (read-only, computed once)."""
+        return _read_only(np.array(self.inertia))
+
+    @functools.cached_property
+    def inertia_inverse(self) -> np.ndarray:
+        """J^-1 [1/(kg m^2)] (read-only, computed once)."""
+        return _read_only(np.linalg.inv(self.inertia_matrix))
 
     @property
     def hover_thrust(self) -> float:
@@ -243,11 +254,11 @@ class WindProfile:
             raise ValueError(f"wind direction must be non-zero, got {self.direction!r}")
         object.__setattr__(self, "direction", d)
 
-    @property
+    @functools.cached_property
     def unit_direction(self) -> np.ndarray:
-        """direction / |direction|."""
+        """direction / |direction| (read-only, computed once)."""
         d = np.array(self.direction)
-        return d / math.sqrt(float(d @ d))
+        return _read_only(d / math.sqrt(float(d @ d)))
 
     @staticmethod
     def calm() -> "WindProfile":
@@ -404,6 +415,9 @@ class MpcParams:
         backend: "ipopt" (the paper's), "sqp" (Gauss-Newton SQP with OSQP) or "rti"
             (its real-time iteration: one QP per period).
         sqp_iterations: QP iterations per solve of the "sqp" back end.
+        qp: how the "sqp" and "rti" back ends hand their QP to OSQP: "osqp" (set up once
+            in OSQP's own form and updated in place, the default) or "drake" (a
+            MathematicalProgram solved by Drake's OsqpSolver; the same QPs, slower).
         tube: the tube that inflates obstacles (eq. ch6_p_2): "auto" (the calibrated
             tube where ``tube_file`` was calibrated for this configuration and back end,
             else the heuristic one), "heuristic" (the
@@ -436,6 +450,7 @@ class MpcParams:
     ipopt_options: tuple = ()
     backend: str = "ipopt"
     sqp_iterations: int = 5
+    qp: str = "osqp"
     tube: str = "auto"
     tube_file: Optional[str] = None
     terminal_position_tolerance: float = math.inf
@@ -457,6 +472,8 @@ class MpcParams:
                 raise ValueError(f"{name} must be positive (inf: no terminal set) [m, m/s], "
                                  f"got {value!r}")
         _check_integer("sqp_iterations", self.sqp_iterations, 1)
+        if self.qp not in ("osqp", "drake"):
+            raise ValueError(f"qp must be 'osqp' or 'drake', got {self.qp!r}")
         for item in self.ipopt_options:
             if not (isinstance(item, tuple) and len(item) == 2 and isinstance(item[0], str)):
                 raise ValueError(f"ipopt_options must be (name, value) pairs, got {item!r}")
@@ -632,3 +649,45 @@ class FaultParams:
         """Per-component standard deviation over the 12-state [p, v, eta, omega]."""
         return np.repeat([self.position_noise, self.velocity_noise, self.attitude_noise,
                           self.rate_noise], 3)
+
+
+#: Drake's integration schemes that :class:`IntegratorParams` accepts.
+INTEGRATION_SCHEMES = ("runge_kutta2", "runge_kutta3", "runge_kutta5", "bogacki_shampine3",
+                       "radau3")
+
+
+@dataclass(frozen=True)
+class IntegratorParams:
+    """How the simulator integrates the plant's continuous state.
+
+    The default is Drake's second-order Runge-Kutta in fixed steps of 10 ms: every step
+    ends on a 100 Hz event of the controllers (the CBAC, the estimator, the logs), so
+    it takes two evaluations of the plant, the attitude loop and the disturbance per
+    step. Against Drake's error-controlled third-order scheme at 1e-4 accuracy (the
+    former default, about three times the evaluations) the 16 s figure-8 differs by
+    under 1e-4 m in position (``benchmarks/closed_loop.py --integration``).
+
+    Fields:
+        scheme: a Drake integration scheme (see :data:`INTEGRATION_SCHEMES`).
+        max_step: the step [s] (fixed_step), or the largest step (error-controlled).
+        fixed_step: integrate in steps of ``max_step`` without error control.
+        accuracy: target accuracy of an error-controlled scheme [-].
+    """
+
+    scheme: str = "runge_kutta2"
+    max_step: float = 0.01
+    fixed_step: bool = True
+    accuracy: float = 1e-4
+
+    def __post_init__(self):
+        if self.scheme not in INTEGRATION_SCHEMES:
+            raise ValueError(f"integrator scheme must be one of {INTEGRATION_SCHEMES}, got "
+                             f"{self.scheme!r}")
+        _check_positive("max_step", self.max_step)
+        _check_positive("accuracy", self.accuracy)
+        if not isinstance(self.fixed_step, bool):
+            raise ValueError(f"fixed_step must be true or false, got {self.fixed_step!r}")
+        if self.scheme == "runge_kutta2" and not self.fixed_step:
+            raise ValueError("integrator scheme 'runge_kutta2' has no error estimate: it needs "
+                             "fixed_step true (or choose an error-controlled scheme, e.g. "
+                             "'runge_kutta3')")

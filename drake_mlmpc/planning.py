@@ -56,6 +56,17 @@ class Plan:
     states: np.ndarray
     inputs: np.ndarray
 
+    def __post_init__(self):
+        for name in ("states", "inputs"):
+            a = np.array(getattr(self, name), dtype=float)
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+
+    def __deepcopy__(self, memo) -> "Plan":
+        # Immutable (frozen, read-only arrays): Drake copies the planner's abstract state
+        # at every update, and a copy of an immutable value is the value itself.
+        return self
+
     @property
     def end_time(self) -> float:
         return self.start_time + self.time_step * len(self.inputs)

@@ -8,7 +8,7 @@ from typing import Optional, Union
 import numpy as np
 
 from .params import (AeroParams, AttitudeGains, CbacParams, EstimatorParams, FaultParams,
-                     GroundEffectParams, MpcParams, QuadrotorParams, TrackingGains, TruthModel,
+                     GroundEffectParams, IntegratorParams, MpcParams, QuadrotorParams, TrackingGains, TruthModel,
                      WindProfile, check_vector)
 from .planning import Obstacle
 from .references import Figure8, PlatformMotion, Transit
@@ -37,6 +37,7 @@ class Scenario:
         initial_state: full 12-state at t = 0, or None to start on the
             reference (its position, velocity and attitude, at rest in rotation).
         log_period: state logging period [s].
+        integrator: how the plant's state is integrated (:class:`IntegratorParams`).
     """
 
     name: str = "figure8"
@@ -57,6 +58,7 @@ class Scenario:
     faults: FaultParams = field(default_factory=FaultParams)
     initial_state: Optional[tuple] = None
     log_period: float = 0.01
+    integrator: IntegratorParams = field(default_factory=IntegratorParams)
 
     def __post_init__(self):
         if not self.duration > 0:

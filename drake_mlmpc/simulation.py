@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
+from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import EventStatus
 
 from .diagrams.wiring import BuiltDiagram
@@ -91,8 +91,7 @@ def simulate(built: BuiltDiagram, duration: float | None = None, meshcat=None,
     context = simulator.get_mutable_context()
     plant = built.system("plant")
     plant.set_initial_state(plant.GetMyMutableContextFromRoot(context), scenario.start_state())
-    integrator = simulator.get_mutable_integrator()
-    integrator.set_maximum_step_size(0.01)
+    configure_integrator(simulator, scenario.integrator)
     if meshcat is not None:
         meshcat.StartRecording(set_visualizations_while_recording=False)
     start = time.perf_counter()
@@ -127,6 +126,14 @@ def simulate(built: BuiltDiagram, duration: float | None = None, meshcat=None,
     return RunResult(scenario.name, states.sample_times()[:n], X, R, position_rmse(X, R),
                      float(err.max()), final.solves, final.failures,
                      S[:, 2] if len(S) else np.zeros(0), wall, duration / wall, **extra)
+
+
+def configure_integrator(simulator: Simulator, params) -> None:
+    """Sets ``simulator``'s integrator from an :class:`~drake_mlmpc.params.IntegratorParams`."""
+    integrator = ResetIntegratorFromFlags(simulator, params.scheme, params.max_step)
+    integrator.set_fixed_step_mode(params.fixed_step)
+    if not params.fixed_step:
+        integrator.set_target_accuracy(params.accuracy)
 
 
 def fault_counters(built: BuiltDiagram, context) -> dict:

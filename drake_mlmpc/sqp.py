@@ -3,9 +3,14 @@
 The problem definition is the :class:`~drake_mlmpc.planning.MpcProblem`'s: its
 weights, bounds, dynamics (the batched RK4 with phi a_hat and its Jacobians) and
 obstacles. Each iteration linearizes the dynamics defects and the obstacle
-distances at the current iterate and solves the resulting QP, a
-MathematicalProgram built once whose constraints are updated in place
-(``UpdateCoefficients`` with sparse matrices) and solved by OSQP, warm-started.
+distances at the current iterate and solves the resulting QP with OSQP,
+warm-started. By default the QP is set up once in OSQP's own form
+(:class:`OsqpQp`: the constant Hessian and one constraint matrix of fixed
+sparsity whose values, bounds and linear cost are updated in place); with
+``qp="drake"`` the same QP is a MathematicalProgram built once, its constraints
+updated with ``UpdateCoefficients`` and solved by Drake's ``OsqpSolver``, which
+re-assembles OSQP's matrices from the program at every Solve (the cross-check of
+the first, and slower: ``benchmarks/peers.py`` times both).
 The tracking cost is already quadratic, so the Gauss-Newton Hessian is exact
 for it. The returned plan is the last QP's; its defect against the nonlinear model is
 reported (and bounds success).
@@ -37,6 +42,107 @@ DEFAULT_OSQP_OPTIONS = {"eps_abs": 1e-4, "eps_rel": 1e-4, "max_iter": 4000, "ver
                         "polishing": 1}
 
 
+class OsqpQp:
+    """The SQP's QP in OSQP's own form, set up once and updated in place.
+
+    min 1/2 z^T P z + q^T z  s.t.  l <= A z <= u, with z the decision vector of
+    the :class:`~drake_mlmpc.planning.ProblemDescription` and A stacked as
+
+    * the linearized dynamics, x_{k+1} - A_k x_k - B_k u_k = c_k (N 9 rows, each
+      knot's 9 x 22 block over [x_k, u_k, x_{k+1}] stored densely, so the sparsity
+      never changes);
+    * one row per entry of z: the box of x_0 (set per solve), the inputs, the tilt
+      of x_1..x_N and the terminal set;
+    * the linearized obstacle distances, n_kj . p_k >= b_kj (3 entries a row).
+
+    P = 2 diag(w) is constant. Each iteration sets the dynamics and obstacle values
+    (one ``update`` of A's values in its fixed CSC order), the bounds and q; OSQP
+    warm-starts from the guess and keeps its previous dual iterate.
+    """
+
+    def __init__(self, description, weights: np.ndarray, settings: dict):
+        import osqp
+        d = description
+        N, nz = d.horizon, d.size
+        J = len(d.obstacles)
+        self._N, self._J, self._nz = N, J, nz
+        rows, cols = [], []
+        for k in range(N):  # dynamics blocks, row-major
+            block = np.concatenate([d.state_columns[k], d.input_columns[k],
+                                    d.state_columns[k + 1]])
+            rr, cc = np.meshgrid(k * NX + np.arange(NX), block, indexing="ij")
+            rows.append(rr.ravel())
+            cols.append(cc.ravel())
+        n_dyn = N * NX
+        rows.append(n_dyn + np.arange(nz))  # the box rows
+        cols.append(np.arange(nz))
+        first_obstacle_row = n_dyn + nz
+        for k in range(N):
+            for j in range(J):
+                rows.append(np.full(3, first_obstacle_row + k * J + j))
+                cols.append(d.state_columns[k + 1, 0:3])
+        rows, cols = np.concatenate(rows), np.concatenate(cols)
+        self._m = first_obstacle_row + N * J
+        self._values = np.zeros(len(rows))
+        self._values[N * NX * (2 * NX + NU): N * NX * (2 * NX + NU) + nz] = 1.0
+        self._dyn_slice = slice(0, N * NX * (2 * NX + NU))
+        self._obs_slice = slice(N * NX * (2 * NX + NU) + nz, len(rows))
+        marker = sp.csc_matrix((np.arange(1, len(rows) + 1, dtype=float), (rows, cols)),
+                               shape=(self._m, nz))
+        self._csc_order = marker.data.astype(int) - 1
+        A = sp.csc_matrix((self._values[self._csc_order], marker.indices, marker.indptr),
+                          shape=(self._m, nz))
+        self._lower = np.full(self._m, -np.inf)
+        self._upper = np.full(self._m, np.inf)
+        box_lo, box_hi = self._lower[n_dyn:n_dyn + nz], self._upper[n_dyn:n_dyn + nz]
+        box_lo[d.input_columns.ravel()] = np.tile(d.input_lower, N)
+        box_hi[d.input_columns.ravel()] = np.tile(d.input_upper, N)
+        box_lo[d.state_columns[1:, 6:8].ravel()] = -d.max_tilt
+        box_hi[d.state_columns[1:, 6:8].ravel()] = d.max_tilt
+        self._box = slice(n_dyn, n_dyn + nz)
+        self._dyn_rows = slice(0, n_dyn)
+        self._obs_rows = slice(first_obstacle_row, self._m)
+        self._x0_rows = n_dyn + d.state_columns[0]
+        self._terminal_rows = n_dyn + d.state_columns[N, 0:6]
+        P = sp.diags(2.0 * np.asarray(weights, dtype=float), format="csc")
+        self._solver = osqp.OSQP()
+        self._solver.setup(P, np.zeros(nz), A, np.maximum(self._lower, -1e30),
+                           np.minimum(self._upper, 1e30), **settings)
+
+    def set_cost(self, q: np.ndarray) -> None:
+        self._q = np.asarray(q, dtype=float)
+
+    def set_initial_state(self, x0: np.ndarray) -> None:
+        self._lower[self._x0_rows] = x0
+        self._upper[self._x0_rows] = x0
+
+    def set_terminal_box(self, lower: np.ndarray, upper: np.ndarray) -> None:
+        self._lower[self._terminal_rows] = lower
+        self._upper[self._terminal_rows] = upper
+
+    def set_dynamics(self, blocks: np.ndarray, rhs: np.ndarray) -> None:
+        """``blocks`` (N, 9, 22): each knot's [-A_k, -B_k, I]; ``rhs`` (9 N): c_k."""
+        self._values[self._dyn_slice] = blocks.ravel()
+        self._lower[self._dyn_rows] = rhs
+        self._upper[self._dyn_rows] = rhs
+
+    def set_obstacles(self, normals: np.ndarray, lower: np.ndarray) -> None:
+        """``normals`` (N J, 3): the rows n_kj over p_k; ``lower`` (N J): b_kj."""
+        self._values[self._obs_slice] = normals.ravel()
+        self._lower[self._obs_rows] = lower
+
+    def solve(self, guess: np.ndarray):
+        """(z or None, status text) from the primal guess ``guess``."""
+        s = self._solver
+        s.update(q=self._q, l=self._lower, u=self._upper, Ax=self._values[self._csc_order])
+        s.warm_start(x=guess)
+        result = s.solve(raise_error=False)
+        status = str(result.info.status)
+        if result.info.status_val != 1:  # OSQP_SOLVED (as Drake's OsqpSolver counts success)
+            return None, status
+        return np.array(result.x), status
+
+
 class SqpSolver:
     """Gauss-Newton SQP on an :class:`MpcProblem` (same ``solve`` signature).
 
@@ -53,14 +159,19 @@ class SqpSolver:
             linearization leaves a defect of the order of the step; the next call's
             linearization starts from the nonlinear model again).
         osqp_options: OSQP settings overriding :data:`DEFAULT_OSQP_OPTIONS`.
+        qp: "osqp" (the QP in OSQP's own form, :class:`OsqpQp`) or "drake" (a
+            MathematicalProgram solved by Drake's OsqpSolver): the same QPs.
     """
 
     def __init__(self, problem: MpcProblem, max_iterations: int = 5,
                  step_tolerance: float = 1e-3, rti: bool = False,
                  defect_tolerance: Optional[float] = None,
-                 osqp_options: Optional[dict] = None):
+                 osqp_options: Optional[dict] = None, qp: str = "osqp"):
         if max_iterations < 1:
             raise ValueError(f"max_iterations must be >= 1, got {max_iterations!r}")
+        if qp not in ("osqp", "drake"):
+            raise ValueError(f"qp must be 'osqp' or 'drake', got {qp!r}")
+        self.qp_interface = qp
         self._p = problem
         self._max_iter = 1 if rti else int(max_iterations)
         self._first_iter = int(max_iterations)
@@ -122,8 +233,10 @@ class SqpSolver:
         self._solver = OsqpSolver()
         self._options = SolverOptions()
         sid = OsqpSolver.id()
-        for name, value in dict(DEFAULT_OSQP_OPTIONS, **dict(osqp_options or {})).items():
+        settings = dict(DEFAULT_OSQP_OPTIONS, **dict(osqp_options or {}))
+        for name, value in settings.items():
             self._options.SetOption(sid, name, value)
+        self._native = OsqpQp(d, w, settings) if self.qp_interface == "osqp" else None
 
     def _rollout(self, x0: np.ndarray, U: np.ndarray) -> np.ndarray:
         X = np.zeros((self._N + 1, NX))
@@ -136,28 +249,53 @@ class SqpSolver:
         return X
 
     def _linearize(self, Xb: np.ndarray, Ub: np.ndarray, margins: np.ndarray) -> None:
+        """Sets the QP's dynamics rows (and obstacle rows) to their linearization at
+        (Xb, Ub): x_{k+1} - A_k x_k - B_k u_k = f(xb_k, ub_k) - A_k xb_k - B_k ub_k and
+        n_kj . p_k >= n_kj . o_j + r_j + e_k, n_kj the unit normal at pb_k."""
         N = self._N
         x_next, A, B = rk4_step(Xb[:-1], Ub, self._d.mpc.time_step, self._d.params,
                                 self._p.disturbance)
         blocks = np.concatenate([-A, -B, np.broadcast_to(np.eye(NX), (N, NX, NX))], axis=2)
+        beq = (x_next - np.einsum("kij,kj->ki", A, Xb[:-1])
+               - np.einsum("kij,kj->ki", B, Ub)).ravel()
+        normals = lower = None
+        obstacles = self._d.obstacles
+        if obstacles:
+            centres = np.array([o.centre for o in obstacles])  # (J, 3)
+            selectors = np.array([o.selector() for o in obstacles])
+            radii = np.array([o.radius for o in obstacles])
+            d = (Xb[1:, None, 0:3] - centres[None]) * selectors[None]  # (N, J, 3)
+            n = d / np.maximum(np.linalg.norm(d, axis=2), 1e-9)[..., None]
+            lower = (np.einsum("kjc,jc->kj", n, centres) + radii[None]
+                     + np.maximum(margins, 0.0)[:, None]).ravel()
+            normals = n.reshape(-1, 3)
+        if self._native is not None:
+            self._native.set_dynamics(blocks, beq)
+            if normals is not None:
+                self._native.set_obstacles(normals, lower)
+            return
         Aeq = sp.csc_matrix((blocks.ravel()[self._csc_order], self._csc_indices, self._csc_indptr),
                             shape=(N * NX, self._nz))
-        beq = (x_next - np.einsum("kij,kj->ki", A, Xb[:-1]) - np.einsum("kij,kj->ki", B, Ub)).ravel()
         self._dyn.evaluator().UpdateCoefficients(Aeq, beq)
-        if self._obs is not None:
-            obstacles = self._d.obstacles
+        if normals is not None:
             J = len(obstacles)
-            G = np.zeros((N * J, 3 * N))
-            lb = np.zeros(N * J)
+            G = np.zeros((N, J, 3 * N))
             for k in range(N):
-                p = Xb[k + 1, 0:3]
-                for j, o in enumerate(obstacles):
-                    d = (p - np.asarray(o.centre)) * o.selector()
-                    n = d / max(np.linalg.norm(d), 1e-9)
-                    row = k * J + j
-                    G[row, 3 * k:3 * k + 3] = n
-                    lb[row] = n @ np.asarray(o.centre) + o.radius + max(margins[k], 0.0)
-            self._obs.evaluator().UpdateCoefficients(G, lb, np.full(N * J, np.inf))
+                G[k, :, 3 * k:3 * k + 3] = normals.reshape(N, J, 3)[k]
+            self._obs.evaluator().UpdateCoefficients(G.reshape(N * J, 3 * N), lower,
+                                                     np.full(N * J, np.inf))
+
+    def _solve_qp(self, Xb: np.ndarray, Ub: np.ndarray):
+        """(z of the QP's solution in knot order, or None, status text) from the guess."""
+        z_guess = np.concatenate([Xb.ravel(), Ub.ravel()])
+        if self._native is not None:
+            return self._native.solve(z_guess)
+        guess = np.empty(self._nz)  # in the program's variable order
+        guess[self._order] = z_guess
+        result = self._solver.Solve(self._qp, guess, self._options)
+        if not result.is_success():
+            return None, str(result.get_solution_result())
+        return result.get_x_val()[self._order], "solved"
 
     def solve(self, x0: np.ndarray, reference: np.ndarray,
               guess_states: Optional[np.ndarray] = None,
@@ -171,11 +309,17 @@ class SqpSolver:
             return None, None, SolveInfo(False, "non-finite input", time.perf_counter() - start,
                                          math.inf, math.inf)
         target = np.concatenate([reference.ravel(), np.tile(self._d.input_reference, N)])
-        self._cost.evaluator().UpdateCoefficients(-2.0 * self._w * target,
-                                                  float(target @ (self._w * target)))
-        self._initial.evaluator().set_bounds(x0, x0)
-        if self._terminal is not None:
-            self._terminal.evaluator().set_bounds(*self._d.terminal_bounds(reference))
+        if self._native is not None:
+            self._native.set_cost(-2.0 * self._w * target)
+            self._native.set_initial_state(x0)
+            if self._terminal is not None:
+                self._native.set_terminal_box(*self._d.terminal_bounds(reference))
+        else:
+            self._cost.evaluator().UpdateCoefficients(-2.0 * self._w * target,
+                                                      float(target @ (self._w * target)))
+            self._initial.evaluator().set_bounds(x0, x0)
+            if self._terminal is not None:
+                self._terminal.evaluator().set_bounds(*self._d.terminal_bounds(reference))
         Ub = (np.tile(self._d.input_reference, (N, 1)) if guess_inputs is None
               else np.array(guess_inputs, dtype=float))
         Xb = (np.array(guess_states, dtype=float) if guess_states is not None
@@ -187,14 +331,12 @@ class SqpSolver:
             cap = self._first_iter if guess_inputs is None else self._max_iter
             for iterations in range(1, cap + 1):
                 self._linearize(Xb, Ub, margins)
-                guess = np.empty(self._nz)  # in the program's variable order
-                guess[self._order] = np.concatenate([Xb.ravel(), Ub.ravel()])
-                result = self._solver.Solve(self._qp, guess, self._options)
-                if not result.is_success():
-                    status = f"QP failed: {result.get_solution_result()}"
+                z_qp, qp_status = self._solve_qp(Xb, Ub)
+                if z_qp is None:
+                    status = f"QP failed: {qp_status}"
                     return None, None, SolveInfo(False, status, time.perf_counter() - start,
                                                  math.inf, math.inf)
-                X_new, U_new = self._d.split(result.get_x_val()[self._order])
+                X_new, U_new = self._d.split(z_qp)
                 step = float(np.max(np.abs(U_new - Ub)))
                 Ub, Xb = U_new, X_new
                 status = "converged" if step < self._tol else "iteration cap"

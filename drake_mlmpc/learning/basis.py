@@ -21,6 +21,10 @@ from ..npzfile import load_npz, save_npz
 from .features import FEATURE_LIPSCHITZ, NUM_FEATURES, features, features_and_jacobian
 
 FORMAT_VERSION = 1
+#: Batches of at most this many states are remembered by DisturbanceBasis.evaluate ...
+RECENT_BATCH = 4
+#: ... the last this many of them (then all are forgotten at once).
+RECENT_SIZE = 8
 
 
 class ModelFileError(ValueError):
@@ -48,6 +52,8 @@ class DisturbanceBasis:
     a_init: np.ndarray
     p_init: np.ndarray
     metadata: dict = field(default_factory=dict)
+    # phi of the last few small batches (states' and surface's bytes -> (K, 3, h)).
+    _recent: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         _validate(self.weights, self.biases, self.h_net, self.a_init, self.p_init, "<in memory>")
@@ -109,10 +115,27 @@ class DisturbanceBasis:
         return out, J
 
     def evaluate(self, x: np.ndarray, surface: np.ndarray) -> np.ndarray:
-        """phi for reduced states ``x`` (K, 9) over ``surface`` (K, 6) or (6,): (K, 3, h)."""
+        """phi for reduced states ``x`` (K, 9) over ``surface`` (K, 6) or (6,): (K, 3, h).
+
+        The last :data:`RECENT_SIZE` batches of up to :data:`RECENT_BATCH` states are
+        remembered, so that evaluating phi again on the same batch in the same control
+        step (the CBAC and the estimator both evaluate it at [x, x_d]) costs a look-up
+        and returns the same bits as a fresh evaluation of that batch would."""
+        x = np.asarray(x, dtype=float)
+        key = None
+        if x.ndim == 2 and len(x) <= RECENT_BATCH:
+            key = (x.tobytes(), np.asarray(surface, dtype=float).tobytes(), x.shape)
+            found = self._recent.get(key)
+            if found is not None:
+                return found.copy()
         z = features(x, surface)
         out, _ = self._forward(z, None)
-        return self._assemble(out)
+        phi = self._assemble(out)
+        if key is not None:
+            if len(self._recent) >= RECENT_SIZE:
+                self._recent.clear()
+            self._recent[key] = phi.copy()
+        return phi
 
     def evaluate_with_jacobian(self, x: np.ndarray, surface: np.ndarray):
         """(phi (K, 3, h), d phi / d x (K, 3, h, 9)) in one batched pass."""

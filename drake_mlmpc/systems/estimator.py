@@ -103,7 +103,8 @@ class AdaptiveEstimator(LeafSystem):
                                      prerequisites_of_calc=xd)
         self.DeclareVectorOutputPort(
             "disturbance_estimate", 3, self._calc_force,
-            prerequisites_of_calc={self.xd_ticket(), self._state.ticket(), self._surface.ticket()})
+            prerequisites_of_calc={self.xd_ticket(), self._state.ticket(), self._surface.ticket(),
+                                   self._desired.ticket()})
         self.DeclareVectorOutputPort("skipped_updates", 1, self._calc_skipped,
                                      prerequisites_of_calc=xd)
 
@@ -134,7 +135,7 @@ class AdaptiveEstimator(LeafSystem):
             a, P = z[self._ia], z[self._iP].reshape(self._n, self._n)
             xr = reduced_state(x)
             use_tracking = self._metric is not None and x_d is not None
-            phis = self._basis.evaluate(np.vstack([xr, x_d]) if use_tracking else xr[None], s)
+            phis = self._phis(xr, x_d if use_tracking else None, s)
             if self._est.models_rate:  # y = [phi 0] [a; a_dot]
                 phis = np.concatenate([phis, np.zeros_like(phis)], axis=2)
                 a_pred, P_pred = kalman_predict_with_rate(
@@ -169,13 +170,25 @@ class AdaptiveEstimator(LeafSystem):
         z = context.get_discrete_state(self._xd_index).get_value()
         output.SetFromVector(z[self._h:2 * self._h] if self._n > self._h else np.zeros(self._h))
 
+    def _phis(self, xr: np.ndarray, x_d: Optional[np.ndarray], s: np.ndarray) -> np.ndarray:
+        """phi at [xr] or, for the tracking term, at [xr, x_d], in one batch (the batch the
+        CBAC evaluates too, so the basis answers the second from its recent evaluations)."""
+        return self._basis.evaluate(xr[None] if x_d is None else np.vstack([xr, x_d]), s)
+
     def _calc_force(self, context, output: BasicVector) -> None:
         a = context.get_discrete_state(self._xd_index).get_value()[:self._h]
         x = self._state.Eval(context)
         if not np.all(np.isfinite(x)):
             output.SetFromVector(np.full(3, np.nan))
             return
-        output.SetFromVector(self._basis.force(reduced_state(x), self._surface_value(context), a)[0])
+        x_d = None
+        if self._metric is not None and self._desired.HasValue(context):
+            x_d = self._desired.Eval(context)
+            if not np.all(np.isfinite(x_d)):
+                x_d = None
+        # phi(x) a_hat, with phi(x) from the batch the update evaluated at this step.
+        phi = self._phis(reduced_state(x), x_d, self._surface_value(context))[0]
+        output.SetFromVector(phi @ a)
 
     def _calc_skipped(self, context, output: BasicVector) -> None:
         output.SetFromVector([context.get_discrete_state(self._xd_index).get_value()[self._iskip]])

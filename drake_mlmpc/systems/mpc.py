@@ -46,6 +46,10 @@ class PlannerState:
     overruns: int = 0
     last_start: float = -math.inf
 
+    def __deepcopy__(self, memo) -> "PlannerState":
+        # Immutable (frozen, and its plans are): Drake copies abstract state at every update.
+        return self
+
 
 class NominalMpc(LeafSystem):
     """Problem 2 of the paper without disturbance knowledge, re-solved every ``mpc.period``.
@@ -100,7 +104,8 @@ class NominalMpc(LeafSystem):
         self._solver = self._problem
         if mpc.backend != "ipopt":
             from ..sqp import SqpSolver
-            self._solver = SqpSolver(self._problem, mpc.sqp_iterations, rti=mpc.backend == "rti")
+            self._solver = SqpSolver(self._problem, mpc.sqp_iterations, rti=mpc.backend == "rti",
+                                     qp=mpc.qp)
         N = mpc.horizon
         self._state = self.DeclareVectorInputPort("state", 12)
         self._reference = self.DeclareVectorInputPort("reference_horizon", 9 * (N + 1))
