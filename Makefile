@@ -1,5 +1,6 @@
 # Two entry points: `make demo` (the paper's comparison on the shipped model) and
-# `make test`. Each creates .venv when missing and installs with constraints.txt.
+# `make test`. Each creates .venv when missing and installs with constraints.txt (the
+# `bench` extra brings CasADi, the peer of benchmarks/peers.py, which the tests check).
 PYTHON ?= python3
 VENV ?= .venv
 PY := $(VENV)/bin/python
@@ -10,7 +11,7 @@ OUT ?= out
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check -c constraints.txt -e '.[test]'
+	$(PY) -m pip install --quiet --disable-pip-version-check -c constraints.txt -e '.[test,bench]'
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -26,8 +27,15 @@ test-fast: $(STAMP)
 
 bench: benchmark
 
+# Speed side by side in one run (about 10 min): the planner's back ends against CasADi's
+# solvers on the same instances (peers.py), where a Drake Ipopt solve spends its time and
+# what was tried (ipopt_evaluation.py), the closed loop's real-time factors, integration
+# error and time split (closed_loop.py), then the planner, learning and CBAC timings.
 benchmark: $(STAMP)
-	$(PY) benchmarks/planner_benchmark.py
+	$(PY) benchmarks/peers.py
+	$(PY) benchmarks/ipopt_evaluation.py
+	$(PY) benchmarks/closed_loop.py
+	$(PY) benchmarks/planner_benchmark.py --no-closed-loop
 	$(PY) benchmarks/learning_benchmark.py --train
 	$(PY) benchmarks/cbac_benchmark.py
 

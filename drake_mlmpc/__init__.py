@@ -14,4 +14,4 @@ Modules:
     datagen: the D_meta flights and DAIML training behind `drake-mlmpc train`.
 """
 
-__version__ = "0.3.0"
+__version__ = "0.4.0"

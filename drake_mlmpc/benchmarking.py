@@ -139,6 +139,12 @@ def print_planner_benchmark(duration: float = 16.0, closed_loop: bool = True,
     return lines
 
 
+def _fresh(basis):
+    """``basis`` with its recent evaluations forgotten, so that a timed call computes phi."""
+    basis._recent.clear()
+    return basis
+
+
 def _best_time(fn, number: int = 2000, repeat: int = 5) -> float:
     import timeit
     return min(timeit.repeat(fn, number=number, repeat=repeat)) / number
@@ -161,7 +167,8 @@ def print_learning_benchmark(horizon: int = 20, train: bool = False) -> List[str
                      ("phi and d phi / dx", lambda: basis.evaluate_with_jacobian(x, surface)),
                      ("planner: phi a and d(phi a)/dx",
                       lambda: basis.force_and_jacobian(x, surface, basis.a_init)),
-                     ("estimator: phi of one state", lambda: basis.evaluate(x[:1], surface))):
+                     ("estimator: phi of one state", lambda: _fresh(basis).evaluate(x[:1],
+                                                                                  surface))):
         lines.append(f"{name:<40}{1000 * _best_time(fn):>20.4f}")
     for line in lines:
         print(line, flush=True)
@@ -205,8 +212,11 @@ def print_cbac_benchmark() -> List[str]:
     values = est.AllocateDiscreteVariables()
     est._update(ctx, values)  # primes the previous-velocity sample: later calls do full updates
     ctx.SetDiscreteState(values.get_vector(0).get_value())
-    t_cbac = _best_time(lambda: cbac.compute(x, x_d, u_d, basis.a_init, surface), number=1000)
-    t_est = _best_time(lambda: est._update(ctx, values), number=1000)
+    # phi computed at every call (the basis would otherwise answer repeated inputs from its
+    # recent evaluations; in the loop one of the two systems computes it, the other reads it).
+    t_cbac = _best_time(lambda: (_fresh(basis), cbac.compute(x, x_d, u_d, basis.a_init, surface)),
+                        number=1000)
+    t_est = _best_time(lambda: (_fresh(basis), est._update(ctx, values)), number=1000)
     lines = ["CBAC at 100 Hz (shipped model and metric)",
              f"{'step':<40}{'time per call [ms]':>20}",
              f"{'Cbac control law (phi at x, x_d; M; K)':<40}{1000 * t_cbac:>20.4f}",

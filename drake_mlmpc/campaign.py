@@ -466,7 +466,8 @@ def run_campaign(spec: Mapping, output: str, executor=None, progress: bool = Tru
             if progress:
                 _progress(i, len(todo), skipped, crashed, start)
     if progress:
-        sys.stderr.write("\n")
+        sys.stderr.write("\n" + throughput_line(len(todo), time.perf_counter() - start,
+                                                 getattr(executor, "workers", None)) + "\n")
     return [row for row in read_table(output)
             if _row_key(row["run_id"], row.get("model"), row.get("metric")) in keys]
 
@@ -489,10 +490,18 @@ def _check_header(path: str) -> None:
 
 def _progress(i: int, n: int, skipped: int, crashed: int, start: float) -> None:
     done = int(40 * i / n) if n else 40
+    elapsed = time.perf_counter() - start
+    rate = f", {60.0 * i / elapsed:5.1f} runs/min" if i and elapsed > 0 else ""
     sys.stderr.write(f"\rcampaign [{'#' * done}{'.' * (40 - done)}] {i}/{n} runs "
-                     f"({skipped} already done), {crashed} crashed, "
-                     f"{time.perf_counter() - start:6.0f} s")
+                     f"({skipped} already done), {crashed} crashed, {elapsed:6.0f} s{rate}")
     sys.stderr.flush()
+
+
+def throughput_line(runs: int, seconds: float, workers: Optional[int] = None) -> str:
+    """"flew N runs in T s (R runs/min[, W workers])": a campaign's throughput."""
+    rate = 60.0 * runs / seconds if seconds > 0 else float("nan")
+    on = f" on {workers} workers" if workers else ""
+    return f"flew {runs} runs in {seconds:.0f} s{on}: {rate:.1f} runs/min"
 
 
 def row_truth(row: Mapping) -> str:

@@ -381,6 +381,12 @@ class MpcProblem:
         return self._description
 
     @property
+    def dynamics_sparsity(self) -> np.ndarray:
+        """(9, 22) bool: the structural nonzeros of d d_k / d [x_k, u_k, x_{k+1}] (a copy),
+        the pattern of the dynamics constraint's gradient."""
+        return self._block_mask.copy()
+
+    @property
     def obstacle_margins(self) -> np.ndarray:
         """The current inflation e_bar_k of the obstacles at knots 1..N [m] (a copy)."""
         return self._margins.copy()

@@ -36,10 +36,13 @@ from .planning import NX, NU, MpcProblem, SolveInfo
 #: OSQP settings of the QP. A small rho with termination checked every 10 iterations
 #: (adapting rho every 50) halves the ADMM iterations against OSQP's defaults (rho 0.1,
 #: checks every 25) on this problem; polishing then recovers the exact active-set
-#: solution (``benchmarks/planner_benchmark.py`` and ``tests/test_ml_mpc.py`` measure both).
+#: solution. Two Ruiz equilibration passes instead of ten: OSQP re-equilibrates at every
+#: update of the constraint matrix, i.e. at every linearization; two are faster and
+#: take fewer ADMM iterations for the same polished plans (``benchmarks/peers.py``
+#: and ``tests/test_ml_mpc.py``).
 DEFAULT_OSQP_OPTIONS = {"eps_abs": 1e-4, "eps_rel": 1e-4, "max_iter": 4000, "verbose": 0,
                         "rho": 0.01, "check_termination": 10, "adaptive_rho_interval": 50,
-                        "polishing": 1}
+                        "polishing": 1, "scaling": 2}
 
 
 class OsqpQp:
@@ -49,10 +52,10 @@ class OsqpQp:
     the :class:`~drake_mlmpc.planning.ProblemDescription` and A stacked as
 
     * the linearized dynamics, x_{k+1} - A_k x_k - B_k u_k = c_k (N 9 rows, each
-      knot's 9 x 22 block over [x_k, u_k, x_{k+1}] stored densely, so the sparsity
-      never changes);
-    * one row per entry of z: the box of x_0 (set per solve), the inputs, the tilt
-      of x_1..x_N and the terminal set;
+      knot's 9 x 22 block over [x_k, u_k, x_{k+1}] with the structural nonzeros of
+      the step Jacobians, so the sparsity never changes);
+    * one row per bounded entry of z: x_0 (set per solve), the terminal set, the
+      inputs and the tilt of x_1..x_N;
     * the linearized obstacle distances, n_kj . p_k >= b_kj (3 entries a row).
 
     P = 2 diag(w) is constant. Each iteration sets the dynamics and obstacle values
@@ -60,33 +63,53 @@ class OsqpQp:
     warm-starts from the guess and keeps its previous dual iterate.
     """
 
-    def __init__(self, description, weights: np.ndarray, settings: dict):
+    def __init__(self, description, weights: np.ndarray, settings: dict,
+                 block_mask: Optional[np.ndarray] = None):
         import osqp
         d = description
         N, nz = d.horizon, d.size
         J = len(d.obstacles)
         self._N, self._J, self._nz = N, J, nz
+        # The dynamics rows keep the blocks' structural nonzeros only (``block_mask``, the
+        # 9 x 22 pattern of the step Jacobians; None: dense blocks).
+        mask = (np.ones((NX, 2 * NX + NU), dtype=bool) if block_mask is None
+                else np.asarray(block_mask, dtype=bool))
+        self._mask_rows, self._mask_cols = np.nonzero(mask)
         rows, cols = [], []
-        for k in range(N):  # dynamics blocks, row-major
+        for k in range(N):
             block = np.concatenate([d.state_columns[k], d.input_columns[k],
                                     d.state_columns[k + 1]])
-            rr, cc = np.meshgrid(k * NX + np.arange(NX), block, indexing="ij")
-            rows.append(rr.ravel())
-            cols.append(cc.ravel())
+            rows.append(k * NX + self._mask_rows)
+            cols.append(block[self._mask_cols])
         n_dyn = N * NX
-        rows.append(n_dyn + np.arange(nz))  # the box rows
-        cols.append(np.arange(nz))
-        first_obstacle_row = n_dyn + nz
+        # One row per bounded entry of z: x_0, the terminal box, the inputs and the tilt.
+        box_lower, box_upper = np.full(nz, -np.inf), np.full(nz, np.inf)
+        box_lower[d.input_columns.ravel()] = np.tile(d.input_lower, N)
+        box_upper[d.input_columns.ravel()] = np.tile(d.input_upper, N)
+        box_lower[d.state_columns[1:, 6:8].ravel()] = -d.max_tilt
+        box_upper[d.state_columns[1:, 6:8].ravel()] = d.max_tilt
+        bounded = np.zeros(nz, dtype=bool)
+        bounded[d.state_columns[0]] = True
+        if d.has_terminal_set:
+            bounded[d.state_columns[N, 0:6]] = True
+        bounded |= np.isfinite(box_lower) | np.isfinite(box_upper)
+        box_columns = np.flatnonzero(bounded)
+        row_of = np.full(nz, -1)
+        row_of[box_columns] = n_dyn + np.arange(len(box_columns))
+        rows.append(row_of[box_columns])
+        cols.append(box_columns)
+        first_obstacle_row = n_dyn + len(box_columns)
         for k in range(N):
             for j in range(J):
                 rows.append(np.full(3, first_obstacle_row + k * J + j))
                 cols.append(d.state_columns[k + 1, 0:3])
         rows, cols = np.concatenate(rows), np.concatenate(cols)
         self._m = first_obstacle_row + N * J
+        n_dyn_values = N * len(self._mask_rows)
         self._values = np.zeros(len(rows))
-        self._values[N * NX * (2 * NX + NU): N * NX * (2 * NX + NU) + nz] = 1.0
-        self._dyn_slice = slice(0, N * NX * (2 * NX + NU))
-        self._obs_slice = slice(N * NX * (2 * NX + NU) + nz, len(rows))
+        self._values[n_dyn_values:n_dyn_values + len(box_columns)] = 1.0
+        self._dyn_slice = slice(0, n_dyn_values)
+        self._obs_slice = slice(n_dyn_values + len(box_columns), len(rows))
         marker = sp.csc_matrix((np.arange(1, len(rows) + 1, dtype=float), (rows, cols)),
                                shape=(self._m, nz))
         self._csc_order = marker.data.astype(int) - 1
@@ -94,16 +117,12 @@ class OsqpQp:
                           shape=(self._m, nz))
         self._lower = np.full(self._m, -np.inf)
         self._upper = np.full(self._m, np.inf)
-        box_lo, box_hi = self._lower[n_dyn:n_dyn + nz], self._upper[n_dyn:n_dyn + nz]
-        box_lo[d.input_columns.ravel()] = np.tile(d.input_lower, N)
-        box_hi[d.input_columns.ravel()] = np.tile(d.input_upper, N)
-        box_lo[d.state_columns[1:, 6:8].ravel()] = -d.max_tilt
-        box_hi[d.state_columns[1:, 6:8].ravel()] = d.max_tilt
-        self._box = slice(n_dyn, n_dyn + nz)
+        self._lower[n_dyn:first_obstacle_row] = box_lower[box_columns]
+        self._upper[n_dyn:first_obstacle_row] = box_upper[box_columns]
         self._dyn_rows = slice(0, n_dyn)
         self._obs_rows = slice(first_obstacle_row, self._m)
-        self._x0_rows = n_dyn + d.state_columns[0]
-        self._terminal_rows = n_dyn + d.state_columns[N, 0:6]
+        self._x0_rows = row_of[d.state_columns[0]]
+        self._terminal_rows = row_of[d.state_columns[N, 0:6]]
         P = sp.diags(2.0 * np.asarray(weights, dtype=float), format="csc")
         self._solver = osqp.OSQP()
         self._solver.setup(P, np.zeros(nz), A, np.maximum(self._lower, -1e30),
@@ -122,7 +141,7 @@ class OsqpQp:
 
     def set_dynamics(self, blocks: np.ndarray, rhs: np.ndarray) -> None:
         """``blocks`` (N, 9, 22): each knot's [-A_k, -B_k, I]; ``rhs`` (9 N): c_k."""
-        self._values[self._dyn_slice] = blocks.ravel()
+        self._values[self._dyn_slice] = blocks[:, self._mask_rows, self._mask_cols].ravel()
         self._lower[self._dyn_rows] = rhs
         self._upper[self._dyn_rows] = rhs
 
@@ -236,7 +255,8 @@ class SqpSolver:
         settings = dict(DEFAULT_OSQP_OPTIONS, **dict(osqp_options or {}))
         for name, value in settings.items():
             self._options.SetOption(sid, name, value)
-        self._native = OsqpQp(d, w, settings) if self.qp_interface == "osqp" else None
+        self._native = (OsqpQp(d, w, settings, problem.dynamics_sparsity)
+                        if self.qp_interface == "osqp" else None)
 
     def _rollout(self, x0: np.ndarray, U: np.ndarray) -> np.ndarray:
         X = np.zeros((self._N + 1, NX))

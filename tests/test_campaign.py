@@ -328,3 +328,9 @@ def test_a_table_of_another_layout_is_refused(tmp_path):
     path.write_text("run_id,scenario,configuration\nx,y,z\n")
     with pytest.raises(CampaignSpecError, match="old.csv: its columns are not this version"):
         run_campaign(SPEC, str(path), LocalExecutor(1), progress=False)
+
+
+def test_throughput_line_reports_runs_per_minute():
+    from drake_mlmpc.campaign import throughput_line
+    assert throughput_line(200, 300.0, 2) == "flew 200 runs in 300 s on 2 workers: 40.0 runs/min"
+    assert throughput_line(3, 90.0) == "flew 3 runs in 90 s: 2.0 runs/min"
