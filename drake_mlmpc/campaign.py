@@ -379,11 +379,24 @@ class LocalExecutor:
                 yield fn(item)
             return
         import multiprocessing
-        with ProcessPoolExecutor(self.workers,
-                                 mp_context=multiprocessing.get_context("spawn")) as pool:
+        pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
+                                   initializer=_ignore_interrupts)
+        try:
             futures = [pool.submit(fn, item) for item in items]
             for future in as_completed(futures):
                 yield future.result()
+        except BaseException:  # Ctrl-C (or a failing caller): stop the workers now
+            for process in list(getattr(pool, "_processes", {}).values()):
+                process.terminate()
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown()
+
+
+def _ignore_interrupts() -> None:
+    """Workers leave Ctrl-C to the parent, which stops them (no traceback per worker)."""
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 class DaskExecutor:
@@ -411,22 +424,65 @@ class DaskExecutor:
 
 # -- the table ---------------------------------------------------------------------------------
 
-def read_table(path: str) -> List[Dict[str, object]]:
-    """The rows of a campaign CSV, numbers as floats (empty list when there is no file)."""
+def read_table(path: str, problems: Optional[List[str]] = None) -> List[Dict[str, object]]:
+    """The rows of a campaign CSV, numbers as floats (empty list when there is no file).
+
+    A malformed row (a torn line, two rows glued together, a number that does not read)
+    is left out, with a line saying which in ``problems`` when given; an empty number
+    cell reads as NaN."""
     if not os.path.exists(path):
         return []
     with open(path, newline="", encoding="utf-8") as f:
+        reader = csv.reader(f)
+        header = next(reader, None)
+        if header is None:
+            return []
         rows = []
-        for row in csv.DictReader(f):
-            for key, value in row.items():
-                if key in TEXT_COLUMNS:
-                    continue
-                try:
-                    row[key] = float(value)
-                except (TypeError, ValueError):
-                    pass
+        for line, cells in enumerate(reader, start=2):
+            if not cells:
+                continue
+            problem = None
+            if len(cells) != len(header):
+                problem = f"{len(cells)} cells for {len(header)} columns"
+            else:
+                row: Dict[str, object] = dict(zip(header, cells))
+                for key, value in row.items():
+                    if key in TEXT_COLUMNS:
+                        continue
+                    if value == "":
+                        row[key] = float("nan")
+                        continue
+                    try:
+                        row[key] = float(value)
+                    except ValueError:
+                        problem = f"column {key!r} holds {value[:40]!r}"
+                        break
+            if problem is not None:
+                if problems is not None:
+                    problems.append(f"{path}, line {line}: malformed row left out ({problem})")
+                continue
             rows.append(row)
     return rows
+
+
+def drop_torn_tail(path: str) -> Optional[str]:
+    """Cuts a last line without its newline (what a killed writer leaves) off the table at
+    ``path``; returns a line saying so, or None when the file ends cleanly."""
+    if not os.path.exists(path) or os.path.getsize(path) == 0:
+        return None
+    with open(path, "rb+") as f:
+        f.seek(0, os.SEEK_END)
+        size = f.tell()
+        f.seek(max(0, size - 1))
+        if f.read(1) == b"\n":
+            return None
+        f.seek(0)
+        data = f.read()
+        cut = data.rfind(b"\n") + 1
+        f.truncate(cut)
+    torn = data[cut:].decode("utf-8", "replace")
+    return (f"{path}: dropped a torn last row ({len(torn)} characters: "
+            f"{torn[:40]!r}...); its run is flown again")
 
 
 def run_campaign(spec: Mapping, output: str, executor=None, progress: bool = True,
@@ -439,10 +495,14 @@ def run_campaign(spec: Mapping, output: str, executor=None, progress: bool = Tru
     for model, metric in {(r.model, r.metric) for r in runs}:
         _artefacts(model, metric)  # a bad model or metric file fails here, before any run
     _check_header(output)
+    notes = [drop_torn_tail(output)]
+    problems: List[str] = []
     # A row is done for this campaign if it was flown with the same model and metric files.
     keys = {_row_key(r.run_id, r.model, r.metric) for r in runs}
     done = {_row_key(row["run_id"], row.get("model"), row.get("metric"))
-            for row in read_table(output)}
+            for row in read_table(output, problems)}
+    for note in [n for n in notes if n] + problems:
+        sys.stderr.write(note + "\n")
     todo = [r for r in runs if _row_key(r.run_id, r.model, r.metric) not in done]
     skipped = len(runs) - len(todo)
     if limit is not None:

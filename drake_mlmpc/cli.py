@@ -125,8 +125,19 @@ def main(argv=None) -> int:
     except (ValueError, OSError) as err:
         if args.debug:
             raise
-        print(f"error: {err}", file=sys.stderr)
+        print(f"\nerror: {err}" if _progress_line_open() else f"error: {err}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        if args.debug:
+            raise
+        print("\ninterrupted: rerun the same command to resume (campaigns keep every "
+              "finished run)", file=sys.stderr)
+        return 130
+
+
+def _progress_line_open() -> bool:
+    """Whether a progress bar may have left stderr in the middle of a line."""
+    return sys.stderr.isatty()
 
 
 def _fly_campaign(spec, output: str, args, limit=None):
@@ -160,6 +171,10 @@ def _tube(args) -> int:
         if not files:
             raise ValueError("tube test: name the tube files (--tube FILE or tube.files)")
         tubes = {f: load_tube(f) for f in files}  # a bad file fails before any run
+    _check_outputs((output, "campaign table", False))
+    if args.action == "calibrate":
+        _check_outputs((args.output or block.get("output")
+                        or f"out/{spec.get('name', 'tube')}.npz", "tube file", False))
     start = time.perf_counter()
     rows = _fly_campaign(spec, output, args)
     elapsed = time.perf_counter() - start
@@ -215,6 +230,14 @@ def flight_line(rows) -> str:
             + (f", time to goal mean {goal[reached].mean():.2f} s" if reached.any() else ""))
 
 
+def _check_outputs(*outputs) -> None:
+    """(path or None, label, is_folder) each: every output is writable before a run."""
+    from .outputs import check_writable
+    for path, label, folder in outputs:
+        if path is not None:
+            check_writable(path, label, folder)
+
+
 def _run(args) -> int:
     if args.command == "campaign":
         from .campaign import campaign_reference, format_summary, load_campaign, summarize
@@ -224,6 +247,7 @@ def _run(args) -> int:
                 spec[key] = getattr(args, key)
         output = args.output or spec.get("output") or \
             f"out/{spec.get('name', 'campaign')}.csv"
+        _check_outputs((output, "campaign table", False))
         rows = _fly_campaign(spec, output, args, limit=args.limit)
         print(format_summary(summarize(rows, campaign_reference(spec))))
         print(f"wrote {output} ({len(rows)} runs)")
@@ -233,7 +257,10 @@ def _run(args) -> int:
         from .campaign import format_pivot, format_summary, read_table, row_truth, summarize
         if not os.path.exists(args.table):
             raise FileNotFoundError(f"{args.table}: no such results table")
-        rows = read_table(args.table)
+        problems = []
+        rows = read_table(args.table, problems)
+        for line in problems:
+            print(line, file=sys.stderr)
         files = {(r.get("model") or "", r.get("metric") or "") for r in rows}
         if len(files) > 1:
             raise ValueError(f"{args.table}: holds runs flown with several model and metric "
@@ -257,6 +284,11 @@ def _run(args) -> int:
         for c in configs:
             get(c)  # an unknown name is an error before anything is loaded or flown
         from .runner import format_table, load_artefacts, run_experiment, write_json
+        if args.duration is not None and not args.duration > 0:
+            raise ValueError(f"--duration must be a positive flight time [s], got "
+                             f"{args.duration:g}")
+        _check_outputs((args.json, "--json", False), (args.html, "--html", False),
+                       (args.plots, "--plots", True))
         basis, metric = load_artefacts(args.model, args.metric)
         scenarios = None
         backend = args.backend or "ipopt"
@@ -279,6 +311,8 @@ def _run(args) -> int:
         from .datagen import report, train_model
         from .learning.dataset import DatasetConfig
         from .learning.training import TrainingConfig
+        _check_outputs((args.output, "--output", False), (args.save_dataset, "--save-dataset",
+                                                          False))
         kwargs = {"seed": args.seed, "discriminator": not args.no_discriminator}
         if args.steps is not None:
             kwargs["steps"] = args.steps
@@ -288,6 +322,7 @@ def _run(args) -> int:
     elif args.command == "ccm":
         from .ccm.command import synthesize_and_report
         from .ccm.synthesis import SynthesisConfig
+        _check_outputs((args.output, "--output", False))
         kwargs = {}
         if args.nu_max is not None:
             kwargs["nu_max"] = args.nu_max

@@ -83,7 +83,7 @@ def _merge(base, data, path: str):
     _check_keys(cls, data, path)
     changes = {}
     for key, value in data.items():
-        changes[key] = _value(getattr(base, key), value, f"{path}.{key}")
+        changes[key] = _value(getattr(base, key), value, f"{path}.{key}", _annotation(cls, key))
     try:
         return dataclasses.replace(base, **changes)
     except (TypeError, ValueError) as err:
@@ -95,15 +95,24 @@ def _build(cls, data, path: str):
     _check_keys(cls, data, path)
     kwargs = {}
     for key, value in data.items():
-        kwargs[key] = _value(_default(cls, key), value, f"{path}.{key}")
+        kwargs[key] = _value(_default(cls, key), value, f"{path}.{key}", _annotation(cls, key))
     try:
         return cls(**kwargs)
     except (TypeError, ValueError) as err:
         raise ScenarioFileError(f"{path}: {err}") from err
 
 
-def _value(current, value, path: str):
-    """The new value of a field whose present (or default) value is ``current``."""
+def _annotation(cls, name: str) -> str:
+    """The declared type of field ``name`` of ``cls``, as written ("float", "int", ...)."""
+    for f in dataclasses.fields(cls):
+        if f.name == name:
+            return f.type if isinstance(f.type, str) else getattr(f.type, "__name__", "")
+    return ""
+
+
+def _value(current, value, path: str, annotation: str = ""):
+    """The new value of a field whose present (or default) value is ``current`` and whose
+    declared type is ``annotation``."""
     if path.endswith(".reference"):
         return _reference(current, value, path)
     if path.endswith(".obstacles"):
@@ -114,7 +123,33 @@ def _value(current, value, path: str):
         return _merge(current, value, path)
     if isinstance(value, Mapping):
         raise ScenarioFileError(f"{path}: expected a value, got a mapping {dict(value)!r}")
+    _check_type(annotation, value, path)
     return _plain(value)
+
+
+def _check_type(annotation: str, value, path: str) -> None:
+    """Raises naming ``path`` when ``value`` is not of the field's declared type
+    ``annotation``: a number for a float, an integer for an int, true or false for a bool,
+    text for a str, a list for a tuple or a vector (other types: checked by the dataclass)."""
+    if value is None and annotation.startswith("Optional"):
+        return
+    base = annotation.replace("Optional[", "").rstrip("]")
+    number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    if base == "bool":
+        ok, kind = isinstance(value, bool), "true or false"
+    elif base == "int":
+        ok, kind = isinstance(value, int) and not isinstance(value, bool), "an integer"
+    elif base == "float":
+        ok, kind = number, "a number"
+    elif base == "str":
+        ok, kind = isinstance(value, str), "text"
+    elif base in ("tuple", "Vector3"):
+        ok, kind = isinstance(value, (list, tuple)) or number, "a list"
+    else:
+        return
+    if not ok:
+        raise ScenarioFileError(f"{path}: expected {kind}, got {value!r} "
+                                f"({type(value).__name__})")
 
 
 def _reference(current, value, path: str):
@@ -171,7 +206,10 @@ def read_yaml(path: str, error=ScenarioFileError):
     except OSError as err:
         raise error(f"{path}: cannot read ({err})") from err
     except yaml.YAMLError as err:
-        raise error(f"{path}: not valid YAML ({err})") from err
+        mark = getattr(err, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(err, "problem", None) or str(err).splitlines()[0]
+        raise error(f"{path}: not valid YAML{where}: {problem}") from err
 
 
 def load_scenario(path: str) -> Scenario:

@@ -274,11 +274,8 @@ class CalibratedTube:
                     scale_m=[round(float(v), 6) for v in self.scale])
         save_npz(path, {"margins": np.asarray(self.margins, dtype=float),
                         "scale": np.asarray(self.scale, dtype=float)}, meta)
-        side = sidecar(path)
-        with open(side + ".tmp", "w", encoding="utf-8") as f:
-            json.dump(meta, f, indent=1, sort_keys=True)
-            f.write("\n")
-        os.replace(side + ".tmp", side)
+        from .outputs import write_text
+        write_text(sidecar(path), json.dumps(meta, indent=1, sort_keys=True) + "\n")
 
 
 def sidecar(path: str) -> str:

@@ -9,7 +9,6 @@ caller's error class naming the file.
 from __future__ import annotations
 
 import json
-import os
 import zipfile
 from typing import Dict, Tuple, Type
 
@@ -18,9 +17,9 @@ import numpy as np
 
 def save_npz(path: str, arrays: Dict[str, np.ndarray], metadata: dict) -> None:
     """Writes ``arrays`` and ``metadata`` (JSON) to ``path`` atomically."""
-    tmp = path + ".tmp.npz"
-    np.savez_compressed(tmp, **arrays, metadata=np.array(json.dumps(metadata)))
-    os.replace(tmp, path)
+    from .outputs import atomic_path
+    with atomic_path(path) as tmp:
+        np.savez_compressed(tmp, **arrays, metadata=np.array(json.dumps(metadata)))
 
 
 def load_npz(path: str, error: Type[Exception], what: str, format_version: int

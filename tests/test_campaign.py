@@ -334,3 +334,57 @@ def test_throughput_line_reports_runs_per_minute():
     from drake_mlmpc.campaign import throughput_line
     assert throughput_line(200, 300.0, 2) == "flew 200 runs in 300 s on 2 workers: 40.0 runs/min"
     assert throughput_line(3, 90.0) == "flew 3 runs in 90 s: 2.0 runs/min"
+
+
+class FakeExecutor(LocalExecutor):
+    """Rows without flights: each run's row with made-up numbers, counted."""
+
+    def __init__(self):
+        super().__init__(1)
+        self.flown = []
+
+    def map_unordered(self, fn, items):
+        for run in items:
+            self.flown.append(run.run_id)
+            row = {c: 0.5 for c in COLUMNS}
+            row.update(run_id=run.run_id, scenario=run.scenario_name, truth=run.truth_name,
+                       configuration=run.configuration, backend=run.backend, error="",
+                       model="", metric="", tube="", plan_errors="", plan_errors_cov="",
+                       crashed=0, seed=run.seed)
+            yield row
+
+
+def test_a_torn_last_row_is_dropped_on_resume_and_its_run_flown_again(tmp_path, capsys):
+    """What a hard kill leaves: the last row cut mid-line. The resume cuts it off, says so,
+    flies that run again, and the summary reads every row."""
+    path = tmp_path / "t.csv"
+    first = FakeExecutor()
+    rows = run_campaign(SPEC, str(path), first, progress=False)
+    assert len(rows) == 4
+    text = path.read_text()
+    lines = text.splitlines(keepends=True)
+    last_id = lines[-1].split(",")[COLUMNS.index("run_id")]
+    path.write_text("".join(lines[:-1]) + lines[-1][: len(lines[-1]) // 2])  # torn mid-row
+    assert len(read_table(str(path))) == 3  # the torn line does not read as a row
+    again = FakeExecutor()
+    rows = run_campaign(SPEC, str(path), again, progress=False)
+    err = capsys.readouterr().err
+    assert "dropped a torn last row" in err and "flown again" in err
+    assert [str(r) for r in again.flown] == [last_id]
+    assert len(rows) == 4 and path.read_text().count("\n") == 5  # header + 4 whole rows
+    assert summarize(rows)  # every row reads
+
+
+def test_a_malformed_row_is_left_out_and_named(tmp_path):
+    path = tmp_path / "t.csv"
+    run_campaign(SPEC, str(path), FakeExecutor(), progress=False)
+    lines = path.read_text().splitlines(keepends=True)
+    glued = lines[2].rstrip("\n") + lines[3]  # two rows glued on one line
+    bad_number = lines[4].replace("0.5", "obstacles", 1)
+    path.write_text(lines[0] + lines[1] + glued + bad_number)
+    problems = []
+    rows = read_table(str(path), problems)
+    assert len(rows) == 1
+    assert len(problems) == 2 and "line 3" in problems[0] and "cells" in problems[0]
+    assert "'obstacles'" in problems[1]
+    assert summarize(rows)

@@ -101,3 +101,61 @@ def test_tube_calibrate_then_test_end_to_end(tmp_path, capsys):
                  "--workers", "1"]) == 0
     out = capsys.readouterr().out
     assert "o / in-class: 11 runs, flown tube heuristic" in out
+
+
+@pytest.mark.parametrize("content, expected", [
+    ("preset: figure8\nduration: [1, 2\n", "not valid YAML at line 3, column 1: expected ','"),
+    ('preset: figure8\nduration: "ten"\n', "s.yaml.duration: expected a number, got 'ten' (str)"),
+    ("preset: figure8\nquadrotor: {mass: -1}\n", "s.yaml.quadrotor: mass must be positive"),
+    ("preset: figure8\nwind: {speed: 100}\n", "wind speed must lie in [0, 30] m/s, got 100"),
+    ("preset: figure8\nfaults: {fail_every: 1.5}\n", "faults.fail_every: expected an integer"),
+    ("preset: figure8\nbogus: 1\n", "unknown key 'bogus' for Scenario"),
+])
+def test_a_bad_scenario_file_is_one_line_naming_the_field(tmp_path, capsys, content, expected):
+    path = tmp_path / "s.yaml"
+    path.write_text(content)
+    assert main(["run", "figure8", "--config", "nominal", "--scenario", str(path)]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: ") and expected in err, err
+    assert "Traceback" not in err and len(err.splitlines()) == 1
+
+
+def test_bad_options_and_outputs_fail_before_anything_is_flown(tmp_path, capsys, monkeypatch):
+    import drake_mlmpc.runner as runner
+
+    def no_flight(*args, **kwargs):
+        raise AssertionError("flew before checking its options")
+    monkeypatch.setattr(runner, "run_experiment", no_flight)
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    cases = [(["--duration", "0"], "--duration must be a positive flight time [s], got 0"),
+             (["--duration", "-1"], "got -1"),
+             (["--json", str(blocker / "x.json")], f"--json {blocker / 'x.json'}: cannot write"),
+             (["--html", str(tmp_path)], "is a folder, expected a file name"),
+             (["--plots", str(blocker)], f"--plots {blocker}: cannot write")]
+    for extra, expected in cases:
+        assert main(["run", "figure8", "--config", "nominal"] + extra) == 1, extra
+        err = capsys.readouterr().err
+        assert expected in err and "Traceback" not in err, (extra, err)
+
+
+def test_ctrl_c_says_how_to_resume_and_exits_130(monkeypatch, capsys):
+    import drake_mlmpc.cli as cli
+
+    def interrupted(args):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(cli, "_run", interrupted)
+    assert main(["summary", "whatever.csv"]) == 130
+    assert "interrupted: rerun the same command to resume" in capsys.readouterr().err
+
+
+def test_outputs_are_written_atomically(tmp_path):
+    from drake_mlmpc.outputs import atomic_path, write_text
+    path = tmp_path / "r.json"
+    write_text(str(path), "old")
+    with pytest.raises(RuntimeError):
+        with atomic_path(str(path)) as tmp:
+            with open(tmp, "w") as f:
+                f.write("half")
+            raise RuntimeError("the writer failed")
+    assert path.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["r.json"]
