@@ -9,10 +9,11 @@
    steps at most, the QP through Drake's OsqpSolver). The code's other speed-ups
    (cheaper single-state kinematics, phi shared by the CBAC and the estimator, immutable
    planner state) apply to both columns. RMSE of both, and their difference.
-2. The integration error: the full method with RTI flown with a tight reference
-   integrator (RK3, accuracy 1e-8, steps <= 2 ms) and with each candidate; the largest
-   deviation of position and attitude from the reference flight, the change of the RMSE
-   and the number of derivative evaluations.
+2. The integration error: the full method with RTI on the figure-8 and the whole-force
+   ML-CBAC with Ipopt on the ground landing, each flown with a tight reference integrator
+   (RK3, accuracy 1e-8, steps <= 2 ms) and with each candidate; the largest deviation of
+   position and attitude from the reference flight, the change of the RMSE and of the
+   final error (the last second's mean), and the number of derivative evaluations.
 3. Where the wall time of the full method with RTI goes: wall time per system (each
    system's callbacks timed, the time of the systems it evaluates included).
 """
@@ -65,8 +66,8 @@ def realtime_factors(duration: float, basis, metric):
     return lines
 
 
-def _flight(scenario, basis, metric):
-    built = build("ml-mpc", scenario, None, basis, metric)
+def _flight(scenario, basis, metric, config="ml-mpc"):
+    built = build(config, scenario, None, basis, metric)
     simulator = Simulator(built.diagram)
     context = simulator.get_mutable_context()
     plant = built.system("plant")
@@ -79,32 +80,45 @@ def _flight(scenario, basis, metric):
     X = built.state_logger.FindLog(context).data().T
     R = built.reference_logger.FindLog(context).data().T
     n = min(len(X), len(R))
-    rmse = float(np.sqrt(np.mean(np.sum((X[:n, :3] - R[:n, :3]) ** 2, axis=1))))
+    err = np.linalg.norm(X[:n, :3] - R[:n, :3], axis=1)
+    rmse = float(np.sqrt(np.mean(err ** 2)))
+    times = built.state_logger.FindLog(context).sample_times()[:n]
+    final = float(np.mean(err[times >= times[-1] - 1.0]))
     evaluations = simulator.get_integrator().get_num_derivative_evaluations()
-    return X[:n], rmse, wall, evaluations
+    return X[:n], rmse, final, wall, evaluations
 
 
 def integration_error(duration: float, basis, metric):
-    base = scenario_for("rti", 0.02, duration)
+    """The flights of each integrator against a tight reference: the figure-8 (full method,
+    RTI) and the landing on the ground (whole-force ML-CBAC, Ipopt at 5 Hz)."""
+    from drake_mlmpc.runner import experiment_scenarios
+    cases = (("figure-8, full method, RTI at 50 Hz", "ml-mpc",
+              scenario_for("rti", 0.02, duration)),
+             ("landing on the ground, ml-cbac, Ipopt at 5 Hz", "ml-cbac",
+              experiment_scenarios("landing", "ipopt")[0]))
     reference = IntegratorParams("runge_kutta3", 0.002, False, 1e-8)
-    X_ref, rmse_ref, wall_ref, n_ref = _flight(replace(base, integrator=reference), basis, metric)
-    lines = ["", f"Integration error, full method with RTI at 50 Hz, {duration:g} s figure-8, "
-             f"against RK3 at 1e-8 with steps <= 2 ms ({n_ref} evaluations, RMSE "
-             f"{rmse_ref:.6f} m)",
-             f"{'integrator':<34}{'max |dp| m':>11}{'max |deta| rad':>15}{'dRMSE m':>10}"
-             f"{'evals':>7}{'wall s':>8}"]
-    print("\n".join(lines), flush=True)
-    for label, integrator in (("RK3 error-controlled 1e-4 (former)", FORMER_INTEGRATOR),
-                              ("RK2 fixed 10 ms (default)", IntegratorParams()),
-                              ("RK3 fixed 10 ms", IntegratorParams("runge_kutta3", 0.01, True)),
-                              ("RK2 fixed 5 ms", IntegratorParams("runge_kutta2", 0.005, True))):
-        X, rmse, wall, n = _flight(replace(base, integrator=integrator), basis, metric)
-        m = min(len(X), len(X_ref))
-        dp = np.max(np.linalg.norm(X[:m, 0:3] - X_ref[:m, 0:3], axis=1))
-        deta = np.max(np.abs(X[:m, 6:9] - X_ref[:m, 6:9]))
-        lines.append(f"{label:<34}{dp:>11.1e}{deta:>15.1e}{rmse - rmse_ref:>10.1e}{n:>7d}"
-                     f"{wall:>8.2f}")
-        print(lines[-1], flush=True)
+    lines = []
+    for title, config, base in cases:
+        X_ref, rmse_ref, final_ref, _, n_ref = _flight(replace(base, integrator=reference),
+                                                       basis, metric, config)
+        lines += ["", f"Integration error, {title}, {base.duration:g} s, against RK3 at 1e-8 "
+                  f"with steps <= 2 ms ({n_ref} evaluations, RMSE {rmse_ref:.5f} m, final "
+                  f"error {final_ref:.5f} m)",
+                  f"{'integrator':<34}{'max |dp| m':>11}{'max |deta| rad':>15}{'dRMSE m':>10}"
+                  f"{'dfinal m':>10}{'evals':>7}{'wall s':>8}"]
+        print("\n".join(lines[-3:]), flush=True)
+        for label, integrator in (("RK3 error-controlled 1e-4 (former)", FORMER_INTEGRATOR),
+                                  ("RK2 fixed 10 ms (default)", IntegratorParams()),
+                                  ("RK3 fixed 10 ms", IntegratorParams("runge_kutta3", 0.01, True)),
+                                  ("RK2 fixed 5 ms", IntegratorParams("runge_kutta2", 0.005, True))):
+            X, rmse, final, wall, n = _flight(replace(base, integrator=integrator), basis,
+                                              metric, config)
+            m = min(len(X), len(X_ref))
+            dp = np.max(np.linalg.norm(X[:m, 0:3] - X_ref[:m, 0:3], axis=1))
+            deta = np.max(np.abs(X[:m, 6:9] - X_ref[:m, 6:9]))
+            lines.append(f"{label:<34}{dp:>11.1e}{deta:>15.1e}{rmse - rmse_ref:>10.1e}"
+                         f"{final - final_ref:>10.1e}{n:>7d}{wall:>8.2f}")
+            print(lines[-1], flush=True)
     return lines
 
 

@@ -32,6 +32,7 @@ finish; a rerun with the same output skips the runs already in it.
 from __future__ import annotations
 
 import csv
+import logging
 import itertools
 import math
 import os
@@ -502,7 +503,7 @@ def run_campaign(spec: Mapping, output: str, executor=None, progress: bool = Tru
     done = {_row_key(row["run_id"], row.get("model"), row.get("metric"))
             for row in read_table(output, problems)}
     for note in [n for n in notes if n] + problems:
-        sys.stderr.write(note + "\n")
+        logging.getLogger("drake_mlmpc").warning(note)
     todo = [r for r in runs if _row_key(r.run_id, r.model, r.metric) not in done]
     skipped = len(runs) - len(todo)
     if limit is not None:
@@ -513,21 +514,22 @@ def run_campaign(spec: Mapping, output: str, executor=None, progress: bool = Tru
     new_file = not os.path.exists(output) or os.path.getsize(output) == 0
     start = time.perf_counter()
     crashed = 0
-    with open(output, "a", newline="", encoding="utf-8") as f:
+    from .progress import Progress
+    with open(output, "a", newline="", encoding="utf-8") as f, \
+            Progress(len(todo), "campaign", "run", enabled=progress) as bar:
         writer = csv.DictWriter(f, fieldnames=COLUMNS)
         if new_file:
             writer.writeheader()
-        if progress:
-            _progress(0, len(todo), skipped, 0, start)
         for i, row in enumerate(executor.map_unordered(execute_run, todo), start=1):
             writer.writerow({k: row.get(k, "") for k in COLUMNS})
             f.flush()
             crashed += int(row["crashed"])
-            if progress:
-                _progress(i, len(todo), skipped, crashed, start)
+            elapsed = time.perf_counter() - start
+            bar.update(1, crashed=crashed, already_done=skipped,
+                       runs_per_min=f"{60.0 * i / max(elapsed, 1e-9):.1f}")
     if progress:
-        sys.stderr.write("\n" + throughput_line(len(todo), time.perf_counter() - start,
-                                                 getattr(executor, "workers", None)) + "\n")
+        sys.stderr.write(throughput_line(len(todo), time.perf_counter() - start,
+                                         getattr(executor, "workers", None)) + "\n")
     return [row for row in read_table(output)
             if _row_key(row["run_id"], row.get("model"), row.get("metric")) in keys]
 
@@ -546,15 +548,6 @@ def _check_header(path: str) -> None:
             f"{path}: its columns are not this version's ({len(header)} against "
             f"{len(COLUMNS)}: {sorted(set(COLUMNS) ^ set(header))} differ); write the "
             f"campaign to a new --output")
-
-
-def _progress(i: int, n: int, skipped: int, crashed: int, start: float) -> None:
-    done = int(40 * i / n) if n else 40
-    elapsed = time.perf_counter() - start
-    rate = f", {60.0 * i / elapsed:5.1f} runs/min" if i and elapsed > 0 else ""
-    sys.stderr.write(f"\rcampaign [{'#' * done}{'.' * (40 - done)}] {i}/{n} runs "
-                     f"({skipped} already done), {crashed} crashed, {elapsed:6.0f} s{rate}")
-    sys.stderr.flush()
 
 
 def throughput_line(runs: int, seconds: float, workers: Optional[int] = None) -> str:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import os
 import sys
 
@@ -18,6 +19,11 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     parser.add_argument("--debug", action="store_true",
                         help="show the full traceback of an error")
+    loudness = parser.add_mutually_exclusive_group()
+    loudness.add_argument("--quiet", action="store_true",
+                          help="no progress bars and no warnings: results and errors only")
+    loudness.add_argument("--verbose", action="store_true",
+                          help="also the informational messages of Drake and its solvers")
     sub = parser.add_subparsers(dest="command", required=True)
 
     run = sub.add_parser("run", help="the paper's experiments: figure8, landing, obstacles")
@@ -120,12 +126,13 @@ def main(argv=None) -> int:
     if argv[:1] == ["figure8"]:
         argv = ["run"] + argv
     args = _parser().parse_args(argv)
+    _configure_output(args.quiet, args.verbose)
     try:
         return _run(args)
     except (ValueError, OSError) as err:
         if args.debug:
             raise
-        print(f"\nerror: {err}" if _progress_line_open() else f"error: {err}", file=sys.stderr)
+        print(f"error: {err}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         if args.debug:
@@ -135,9 +142,30 @@ def main(argv=None) -> int:
         return 130
 
 
-def _progress_line_open() -> bool:
-    """Whether a progress bar may have left stderr in the middle of a line."""
-    return sys.stderr.isatty()
+class _StderrHandler(logging.StreamHandler):
+    """Writes to whatever sys.stderr is when a record is emitted."""
+
+    @property
+    def stream(self):
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value):
+        pass
+
+
+def _configure_output(quiet: bool, verbose: bool) -> None:
+    """Warnings (the project's and Drake's) as one line each on stderr; --quiet: errors
+    only and no progress bars; --verbose: informational messages too."""
+    import pydrake.common  # noqa: F401  (pydrake sets the "drake" logger's level on import)
+    from .progress import set_quiet
+    level = logging.ERROR if quiet else logging.INFO if verbose else logging.WARNING
+    handler = _StderrHandler()
+    handler.setFormatter(logging.Formatter("%(levelname)s: %(message)s"))
+    logging.basicConfig(level=level, handlers=[handler], force=True)
+    for name in ("drake", "drake_mlmpc"):
+        logging.getLogger(name).setLevel(level)
+    set_quiet(quiet)
 
 
 def _fly_campaign(spec, output: str, args, limit=None):

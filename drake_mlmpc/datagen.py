@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 import time
 from dataclasses import dataclass
 from typing import Dict, List, Optional
@@ -29,16 +28,6 @@ from .params import (AeroParams, AttitudeGains, GroundEffectParams, QuadrotorPar
                      TrackingGains, WindProfile)
 from .references import PlatformMotion, random_sum_of_sines
 from .systems.references import FlatnessPlanner, MovingPlatform
-
-
-def _progress(done: int, total: int, label: str, start: float) -> None:
-    width = 30
-    filled = int(width * done / total)
-    sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} {label:<24}"
-                     f" {time.perf_counter() - start:6.1f} s")
-    if done == total:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
 
 
 def fly_segment(trajectory, wind: WindProfile, duration: float, params: QuadrotorParams,
@@ -88,8 +77,8 @@ def generate_dataset(config: DatasetConfig = DatasetConfig(),
     winds = config.conditions()
     rng = np.random.default_rng(config.seed)
     parts = {k: [] for k in FIELDS}
-    start = time.perf_counter()
-    total = 2 * len(winds)
+    from .progress import Progress
+    bar = Progress(2 * len(winds), "D_meta", "segment", enabled=progress)
     for i, wind in enumerate(winds):
         lowest = rng.uniform(*config.lowest_pass)
         segments = [
@@ -107,16 +96,14 @@ def generate_dataset(config: DatasetConfig = DatasetConfig(),
             final_height=rng.uniform(0.07, 0.12), gravity=params.gravity)
         segments.append((1, platform, platform, config.platform_duration))
         for seg, trajectory, plat, duration in segments:
-            if progress:
-                _progress(2 * i + seg, total, f"wind {wind.speed:g} m/s seg {seg}", start)
             signals = fly_segment(trajectory, wind, duration, params, plat, config.sample_period)
             m = measure(signals, params, config, rng)
             for k in ("state", "input", "surface", "residual", "true_force", "time"):
                 parts[k].append(m[k])
             parts["condition"].append(np.full(len(m["time"]), i))
             parts["segment"].append(np.full(len(m["time"]), seg))
-    if progress:
-        _progress(total, total, "done", start)
+            bar.update(1, wind=f"{wind.speed:g} m/s")
+    bar.close()
     arrays = {k: np.concatenate(v) for k, v in parts.items()}
     return MetaDataset(**arrays, config=config, winds=tuple(winds))
 

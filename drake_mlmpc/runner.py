@@ -9,6 +9,7 @@ standalone Meshcat HTML replay.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 from dataclasses import dataclass, replace
@@ -22,7 +23,7 @@ from .scenarios import Scenario, figure8, landing_on, obstacle_course
 from .simulation import RunResult, simulate
 
 #: Identifier of the JSON layout written by :func:`results_json`; bump on any change.
-JSON_SCHEMA = "drake-mlmpc/run/2"
+JSON_SCHEMA = "drake-mlmpc/run/3"
 #: The keys every run carries in the JSON (landing and obstacle runs add their own, and
 #: a configuration whose planner claims a tube adds ``tube_violation_fraction``).
 RUN_KEYS = ("configuration", "scenario", "rmse", "max_error", "final_error",
@@ -218,80 +219,210 @@ def run_experiment(name: str, configurations: Optional[Sequence[str]] = None,
             runs.append(replace(run, scenario=scenario))
             if record:
                 meshcat.Delete("/drake/mlmpc/plan")
-                os.makedirs(os.path.dirname(os.path.abspath(html)), exist_ok=True)
-                with open(html, "w") as f:
-                    f.write(meshcat.StaticHtml())
+                from .outputs import write_text
+                write_text(html, meshcat.StaticHtml())
     if plots is not None:
         write_plots(runs, plots, name)
     return runs
 
 
 def results_json(runs: List[Run], experiment: str, backend: str) -> dict:
-    """The results in the stable layout of :data:`JSON_SCHEMA`."""
-    return {"schema": JSON_SCHEMA, "experiment": experiment, "backend": backend,
+    """The results in the stable layout of :data:`JSON_SCHEMA`: the package version, and per
+    run its metrics, its wall time [s] and the whole scenario it flew as data (non-finite
+    numbers as null)."""
+    from . import __version__
+    return {"schema": JSON_SCHEMA, "version": __version__, "experiment": experiment,
+            "backend": backend,
             "runs": [{"configuration": r.configuration, "scenario": r.scenario.name,
-                      **{k: (None if isinstance(v, float) and not np.isfinite(v) else v)
-                         for k, v in r.metrics.items()}} for r in runs]}
+                      **{k: _jsonable(v) for k, v in r.metrics.items()},
+                      "wall_time_s": float(r.result.wall_time),
+                      "scenario_data": _jsonable(dataclasses.asdict(r.scenario))}
+                     for r in runs]}
+
+
+def _jsonable(value):
+    """``value`` with tuples as lists, numpy numbers as Python ones, inf and NaN as None."""
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value) if np.isfinite(value) else None
+    return value
+
+
+#: Width the run tables keep within [characters].
+TABLE_WIDTH = 100
+#: Counters the second table shows only when they are not zero.
+QUIET_WHEN_ZERO = ("saturated_samples", "skipped_estimator_updates")
+#: The metrics of the main run table; every other number follows in the second table.
+TABLE_KEYS = ("rmse", "max_error", "final_error", "solve_time_median_ms", "solve_time_p90_ms",
+              "fallbacks", "overruns", "realtime_factor")
 
 
 def format_table(runs: List[Run]) -> str:
-    extra = sorted({k for r in runs for k, v in r.metrics.items()
-                    if isinstance(v, (int, float, np.number))} - set(RUN_KEYS))
-    head = (f"{'configuration':<14}{'scenario':<20}{'RMSE m':>9}{'max m':>8}{'final m':>9}"
-            f"{'solve med ms':>13}{'p90 ms':>8}{'fallbacks':>10}{'overruns':>9}{'saturated':>10}"
-            f"{'RTF':>6}")
-    head += "".join(f"{k:>26}" for k in extra)
+    """The runs as tables within :data:`TABLE_WIDTH` columns: tracking errors [m], the
+    planner's solve times [ms], fallbacks, overruns and the real-time factor; every further
+    number (what landings, obstacles and tubes add; saturated samples and skipped estimator
+    updates when there are any) follows in a second table, one row per run and metric."""
+    head = (f"{'configuration':<14}{'scenario':<18}{'RMSE m':>8}{'max m':>7}{'final m':>8}"
+            f"{'solve ms':>9}{'p90 ms':>8}{'fallbacks':>10}{'overruns':>9}{'RTF':>7}")
     lines = [head]
     for r in runs:
         m = r.metrics
-        line = (f"{r.configuration:<14}{r.scenario.name:<20}{m['rmse']:>9.4f}{m['max_error']:>8.3f}"
-                f"{m['final_error']:>9.4f}{m['solve_time_median_ms']:>13.1f}"
-                f"{m['solve_time_p90_ms']:>8.1f}{m['fallbacks']:>10d}{m['overruns']:>9d}"
-                f"{m['saturated_samples']:>10d}{m['realtime_factor']:>6.2f}")
-        line += "".join(f"{m.get(k, float('nan')):>26.4f}" for k in extra)
-        lines.append(line)
+        lines.append(f"{r.configuration[:13]:<14}{r.scenario.name[:17]:<18}{m['rmse']:>8.4f}"
+                     f"{m['max_error']:>7.3f}{m['final_error']:>8.4f}"
+                     f"{m['solve_time_median_ms']:>9.1f}{m['solve_time_p90_ms']:>8.1f}"
+                     f"{m['fallbacks']:>10d}{m['overruns']:>9d}{m['realtime_factor']:>7.2f}")
+    extra = [(r, k, v) for r in runs for k, v in sorted(r.metrics.items())
+             if k not in TABLE_KEYS and k != "solves" and isinstance(v, (int, float, np.number))
+             and not (k in QUIET_WHEN_ZERO and v == 0)]
+    if extra:
+        lines += ["", f"{'configuration':<14}{'scenario':<18}{'metric':<40}{'value':>12}"]
+        lines += [f"{r.configuration[:13]:<14}{r.scenario.name[:17]:<18}{k[:39]:<40}"
+                  f"{float(v):>12.4f}" for r, k, v in extra]
     return "\n".join(lines)
 
 
 def write_plots(runs: List[Run], folder: str, experiment: str) -> List[str]:
-    """trajectory vs reference, position error over time, a_hat over time (one PNG each)."""
+    """Three PNGs per scenario flown, ``{scenario}_path.png``, ``{scenario}_error.png`` and
+    ``{scenario}_force.png``, drawn for what the scenario is (its reference and obstacles,
+    not the experiment's name), each configuration in its registry colour:
+
+    * path: a figure-8 in the x-z plane with, below, the deviation along y (the crosswind's
+      direction) over time; a landing as height over the surface against time, with the
+      surface; an obstacle course in the x-y plane with the obstacles and the wind;
+    * error: the position error to the reference over time and, where the plan was logged,
+      to the plan, with the radius of the tube the planner flew;
+    * force: the true disturbance force and each estimate phi a_hat per axis [N] (left out
+      when no configuration estimates it).
+
+    ``experiment`` names the figures' titles."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     os.makedirs(folder, exist_ok=True)
-    paths = []
-    fig, ax = plt.subplots(figsize=(7, 5))
-    vertical = experiment != "obstacles"
-    i, j = (0, 2) if vertical else (0, 1)
-    seen = set()
+    groups: Dict[str, List[Run]] = {}
     for r in runs:
-        if r.scenario.name not in seen:
-            ax.plot(r.result.references[:, i], r.result.references[:, j], "k--", lw=1)
-            seen.add(r.scenario.name)
-        ax.plot(r.result.states[:, i], r.result.states[:, j], color=colour(r.configuration),
-                label=f"{r.configuration}:{r.scenario.name} (RMSE {r.metrics['rmse']:.3f} m)")
-    for o in (runs[0].scenario.obstacles if runs else ()):
-        ax.add_patch(plt.Circle((o.centre[i], o.centre[j]), o.radius, color="r", alpha=0.3))
-    ax.set(xlabel="x [m]", ylabel="z [m]" if vertical else "y [m]",
-           title=f"{experiment}: trajectory against the reference (dashed)")
-    ax.set_aspect("equal", adjustable="datalim")
-    paths.append(_save(fig, ax, folder, f"{experiment}_trajectory.png"))
-    for kind, ylabel, title in (("error", "|p - p_r| [m]", "position error"),
-                                ("adaptation", "|a_hat|", "online adaptation")):
-        fig, ax = plt.subplots(figsize=(8, 4))
-        for r in runs:
-            if kind == "error":
-                y = np.linalg.norm(r.result.states[:, 0:3] - r.result.references[:, 0:3], axis=1)
-            else:
-                a = r.result.signals.get("adaptation")
-                if a is None:
-                    continue
-                y = np.linalg.norm(a, axis=1)
-            ax.plot(r.result.times, y, color=colour(r.configuration),
-                    label=f"{r.configuration}:{r.scenario.name}")
-        ax.set(xlabel="t [s]", ylabel=ylabel, title=f"{experiment}: {title}")
-        paths.append(_save(fig, ax, folder, f"{experiment}_{kind}.png"))
+        groups.setdefault(r.scenario.name, []).append(r)
+    paths = []
+    for name, group in groups.items():
+        scenario = group[0].scenario
+        paths.append(_plot_path(plt, group, scenario, folder, f"{experiment}: {name}"))
+        paths.append(_plot_error(plt, group, folder, f"{experiment}: {name}"))
+        if any(r.result.estimate is not None for r in group):
+            paths.append(_plot_force(plt, group, folder, f"{experiment}: {name}"))
     return paths
+
+
+def _label(r: Run) -> str:
+    return f"{r.configuration} (RMSE {r.metrics['rmse']:.3f} m)"
+
+
+def _plot_path(plt, group: List[Run], scenario: Scenario, folder: str, title: str) -> str:
+    first = group[0].result
+    if scenario.is_landing:
+        fig, ax = plt.subplots(figsize=(8, 4.5))
+        surface = scenario.reference.surface(first.times)[:, 2]
+        ax.plot(first.times, first.references[:, 2] - surface, "k--", lw=1,
+                label="reference")
+        ax.axhline(0.0, color="0.3", lw=3, label="surface")
+        for r in group:
+            s = scenario.reference.surface(r.result.times)[:, 2]
+            ax.plot(r.result.times, r.result.states[:, 2] - s, color=colour(r.configuration),
+                    label=_label(r))
+        ax.set(xlabel="t [s]", ylabel="height over the surface [m]",
+               title=f"{title}: height over the surface (reference dashed)")
+        return _save(fig, ax, folder, f"{scenario.name}_path.png")
+    if scenario.obstacles:
+        import matplotlib.patches as patches
+        fig, ax = plt.subplots(figsize=(8, 5))
+        ax.plot(first.references[:, 0], first.references[:, 1], "k--", lw=1, label="reference")
+        for o in scenario.obstacles:
+            ax.add_patch(patches.Circle(o.centre[:2], o.radius, color="r", alpha=0.3))
+        for r in group:
+            ax.plot(r.result.states[:, 0], r.result.states[:, 1], color=colour(r.configuration),
+                    label=_label(r))
+        w = scenario.wind.speed * np.asarray(scenario.wind.unit_direction)
+        if np.linalg.norm(w[:2]) > 0:
+            x0, y0 = first.references[0, 0:2]
+            ax.annotate("", xy=(x0 + 0.05 * w[0], y0 - 0.6 + 0.05 * w[1]), xytext=(x0, y0 - 0.6),
+                        arrowprops=dict(arrowstyle="->", color="0.25", lw=2))
+            ax.text(x0, y0 - 0.7, f"wind {scenario.wind.speed:g} m/s", color="0.25",
+                    fontsize=8, va="top")
+        ax.set(xlabel="x [m]", ylabel="y [m]",
+               title=f"{title}: path seen from above (reference dashed)")
+        ax.set_aspect("equal", adjustable="datalim")
+        return _save(fig, ax, folder, f"{scenario.name}_path.png")
+    fig, (ax, ax_y) = plt.subplots(2, 1, figsize=(8, 7), height_ratios=(2, 1))
+    ax.plot(first.references[:, 0], first.references[:, 2], "k--", lw=1, label="reference")
+    for r in group:
+        ax.plot(r.result.states[:, 0], r.result.states[:, 2], color=colour(r.configuration),
+                label=_label(r))
+        ax_y.plot(r.result.times, r.result.states[:, 1] - r.result.references[:, 1],
+                  color=colour(r.configuration))
+    ax.set(xlabel="x [m]", ylabel="z [m]", title=f"{title}: path in the x-z plane "
+           "(reference dashed)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax_y.axhline(0.0, color="k", lw=0.8, ls="--")
+    ax_y.set(xlabel="t [s]", ylabel="y - y_r [m]",
+             title="deviation along y, the crosswind's direction")
+    ax_y.grid(True, alpha=0.3)
+    return _save(fig, ax, folder, f"{scenario.name}_path.png")
+
+
+def _plot_error(plt, group: List[Run], folder: str, title: str) -> str:
+    plan_logged = any("desired_state" in r.result.signals for r in group)
+    fig, axes = plt.subplots(2 if plan_logged else 1, 1, figsize=(8, 7 if plan_logged else 4),
+                             squeeze=False)
+    ax = axes[0, 0]
+    for r in group:
+        e = np.linalg.norm(r.result.states[:, 0:3] - r.result.references[:, 0:3], axis=1)
+        ax.plot(r.result.times, e, color=colour(r.configuration), label=_label(r))
+    ax.set(xlabel="t [s]", ylabel="|p - p_r| [m]", title=f"{title}: error to the reference")
+    if plan_logged:
+        ax_p = axes[1, 0]
+        for r in group:
+            d = r.result.signals.get("desired_state")
+            if d is None:
+                continue
+            n = min(len(d), len(r.result.states))
+            e = np.linalg.norm(r.result.states[:n, 0:3] - d[:n, 0:3], axis=1)
+            ax_p.plot(r.result.times[:n], e, color=colour(r.configuration), label=r.configuration)
+            flown = r.metrics.get("tube")
+            width = r.metrics.get(f"{flown}_tube_width") if flown else None
+            if width is not None and np.isfinite(width):
+                ax_p.axhline(width, color=colour(r.configuration), ls=":", lw=1.5,
+                             label=f"{r.configuration}: {flown} tube radius {width:.3f} m")
+        ax_p.set(xlabel="t [s]", ylabel="|p - p_d| [m]",
+                 title="error to the plan being flown (dotted: the tube radius it keeps)")
+        ax_p.grid(True, alpha=0.3)
+        if ax_p.get_lines():
+            ax_p.legend(fontsize=7)
+    return _save(fig, ax, folder, f"{group[0].scenario.name}_error.png")
+
+
+def _plot_force(plt, group: List[Run], folder: str, title: str) -> str:
+    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+    first = group[0].result
+    for k, axis in enumerate("xyz"):
+        ax = axes[k]
+        if first.true_force is not None:
+            ax.plot(first.times, first.true_force[:, k], "k", lw=2, alpha=0.5, label="true")
+        for r in group:
+            if r.result.estimate is not None:
+                ax.plot(r.result.times, r.result.estimate[:, k], color=colour(r.configuration),
+                        label=f"{r.configuration}: phi a_hat")
+        ax.set(ylabel=f"f_{axis} [N]")
+        ax.grid(True, alpha=0.3)
+    axes[0].set_title(f"{title}: disturbance force, true and estimated")
+    axes[-1].set_xlabel("t [s]")
+    axes[0].legend(fontsize=7)
+    return _save(fig, axes[0], folder, f"{group[0].scenario.name}_force.png")
 
 
 def colour(configuration: str) -> str:
@@ -305,13 +436,17 @@ def _save(fig, ax, folder: str, name: str) -> str:
     ax.grid(True, alpha=0.3)
     if ax.get_lines():
         ax.legend(fontsize=7)
+    from .outputs import atomic_path
+    fig.tight_layout()
     path = os.path.join(folder, name)
-    fig.savefig(path, dpi=110, bbox_inches="tight")
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return path
 
 
 def write_json(runs: List[Run], path: str, experiment: str, backend: str) -> None:
-    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    with open(path, "w") as f:
-        json.dump(results_json(runs, experiment, backend), f, indent=2, sort_keys=True)
+    """Writes :func:`results_json` to ``path`` atomically."""
+    from .outputs import write_text
+    write_text(path, json.dumps(results_json(runs, experiment, backend), indent=2,
+                                sort_keys=True))

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 import time
 from dataclasses import dataclass, field
 from typing import Optional
@@ -58,17 +57,9 @@ class RunResult:
     counters: dict = field(default_factory=dict)
 
 
-def _progress_monitor(name: str, duration: float, start: float):
-    last = [-1]
-
+def _progress_monitor(bar):
     def monitor(context):
-        done = int(40 * min(context.get_time() / duration, 1.0))
-        if done != last[0]:
-            last[0] = done
-            sys.stderr.write(f"\r{name:<32}[{'#' * done}{'.' * (40 - done)}] "
-                             f"{context.get_time():5.1f}/{duration:g} s sim, "
-                             f"{time.perf_counter() - start:5.1f} s wall")
-            sys.stderr.flush()
+        bar.set(round(context.get_time(), 2))
         return EventStatus.Succeeded()
     return monitor
 
@@ -83,7 +74,7 @@ def simulate(built: BuiltDiagram, duration: float | None = None, meshcat=None,
              progress: bool = False) -> RunResult:
     """Simulates ``built`` from the scenario's start state; with ``meshcat``, records
     the run so that it can be saved with ``meshcat.StaticHtml()``; with ``progress``,
-    draws a progress bar over simulated time on stderr."""
+    draws a progress bar over simulated time on stderr (when it is a terminal)."""
     scenario = built.scenario
     duration = scenario.duration if duration is None else duration
     diagram = built.diagram
@@ -94,14 +85,20 @@ def simulate(built: BuiltDiagram, duration: float | None = None, meshcat=None,
     configure_integrator(simulator, scenario.integrator)
     if meshcat is not None:
         meshcat.StartRecording(set_visualizations_while_recording=False)
+    bar = None
+    if progress:
+        from .progress import Progress
+        bar = Progress(duration, scenario.name, "s simulated", fractional=True)
+        if bar.shown:
+            simulator.set_monitor(_progress_monitor(bar))
     start = time.perf_counter()
-    if progress:
-        simulator.set_monitor(_progress_monitor(scenario.name, duration, start))
-    simulator.Initialize()
-    simulator.AdvanceTo(duration)
+    try:
+        simulator.Initialize()
+        simulator.AdvanceTo(duration)
+    finally:
+        if bar is not None:
+            bar.close()
     wall = time.perf_counter() - start
-    if progress:
-        sys.stderr.write("\n")
     if meshcat is not None:
         meshcat.StopRecording()
         meshcat.PublishRecording()

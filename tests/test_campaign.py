@@ -354,7 +354,7 @@ class FakeExecutor(LocalExecutor):
             yield row
 
 
-def test_a_torn_last_row_is_dropped_on_resume_and_its_run_flown_again(tmp_path, capsys):
+def test_a_torn_last_row_is_dropped_on_resume_and_its_run_flown_again(tmp_path, caplog):
     """What a hard kill leaves: the last row cut mid-line. The resume cuts it off, says so,
     flies that run again, and the summary reads every row."""
     path = tmp_path / "t.csv"
@@ -367,9 +367,9 @@ def test_a_torn_last_row_is_dropped_on_resume_and_its_run_flown_again(tmp_path, 
     path.write_text("".join(lines[:-1]) + lines[-1][: len(lines[-1]) // 2])  # torn mid-row
     assert len(read_table(str(path))) == 3  # the torn line does not read as a row
     again = FakeExecutor()
-    rows = run_campaign(SPEC, str(path), again, progress=False)
-    err = capsys.readouterr().err
-    assert "dropped a torn last row" in err and "flown again" in err
+    with caplog.at_level("WARNING", logger="drake_mlmpc"):
+        rows = run_campaign(SPEC, str(path), again, progress=False)
+    assert "dropped a torn last row" in caplog.text and "flown again" in caplog.text
     assert [str(r) for r in again.flown] == [last_id]
     assert len(rows) == 4 and path.read_text().count("\n") == 5  # header + 4 whole rows
     assert summarize(rows)  # every row reads

@@ -15,7 +15,7 @@ def test_figure8_is_short_for_run_figure8(tmp_path, capsys):
                  "--plots", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "nominal" in out and "figure8_wind12" in out and "RMSE" in out
-    assert os.path.getsize(tmp_path / "figure8_error.png") > 0
+    assert os.path.getsize(tmp_path / "figure8_wind12_error.png") > 0
 
 
 def test_config_list_prints_every_registered_configuration(capsys):
@@ -159,3 +159,28 @@ def test_outputs_are_written_atomically(tmp_path):
                 f.write("half")
             raise RuntimeError("the writer failed")
     assert path.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["r.json"]
+
+
+def test_progress_is_drawn_on_a_terminal_only(monkeypatch):
+    import io
+    import sys
+    from drake_mlmpc.progress import Progress
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    for stream, drawn in ((Terminal(), True), (io.StringIO(), False)):
+        monkeypatch.setattr(sys, "stderr", stream)
+        with Progress(4, "campaign", "run") as bar:
+            assert bar.shown == drawn
+            for _ in range(4):
+                bar.update(1, crashed=0)
+        text = stream.getvalue()
+        assert ("campaign" in text and "4/4" in text and "crashed=0" in text) == drawn, text
+        assert (text == "") != drawn
+    monkeypatch.setattr(sys, "stderr", Terminal())
+    with Progress(16.0, "figure8", "s simulated", fractional=True) as bar:
+        bar.set(8.0)
+        bar.set(16.0)
+    assert "16.0/16 s simulated" in sys.stderr.getvalue()

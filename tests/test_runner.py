@@ -15,20 +15,29 @@ def test_json_schema_is_stable(tmp_path, capsys):
     assert main(["run", "landing", "--config", "nominal", "--duration", "0.6",
                  "--json", str(path), "--plots", str(tmp_path / "plots")]) == 0
     data = json.loads(path.read_text())
-    # The layout of drake-mlmpc/run/2: changing it must change JSON_SCHEMA.
-    assert JSON_SCHEMA == "drake-mlmpc/run/2"
-    assert set(data) == {"schema", "experiment", "backend", "runs"}
+    # The layout of drake-mlmpc/run/3: changing it must change JSON_SCHEMA.
+    assert JSON_SCHEMA == "drake-mlmpc/run/3"
+    assert set(data) == {"schema", "version", "experiment", "backend", "runs"}
+    from drake_mlmpc import __version__
+    assert data["version"] == __version__
     assert data["schema"] == JSON_SCHEMA and data["experiment"] == "landing"
     assert data["backend"] == "ipopt"
     assert [r["scenario"] for r in data["runs"]] == ["landing_ground", "landing_platform"]
     for run in data["runs"]:
-        assert set(run) == set(RUN_KEYS) | {"final_height_error", "touchdown_vertical_speed"}
+        assert set(run) == set(RUN_KEYS) | {"final_height_error", "touchdown_vertical_speed",
+                                            "wall_time_s", "scenario_data"}
+        assert run["wall_time_s"] > 0
+        flown = run["scenario_data"]  # the whole scenario, as data
+        assert flown["name"] == run["scenario"] and flown["duration"] == 0.6
+        assert flown["mpc"]["backend"] == "ipopt" and flown["quadrotor"]["mass"] == 1.0
+        assert flown["mpc"]["terminal_position_tolerance"] == 0.05
         assert run["configuration"] == "nominal"
         assert isinstance(run["fallbacks"], int) and run["fallbacks"] == 0
         assert run["overruns"] == 0 and isinstance(run["saturated_samples"], int)
         assert run["rmse"] >= 0 and run["solve_time_p90_ms"] >= run["solve_time_median_ms"] > 0
-    for name in ("landing_trajectory.png", "landing_error.png", "landing_adaptation.png"):
-        assert os.path.getsize(tmp_path / "plots" / name) > 0
+    for scenario in ("landing_ground", "landing_platform"):
+        for kind in ("path", "error", "force"):
+            assert os.path.getsize(tmp_path / "plots" / f"{scenario}_{kind}.png") > 10_000
     out = capsys.readouterr().out
     assert "landing_ground" in out and "wrote" in out
 
@@ -76,3 +85,20 @@ def test_run_flies_a_scenario_file(tmp_path, capsys):
     assert err.startswith("error: ") and "unknown key 'wnid'" in err and "\n" not in err
     with pytest.raises(ValueError, match="unknown key 'wnid'"):
         main(["--debug", "run", "figure8", "--scenario", str(path)])
+
+
+def test_run_tables_fit_100_columns():
+    from types import SimpleNamespace
+    from drake_mlmpc.runner import TABLE_WIDTH, format_table
+    metrics = {k: 0 for k in ("fallbacks", "overruns", "skipped_estimator_updates", "solves")}
+    metrics["saturated_samples"] = 3
+    metrics.update(rmse=0.0152, max_error=0.083, final_error=0.0043, solve_time_median_ms=93.5,
+                   solve_time_p90_ms=110.5, realtime_factor=1.73, min_clearance_0=0.13,
+                   calibrated_tube_exceeded=0.0, a_rather_long_metric_name_from_a_user=1.0)
+    runs = [SimpleNamespace(configuration=name, scenario=SimpleNamespace(name="obstacles_wind12"),
+                            metrics=metrics) for name in ("ml-cbac-diff", "offset-free")]
+    text = format_table(runs)
+    assert max(len(line) for line in text.splitlines()) <= TABLE_WIDTH
+    assert "min_clearance_0" in text and "saturated_samples" in text  # the second table
+    assert "skipped_estimator_updates" not in text  # a zero counter is left out
+    assert text.splitlines()[1].startswith("ml-cbac-diff")

@@ -31,10 +31,11 @@ def test_a_run_writes_its_html_recording_and_plots(tmp_path):
     commands = embedded_commands(html)
     for name in (b"quadrotor", b"rotor0", b"reference", b"plan_knots", b"set_animation"):
         assert name in commands, name
-    for name in ("figure8_trajectory.png", "figure8_error.png", "figure8_adaptation.png"):
-        with open(tmp_path / "plots" / name, "rb") as f:
+    scenario = runs[0].scenario.name
+    for kind in ("path", "error", "force"):  # one of each per scenario, all configurations
+        with open(tmp_path / "plots" / f"{scenario}_{kind}.png", "rb") as f:
             assert f.read(8) == b"\x89PNG\r\n\x1a\n"
-    assert os.path.getsize(tmp_path / "plots" / "figure8_trajectory.png") > 10_000
+        assert os.path.getsize(tmp_path / "plots" / f"{scenario}_{kind}.png") > 10_000
     assert all(r.result.rmse < 0.05 for r in runs)
 
 

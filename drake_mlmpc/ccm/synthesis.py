@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import sys
 import time
 from dataclasses import asdict, dataclass
 from typing import List, Optional, Sequence, Tuple
@@ -31,6 +30,7 @@ import numpy as np
 
 from ..dynamics import reduced_input_matrix, sdc_matrix
 from ..params import QuadrotorParams
+from ..progress import Progress
 from .metric import GRID_AXES, ContractionMetric
 
 
@@ -196,18 +196,6 @@ def solve_constant_metric(points: List[Tuple[np.ndarray, np.ndarray]], R: np.nda
     return 0.5 * (W.value + W.value.T), float(nu.value), float(chi.value)
 
 
-def _progress(done: int, total: int, label: str, start: float, enabled: bool) -> None:
-    if not enabled:
-        return
-    width = 30
-    filled = int(width * done / max(total, 1))
-    sys.stderr.write(f"\r{label:<22}[{'#' * filled}{'.' * (width - filled)}] {done}/{total} "
-                     f"{time.perf_counter() - start:6.1f} s")
-    if done == total:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
-
-
 def _grid(config: SynthesisConfig, params: QuadrotorParams, corners_only: bool = False):
     axes = config.axes(params)
     if corners_only:
@@ -227,13 +215,13 @@ def line_search_alpha(config: SynthesisConfig, params: QuadrotorParams,
     R = np.diag(config.input_weight)
     systems = [grid_system([axes[d][i] for d, i in enumerate(ix)], params) for ix in indices]
     table = []
-    start = time.perf_counter()
-    for k, alpha in enumerate(config.alphas):
-        sol = solve_constant_metric(systems, R, alpha * (1 + config.margin), config.nu_max,
-                                    config.solver)
-        chi = math.inf if sol is None else sol[2]
-        table.append((float(alpha), chi, alpha / math.sqrt(chi) if sol is not None else 0.0))
-        _progress(k + 1, len(config.alphas), "line search on alpha", start, progress)
+    with Progress(len(config.alphas), "line search on alpha", "alpha", enabled=progress) as bar:
+        for alpha in config.alphas:
+            sol = solve_constant_metric(systems, R, alpha * (1 + config.margin), config.nu_max,
+                                        config.solver)
+            chi = math.inf if sol is None else sol[2]
+            table.append((float(alpha), chi, alpha / math.sqrt(chi) if sol is not None else 0.0))
+            bar.update(1)
     best = max(table, key=lambda row: row[2])
     if best[2] == 0.0:
         raise SynthesisError(f"Problem 1 is infeasible for every alpha in {config.alphas!r}")
@@ -279,10 +267,9 @@ def _synthesize_at(config, params, alpha, table, start, progress) -> Contraction
     shape = tuple(len(a) for a in axes)
     coords = [[axes[d][i] for d, i in enumerate(ix)] for ix in indices]
     systems = [grid_system(c, params) for c in coords]
-    t0 = time.perf_counter()
-    _progress(0, 1, "constant metric", t0, progress)
-    constant = solve_constant_metric(systems, R, a_syn, config.nu_max, config.solver)
-    _progress(1, 1, "constant metric", t0, progress)
+    with Progress(1, "constant metric", "problem", enabled=progress) as bar:
+        constant = solve_constant_metric(systems, R, a_syn, config.nu_max, config.solver)
+        bar.update(1)
     if constant is None:
         hover = [0.0, 0.0, 0.0, 0.0, 0.0, params.hover_thrust]
         reference = Problem1(config.nu_max, config.solver).solve(
@@ -297,8 +284,8 @@ def _synthesize_at(config, params, alpha, table, start, progress) -> Contraction
     solver = Problem1(config.nu_max, config.solver, config.smoothing)
     solver.W_ref.value = w_ref
     failed = []
-    t0 = time.perf_counter()
-    for count, (index, c, (A, B)) in enumerate(zip(indices, coords, systems)):
+    bar = Progress(len(indices), "pointwise metrics", "point", enabled=progress)
+    for index, c, (A, B) in zip(indices, coords, systems):
         sol = solver.solve(A, B, R, a_syn)
         if sol is None:  # re-solving a parametrised problem can fail where a fresh one does not
             for name in dict.fromkeys((config.solver, "SCS")):  # then the other open solver
@@ -311,8 +298,8 @@ def _synthesize_at(config, params, alpha, table, start, progress) -> Contraction
             failed.append(dict(zip(GRID_AXES, map(float, c))))
         else:
             w_bar[index], nu[index] = sol[0], sol[1]
-        if count % 20 == 0 or count == len(indices) - 1:
-            _progress(count + 1, len(indices), "pointwise metrics", t0, progress)
+        bar.update(1)
+    bar.close()
     if failed:
         shown = "; ".join(str(f) for f in failed[:5])
         raise SynthesisError(f"Problem 1 is infeasible at {len(failed)} of {len(indices)} grid "

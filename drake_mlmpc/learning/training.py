@@ -134,6 +134,8 @@ def train_daiml(dataset: MetaDataset, config: TrainingConfig = TrainingConfig(),
                              nn.Linear(32, len(conditions))).double()
         disc_opt = torch.optim.Adam(disc.parameters(), lr=config.learning_rate)
     losses = []
+    from ..progress import Progress
+    bar, bar_done = Progress(config.steps, "DAIML", "step", enabled=progress), 0
     for step in range(config.steps):
         opt.zero_grad()
         total = torch.zeros((), dtype=torch.float64)
@@ -164,14 +166,10 @@ def train_daiml(dataset: MetaDataset, config: TrainingConfig = TrainingConfig(),
             nn.functional.cross_entropy(disc(torch.cat(outs).detach()), target).backward()
             disc_opt.step()
         losses.append(float(loss.detach()))
-        if progress and (step % 50 == 0 or step == config.steps - 1):
-            import sys
-            sys.stderr.write(f"\rtraining step {step + 1}/{config.steps} loss {np.mean(losses[-50:]):.4f}"
-                             f" {time.perf_counter() - start:6.1f} s")
-            sys.stderr.flush()
-    if progress:
-        import sys
-        sys.stderr.write("\n")
+        if step % 50 == 49 or step == config.steps - 1:
+            bar.update(step + 1 - bar_done, loss=f"{np.mean(losses[-50:]):.4f}")
+            bar_done = step + 1
+    bar.close()
     wall = time.perf_counter() - start
     basis = net.export(np.zeros(net.h), np.eye(net.h))
     # a(w) of every training condition on all of its data: their mean is a_hat(0) and
