@@ -7,11 +7,11 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= out
 
-.PHONY: demo test test-fast bench benchmark model metric tube tube-eval clean
+.PHONY: demo test test-fast bench benchmark docs model metric tube tube-eval clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check -c constraints.txt -e '.[test,bench]'
+	$(PY) -m pip install --quiet --disable-pip-version-check -c constraints.txt -e '.[test,bench,docs]'
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -38,6 +38,11 @@ benchmark: $(STAMP)
 	$(PY) benchmarks/planner_benchmark.py --no-closed-loop
 	$(PY) benchmarks/learning_benchmark.py --train
 	$(PY) benchmarks/cbac_benchmark.py
+
+# The documentation site in out/site (the generated pages first; --strict: a warning fails).
+docs: $(STAMP)
+	$(PY) docs/generate.py
+	NO_MKDOCS_2_WARNING=1 $(PY) -m mkdocs build --strict --quiet
 
 # Regenerates the disturbance model shipped in the package (D_meta + DAIML, about a minute).
 model: $(STAMP)

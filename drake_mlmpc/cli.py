@@ -90,7 +90,7 @@ def _parser() -> argparse.ArgumentParser:
                       help="run on a Dask distributed cluster at tcp://HOST:PORT instead")
 
     summ = sub.add_parser("summary", help="summarise a campaign's results table again: per "
-                          "scenario, truth and configuration, with 95 % intervals")
+                          "scenario, truth and configuration, with 95 %% intervals")
     summ.add_argument("table", help="results table (CSV) written by 'drake-mlmpc campaign'")
     summ.add_argument("--reference", default="ml-mpc",
                       help="configuration the paired RMSE ratios are against ('' for none)")

@@ -184,3 +184,11 @@ def test_progress_is_drawn_on_a_terminal_only(monkeypatch):
         bar.set(8.0)
         bar.set(16.0)
     assert "16.0/16 s simulated" in sys.stderr.getvalue()
+
+
+@pytest.mark.parametrize("command", [[], ["run"], ["campaign"], ["tube"], ["summary"],
+                                     ["train"], ["ccm"], ["benchmark"]])
+def test_every_help_page_prints(command, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(command + ["--help"])
+    assert exit_.value.code == 0 and "usage: drake-mlmpc" in capsys.readouterr().out
