@@ -42,9 +42,12 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--metric", default=None, metavar="FILE",
                      help="contraction metric (.npz from 'drake-mlmpc ccm'; default: the "
                           "shipped one)")
-    run.add_argument("--json", default=None, help="write the results as JSON here")
-    run.add_argument("--html", default=None, help="write a Meshcat replay (last configuration)")
-    run.add_argument("--plots", default=None, help="folder for the PNG plots")
+    run.add_argument("--json", default=None, metavar="FILE",
+                     help="write the results as JSON here (layout drake-mlmpc/run/3)")
+    run.add_argument("--html", default=None, metavar="FILE",
+                     help="write a standalone Meshcat replay (the last configuration)")
+    run.add_argument("--plots", default=None, metavar="DIR",
+                     help="folder for the PNG plots (three per scenario)")
     run.add_argument("--duration", type=float, default=None, help="override the flight time [s]")
 
     camp = sub.add_parser("campaign", help="a Monte-Carlo campaign from a YAML spec "
@@ -57,7 +60,8 @@ def _parser() -> argparse.ArgumentParser:
                       help="local worker processes (default: one per CPU)")
     camp.add_argument("--scheduler", default=None,
                       help="run on a Dask distributed cluster at tcp://HOST:PORT instead")
-    camp.add_argument("--limit", type=int, default=None, help="run at most this many new runs")
+    camp.add_argument("--limit", type=int, default=None, metavar="N",
+                      help="run at most this many new runs")
     camp.add_argument("--model", default=None, metavar="FILE",
                       help="learned disturbance model (overrides the spec's 'model')")
     camp.add_argument("--metric", default=None, metavar="FILE",
@@ -101,21 +105,29 @@ def _parser() -> argparse.ArgumentParser:
     train.add_argument("--output", default="out/disturbance_model.npz",
                        help="model file (drake_mlmpc/data/disturbance_model.npz regenerates "
                             "the shipped one)")
-    train.add_argument("--dataset", default=None, help="load D_meta from this .npz")
-    train.add_argument("--save-dataset", default=None, help="also save the generated D_meta")
-    train.add_argument("--seed", type=int, default=0)
-    train.add_argument("--steps", type=int, default=None)
-    train.add_argument("--no-discriminator", action="store_true")
+    train.add_argument("--dataset", default=None, metavar="FILE",
+                       help="load D_meta from this .npz instead of generating it")
+    train.add_argument("--save-dataset", default=None, metavar="FILE",
+                       help="also save the generated D_meta (.npz)")
+    train.add_argument("--seed", type=int, default=0,
+                       help="seed of D_meta's winds and trajectories and of training (default 0)")
+    train.add_argument("--steps", type=int, default=None,
+                       help="DAIML gradient steps (default: TrainingConfig's)")
+    train.add_argument("--no-discriminator", action="store_true",
+                       help="train without DAIML's adversarial condition discriminator")
 
     ccm = sub.add_parser("ccm", help="synthesize and verify the contraction metric (Problem 1)")
     ccm.add_argument("--output", default="out/contraction_metric.npz",
                      help="metric file (drake_mlmpc/data/contraction_metric.npz regenerates "
                           "the shipped one)")
-    ccm.add_argument("--nu-max", type=float, default=None)
-    ccm.add_argument("--alphas", type=float, nargs="+", default=None)
+    ccm.add_argument("--nu-max", type=float, default=None,
+                     help="upper bound on the metric's scale nu [-] (default: SynthesisConfig's)")
+    ccm.add_argument("--alphas", type=float, nargs="+", default=None, metavar="ALPHA",
+                     help="contraction rates to search [1/s] (default: SynthesisConfig's)")
 
     bench = sub.add_parser("benchmark", help="planner solve times and closed-loop real-time factor")
-    bench.add_argument("--duration", type=float, default=16.0)
+    bench.add_argument("--duration", type=float, default=16.0,
+                       help="figure-8 length [s] (default 16)")
     return parser
 
 
