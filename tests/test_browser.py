@@ -34,3 +34,9 @@ def test_meshcat_replay_renders_in_headless_chromium(tmp_path):
     colours = np.unique((img * 255).astype(np.uint8).reshape(-1, 3), axis=0)
     assert len(colours) > 200, f"only {len(colours)} colours: the scene did not render"
     assert img.std() > 0.05
+    # The vehicle is in view (the oblique opening camera): its red front and blue rear
+    # rotors, colours nothing else in a calm figure-8's scene has.
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    red = np.count_nonzero((r > 0.75) & (g < 0.55) & (b < 0.55))
+    blue = np.count_nonzero((b > 0.75) & (r < 0.55) & (g < 0.75) & (b - r > 0.3))
+    assert red > 100 and blue > 100, f"rotor pixels: {red} red, {blue} blue"

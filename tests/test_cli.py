@@ -159,6 +159,9 @@ def test_outputs_are_written_atomically(tmp_path):
                 f.write("half")
             raise RuntimeError("the writer failed")
     assert path.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["r.json"]
+    umask = os.umask(0)
+    os.umask(umask)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~umask  # not mkstemp's private 0600
 
 
 def test_progress_is_drawn_on_a_terminal_only(monkeypatch):

@@ -194,9 +194,11 @@ def add_visualization(builder: DiagramBuilder, scenario: Scenario, meshcat: Mesh
                       plant, planner, reference) -> None:
     scene_graph = builder.AddSystem(SceneGraph())
     scene_graph.set_name("scene_graph")
-    geometry = builder.AddSystem(QuadrotorGeometry(
-        scene_graph, scenario.simulated_quadrotor,
-        scenario.reference.radius if scenario.is_landing else None))
+    # A landing surface wider than the ground drawn (8 m) is the ground itself.
+    platform = (scenario.reference.radius
+                if scenario.is_landing and scenario.reference.radius < GROUND_HALF_WIDTH else None)
+    geometry = builder.AddSystem(QuadrotorGeometry(scene_graph, scenario.simulated_quadrotor,
+                                                   platform))
     geometry.set_name("geometry")
     builder.Connect(plant.get_output_port(), geometry.GetInputPort("state"))
     if scenario.is_landing:
@@ -205,6 +207,7 @@ def add_visualization(builder: DiagramBuilder, scenario: Scenario, meshcat: Mesh
     builder.Connect(geometry.get_output_port(), scene_graph.get_source_pose_port(geometry.source_id))
     MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat,
                                    MeshcatVisualizerParams(publish_period=0.04))
+    meshcat.SetCameraPose(*camera_pose(scenario))
     times = np.linspace(0.0, scenario.duration, 400)
     points = scenario.reference.sample(times)[:, 0:3].T
     vis = builder.AddSystem(PlanVisualizer(meshcat, scenario.mpc.horizon, scenario.mpc.period,
@@ -214,8 +217,31 @@ def add_visualization(builder: DiagramBuilder, scenario: Scenario, meshcat: Mesh
     builder.Connect(planner.GetOutputPort("plan"), vis.GetInputPort("plan"))
 
 
+#: Half the side of the ground drawn in Meshcat [m] (QuadrotorGeometry's 8 m square).
+GROUND_HALF_WIDTH = 4.0
+
+
+def camera_pose(scenario: Scenario):
+    """(camera position, target) [m] of the replay's opening view: oblique, from the side
+    the wind comes from and above, so that the crosswind's drift, an obstacle course's
+    detour and the wind arrow are across the line of sight, not along it."""
+    times = np.linspace(0.0, scenario.duration, 50)
+    points = scenario.reference.sample(times)[:, 0:3]
+    target = 0.5 * (points.min(axis=0) + points.max(axis=0))
+    span = max(float(np.ptp(points, axis=0).max()), 2.0)
+    from ..disturbances import wind_velocity
+    w = wind_velocity(scenario.wind, scenario.duration)
+    upwind = -w[0:2] / np.linalg.norm(w[0:2]) if np.linalg.norm(w[0:2]) > 0 else np.array(
+        [0.0, -1.0])
+    side = np.array([upwind[1], -upwind[0]])  # across the wind
+    offset = 1.4 * span * (0.8 * upwind + 0.6 * side)
+    camera = target + np.array([offset[0], offset[1], 0.9 * span])
+    return camera, target
+
+
 def draw_static_scene(meshcat: Meshcat, scenario: Scenario) -> None:
-    """Obstacles (red, translucent) and a wind arrow (blue line, 0.1 m per m/s) in Meshcat."""
+    """Obstacles (red, translucent) and a wind arrow (blue, 0.1 m per m/s) in Meshcat, the
+    arrow ending beside the vehicle's start so that it reads as the wind it flies in."""
     from pydrake.geometry import Cylinder, Rgba, Sphere
     from pydrake.math import RigidTransform
     from ..disturbances import wind_velocity
@@ -227,9 +253,13 @@ def draw_static_scene(meshcat: Meshcat, scenario: Scenario) -> None:
         meshcat.SetTransform(path, RigidTransform(centre))
     w = wind_velocity(scenario.wind, scenario.duration)
     if np.linalg.norm(w) > 0:
-        tail = np.array([0.0, -1.5, 1.8])
-        meshcat.SetLine("/drake/mlmpc/wind", np.column_stack([tail, tail + 0.1 * w]), 4.0,
-                        Rgba(0.1, 0.3, 0.9, 1.0))
+        start = np.asarray(scenario.start_state()[0:3], dtype=float)
+        head = start + np.array([0.0, 0.0, 0.4])
+        tail = head - 0.1 * w
+        blue = Rgba(0.1, 0.3, 0.9, 1.0)
+        meshcat.SetLine("/drake/mlmpc/wind", np.column_stack([tail, head]), 6.0, blue)
+        meshcat.SetObject("/drake/mlmpc/wind_head", Sphere(0.05), blue)
+        meshcat.SetTransform("/drake/mlmpc/wind_head", RigidTransform(head))
 
 
 def add_loggers(builder: DiagramBuilder, scenario: Scenario, vehicle: Vehicle, reference,
