@@ -15,7 +15,8 @@
    position and attitude from the reference flight, the change of the RMSE and of the
    final error (the last second's mean), and the number of derivative evaluations.
 3. Where the wall time of the full method with RTI goes: wall time per system (each
-   system's callbacks timed, the time of the systems it evaluates included).
+   system's callbacks timed, the time of the systems it evaluates included), and the
+   time to build its diagram, which a campaign pays per run.
 """
 
 import argparse
@@ -169,6 +170,13 @@ def time_split(duration: float, basis, metric):
                  f"{1e6 * np.mean(solve):>9.1f}{100 * np.sum(solve) / run.wall_time:>8.1f}")
     lines.append("The attitude loop and disturbance source run inside the plant's derivatives "
                  "and again at the 100 Hz events.")
+    scenario = scenario_for("rti", 0.02, duration)
+    start = time.perf_counter()
+    for _ in range(10):
+        build("ml-mpc", scenario, None, basis, metric)
+    per_build = (time.perf_counter() - start) / 10
+    lines.append(f"Building the diagram (what a campaign does per run): {1000 * per_build:.1f} ms, "
+                 f"{100 * per_build / run.wall_time:.2f} % of this flight's wall time.")
     print("\n".join(lines), flush=True)
     return lines
 
