@@ -66,6 +66,18 @@ def names() -> Tuple[str, ...]:
     return tuple(_REGISTRY)
 
 
+#: The colours of the configurations, in registry order (matplotlib's "C0".."C9").
+COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2",
+           "#7f7f7f", "#bcbd22", "#17becf")
+
+
+def colour_of(name: str) -> str:
+    """The colour (hex) of configuration ``name`` in every plot and replay: its place in the
+    registry; black for a name the registry does not hold."""
+    registered = names()
+    return COLOURS[registered.index(name) % len(COLOURS)] if name in registered else "#000000"
+
+
 def get(name: str) -> Configuration:
     """The configuration called ``name``; a ValueError naming it and the choices otherwise."""
     try:

@@ -193,8 +193,9 @@ def run_experiment(name: str, configurations: Optional[Sequence[str]] = None,
                    disturbance=None) -> List[Run]:
     """Flies every scenario of ``name`` with every configuration (default: all registered),
     with the same learned model and metric throughout, as in the paper (``basis``,
-    ``metric``; None: the shipped ones). ``html``: write the replay of the last
-    configuration's first scenario there; ``plots``: a folder for the PNGs.
+    ``metric``; None: the shipped ones). ``html``: write the replay of the first scenario
+    there, every configuration's vehicle in its colour (each under its own path, which
+    Meshcat's controls show and hide); ``plots``: a folder for the PNGs.
     ``scenarios``: fly these (e.g. from a scenario file) instead of the experiment's,
     with ``backend`` applied; ``disturbance``: as in :func:`build`."""
     configurations = configuration_names() if configurations is None else tuple(configurations)
@@ -212,15 +213,18 @@ def run_experiment(name: str, configurations: Optional[Sequence[str]] = None,
     runs = []
     for si, scenario in enumerate(scenarios):
         for ci, config in enumerate(configurations):
-            record = meshcat is not None and si == 0 and ci == len(configurations) - 1
+            # Every configuration of the first scenario goes into the one replay, each vehicle
+            # under its own path (visualizer/<configuration>) in its registry colour.
+            record = meshcat is not None and si == 0
             named = replace(scenario, name=f"{config}:{scenario.name}")
             run = fly(config, named, basis, metric, meshcat if record else None, disturbance,
                       progress)
             runs.append(replace(run, scenario=scenario))
             if record:
-                meshcat.Delete("/drake/mlmpc/plan")
-                from .outputs import write_text
-                write_text(html, meshcat.StaticHtml())
+                meshcat.Delete(f"/drake/mlmpc/{config}/plan")  # the last plan's static line
+        if meshcat is not None and si == 0:
+            from .outputs import write_text
+            write_text(html, meshcat.StaticHtml())
     if plots is not None:
         write_plots(runs, plots, name)
     return runs
@@ -426,9 +430,9 @@ def _plot_force(plt, group: List[Run], folder: str, title: str) -> str:
 
 
 def colour(configuration: str) -> str:
-    """The configuration's colour in every plot: its place in the registry."""
-    names = configuration_names()
-    return f"C{names.index(configuration) % 10}" if configuration in names else "k"
+    """The configuration's colour in every plot and replay: its place in the registry."""
+    from .configurations import colour_of
+    return colour_of(configuration)
 
 
 def _save(fig, ax, folder: str, name: str) -> str:

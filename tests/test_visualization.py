@@ -31,6 +31,10 @@ def test_a_run_writes_its_html_recording_and_plots(tmp_path):
     commands = embedded_commands(html)
     for name in (b"quadrotor", b"rotor0", b"reference", b"plan_knots", b"set_animation"):
         assert name in commands, name
+    # Every configuration's vehicle is in the one replay, each under its own path.
+    for config in names():
+        assert f"visualizer/{config}".encode() in commands, config
+        assert f"mlmpc/{config}/plan_knots".encode() in commands, config
     scenario = runs[0].scenario.name
     for kind in ("path", "error", "force"):  # one of each per scenario, all configurations
         with open(tmp_path / "plots" / f"{scenario}_{kind}.png", "rb") as f:

@@ -11,7 +11,8 @@ from dataclasses import dataclass, field
 from typing import Callable, Optional
 
 import numpy as np
-from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, SceneGraph
+from pydrake.geometry import (Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Rgba,
+                              SceneGraph)
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
@@ -197,8 +198,13 @@ def add_visualization(builder: DiagramBuilder, scenario: Scenario, meshcat: Mesh
     # A landing surface wider than the ground drawn (8 m) is the ground itself.
     platform = (scenario.reference.radius
                 if scenario.is_landing and scenario.reference.radius < GROUND_HALF_WIDTH else None)
+    # The configuration flown, from the run's scenario name "<configuration>:<scenario>":
+    # its vehicle, plan and paths in Meshcat are its own, in its registry colour.
+    label = scenario.name.split(":")[0] if ":" in scenario.name else "vehicle"
+    from ..configurations import colour_of
+    hub = Rgba(*[int(colour_of(label)[i:i + 2], 16) / 255 for i in (1, 3, 5)], 1.0)
     geometry = builder.AddSystem(QuadrotorGeometry(scene_graph, scenario.simulated_quadrotor,
-                                                   platform))
+                                                   platform, hub))
     geometry.set_name("geometry")
     builder.Connect(plant.get_output_port(), geometry.GetInputPort("state"))
     if scenario.is_landing:
@@ -206,12 +212,13 @@ def add_visualization(builder: DiagramBuilder, scenario: Scenario, meshcat: Mesh
                         geometry.GetInputPort("surface_state"))
     builder.Connect(geometry.get_output_port(), scene_graph.get_source_pose_port(geometry.source_id))
     MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat,
-                                   MeshcatVisualizerParams(publish_period=0.04))
+                                   MeshcatVisualizerParams(publish_period=0.04,
+                                                           prefix=f"visualizer/{label}"))
     meshcat.SetCameraPose(*camera_pose(scenario))
     times = np.linspace(0.0, scenario.duration, 400)
     points = scenario.reference.sample(times)[:, 0:3].T
     vis = builder.AddSystem(PlanVisualizer(meshcat, scenario.mpc.horizon, scenario.mpc.period,
-                                           points))
+                                           points, prefix=f"/drake/mlmpc/{label}"))
     vis.set_name("plan_visualizer")
     draw_static_scene(meshcat, scenario)
     builder.Connect(planner.GetOutputPort("plan"), vis.GetInputPort("plan"))

@@ -49,10 +49,11 @@ class QuadrotorGeometry(LeafSystem):
         params: the vehicle, for the arm length and rotor radius.
         surface_radius: radius of a moving landing platform to draw, or None
             for the ground plane only.
+        hub_rgba: the hub's colour (e.g. its configuration's); None: dark grey.
     """
 
     def __init__(self, scene_graph: SceneGraph, params: QuadrotorParams = QuadrotorParams(),
-                 surface_radius: Optional[float] = None):
+                 surface_radius: Optional[float] = None, hub_rgba: Optional[Rgba] = None):
         super().__init__()
         self._source_id = scene_graph.RegisterSource("quadrotor_geometry")
         sid = self._source_id
@@ -60,7 +61,7 @@ class QuadrotorGeometry(LeafSystem):
         L, r = params.arm_length, params.rotor_radius
         body = self._body_frame
         _add(scene_graph, sid, body, "hub", Box(0.12, 0.12, 0.05), RigidTransform(),
-             Rgba(0.15, 0.15, 0.18, 1.0))
+             hub_rgba if hub_rgba is not None else Rgba(0.15, 0.15, 0.18, 1.0))
         for i, angle in enumerate((math.pi / 4, 3 * math.pi / 4)):
             X = RigidTransform(RotationMatrix.MakeZRotation(angle), [0, 0, 0])
             _add(scene_graph, sid, body, f"arm{i}", Box(2 * L, 0.025, 0.015), X,
