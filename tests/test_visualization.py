@@ -58,3 +58,27 @@ def test_landing_scenario_builds_with_a_moving_platform():
     ctx.SetTime(2.0)
     surface = ref.GetOutputPort("surface_state").Eval(ctx)
     np.testing.assert_allclose(surface[0], 0.6)  # moved 0.3 m/s x 2 s
+
+
+def test_the_planner_draws_the_tube_it_flies(basis):
+    """MlMpc's tube_margins: the margins that inflate the obstacles, from the present a_hat
+    and P (what PlanVisualizer scales its spheres to); zero without obstacles."""
+    from drake_mlmpc.runner import build
+    from drake_mlmpc.scenarios import obstacle_course
+    for scenario, inflated in ((obstacle_course(12.0, duration=1.0), True),
+                               (figure8(12.0, duration=1.0), False)):
+        built = build("ml-mpc", scenario, basis=basis)
+        planner = built.system("planner")
+        context = planner.CreateDefaultContext()
+        h = basis.h
+        planner.GetInputPort("adaptation").FixValue(context, basis.a_init)
+        planner.GetInputPort("covariance").FixValue(context, basis.p_init.ravel())
+        margins = planner.GetOutputPort("tube_margins").Eval(context)
+        assert margins.shape == (scenario.mpc.horizon,)
+        if inflated:
+            expected = built.tube(scenario.mpc.time_step * np.arange(1, scenario.mpc.horizon + 1),
+                                  basis.a_init, basis.p_init.reshape(h, h))
+            np.testing.assert_allclose(margins, np.maximum(expected, 0.0))
+            assert np.all(margins > 0)
+        else:
+            assert not np.any(margins)

@@ -222,6 +222,8 @@ def add_visualization(builder: DiagramBuilder, scenario: Scenario, meshcat: Mesh
     vis.set_name("plan_visualizer")
     draw_static_scene(meshcat, scenario)
     builder.Connect(planner.GetOutputPort("plan"), vis.GetInputPort("plan"))
+    if planner.HasOutputPort("tube_margins"):
+        builder.Connect(planner.GetOutputPort("tube_margins"), vis.GetInputPort("tube_margins"))
 
 
 #: Half the side of the ground drawn in Meshcat [m] (QuadrotorGeometry's 8 m square).

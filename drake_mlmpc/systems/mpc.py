@@ -236,8 +236,11 @@ class MlMpc(NominalMpc):
         - plan
         - plan_positions
         - solver_stats
+        - tube_margins
 
     Ports (beyond NominalMpc's):
+        tube_margins (N): the tube e_bar_k [m] that inflates the obstacles at knots 1..N,
+            from the present a_hat and P (zeros without a tube or obstacles); for drawing.
         adaptation (h): a_hat; non-finite values keep the previous a_hat.
         covariance (h*h): P, for the tube.
         surface_state (6): x_r; unconnected: ground at rest.
@@ -270,7 +273,20 @@ class MlMpc(NominalMpc):
         self._rate = self.DeclareVectorInputPort("adaptation_rate", h)
         self._tau = float(rate_time_constant)
         self._offsets = mpc.time_step * np.arange(1, mpc.horizon + 1)
+        self.DeclareVectorOutputPort(
+            "tube_margins", mpc.horizon, self._calc_tube_margins,
+            prerequisites_of_calc={self._adaptation.ticket(), self._covariance.ticket()})
         self._midpoints = mpc.time_step * (np.arange(mpc.horizon) + 0.5)
+
+    def _calc_tube_margins(self, context, output: BasicVector) -> None:
+        margins = np.zeros(self._mpc.horizon)
+        if self._tube is not None and self._problem.obstacles:
+            a = self._adaptation.Eval(context)
+            P = self._covariance.Eval(context).reshape(self._basis.h, self._basis.h)
+            if np.all(np.isfinite(a)) and np.all(np.isfinite(P)):
+                margins = np.maximum(np.asarray(self._tube(self._offsets, a, P), dtype=float),
+                                     0.0)
+        output.SetFromVector(margins)
 
     def _before_solve(self, context, t: float) -> None:
         from ..adaptation import predicted_coefficients

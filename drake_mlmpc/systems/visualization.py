@@ -111,9 +111,13 @@ class PlanVisualizer(LeafSystem):
         name: PlanVisualizer
         input_ports:
         - plan
+        - tube_margins (optional)
 
     Ports:
         plan (abstract :class:`~drake_mlmpc.planning.Plan`): from the planner.
+        tube_margins (N): the planner's tube e_bar_k [m] at knots 1..N, drawn as
+            translucent spheres of that radius around the knots (recorded); unconnected
+            or zero: no tube drawn.
 
     Args:
         meshcat: the Meshcat instance.
@@ -135,6 +139,10 @@ class PlanVisualizer(LeafSystem):
                             2.0, Rgba(0.1, 0.6, 0.1, 1.0))
         for k in range(self._count):
             meshcat.SetObject(f"{prefix}/plan_knots/{k}", Sphere(0.015), Rgba(0.9, 0.4, 0.0, 0.9))
+        self._tube = self.DeclareVectorInputPort("tube_margins", horizon)
+        for k in range(1, self._count):  # the tube's spheres, unit radius, scaled per plan
+            meshcat.SetObject(f"{prefix}/tube/{k}", Sphere(1.0), Rgba(0.9, 0.4, 0.0, 0.12))
+            meshcat.SetProperty(f"{prefix}/tube/{k}", "scale", [1e-6] * 3)
         self.DeclarePeriodicPublishEvent(period, 0.0, self._publish)
         self.DeclareForcedPublishEvent(self._publish)
 
@@ -146,3 +154,11 @@ class PlanVisualizer(LeafSystem):
         for k in range(min(self._count, points.shape[1])):
             self._meshcat.SetTransform(f"{self._prefix}/plan_knots/{k}",
                                        RigidTransform(points[:, k]), time_in_recording=t)
+        if self._tube.HasValue(context):
+            margins = np.asarray(self._tube.Eval(context), dtype=float)
+            for k in range(1, min(self._count, points.shape[1])):
+                path = f"{self._prefix}/tube/{k}"
+                radius = max(float(margins[k - 1]), 1e-6)
+                self._meshcat.SetTransform(path, RigidTransform(points[:, k]),
+                                           time_in_recording=t)
+                self._meshcat.SetProperty(path, "scale", [radius] * 3, time_in_recording=t)
