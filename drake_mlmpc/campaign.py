@@ -659,34 +659,41 @@ def _stat(fn, values: np.ndarray) -> float:
 
 
 def format_summary(summary: Sequence[Mapping]) -> str:
-    """The summary as a fixed-width table: RMSE and max error [m] as mean [95 % interval],
-    the paired RMSE ratio to the reference (where there is one) with the fraction of
-    pairs it was below 1, then crashes, obstacle contacts, fallbacks and saturated
-    samples per run (means), and the tube coverage (mean)."""
+    """The summary as two fixed-width tables within 100 columns. First the accuracy: RMSE
+    [m] as mean [95 % interval] and the paired RMSE ratio to the reference (where there is
+    one) with the fraction of pairs it was below 1; then the worst case and the faults:
+    the maximum error [m] as mean [95 % interval], crashes, obstacle contacts, fallbacks
+    and saturated samples per run (means), and the tube coverage (mean)."""
     paired = any("ratio_mean" in s for s in summary)
     several_backends = len({s.get("backend") for s in summary}) > 1
     if several_backends:  # label each row with its back end
         summary = [dict(s, configuration=f"{s['configuration']}/{s['backend']}") for s in summary]
-    head = (f"{'scenario':<18}{'truth':<12}{'configuration':<14}{'runs':>4}"
-            f"{'RMSE mean [95% CI]':>26}{'max err mean [95% CI]':>24}")
+
+    def key(s) -> str:
+        return f"{s['scenario'][:14]:<15}{s['truth'][:10]:<11}{s['configuration'][:18]:<19}"
+
+    head = f"{'scenario':<15}{'truth':<11}{'configuration':<19}{'runs':>5}{'RMSE mean [95% CI]':>25}"
     if paired:
-        head += f"{'RMSE / ref [95% CI]':>22}{'<1':>5}"
-    head += f"{'crash':>6}{'cont':>5}{'fallb':>6}{'sat':>6}{'cover':>7}"
+        head += f"{'RMSE / ref [95% CI]':>20}{'<1':>5}"
     lines = [head]
     for s in summary:
-        line = (f"{s['scenario'][:17]:<18}{s['truth'][:11]:<12}{s['configuration']:<14}"
-                f"{s['runs']:>4d}"
-                f"{s['rmse_mean']:>9.4f} [{s['rmse_lo']:.4f}, {s['rmse_hi']:.4f}]"
-                f"{s['max_error_mean']:>8.3f} [{s['max_error_lo']:.3f}, {s['max_error_hi']:.3f}]")
+        line = (f"{key(s)}{s['runs']:>5d}"
+                f"{s['rmse_mean']:>9.4f} [{s['rmse_lo']:.4f}, {s['rmse_hi']:.4f}]")
         if paired:
             if s.get("ratio_pairs"):
-                line += (f"{s['ratio_mean']:>7.2f} [{s['ratio_lo']:.2f}, {s['ratio_hi']:.2f}]"
+                line += (f"{s['ratio_mean']:>6.2f} [{s['ratio_lo']:.2f}, {s['ratio_hi']:.2f}]"
                          f"{s['ratio_better']:>5.2f}")
             else:
-                line += f"{'-':>22}{'-':>5}"
-        line += (f"{s['crashes']:>6d}{s['contacts']:>5d}{s['fallbacks_mean']:>6.1f}"
-                 f"{s['saturated_mean']:>6.0f}{s['coverage_mean']:>7.3f}")
+                line += f"{'-':>20}{'-':>5}"
         lines.append(line)
+    lines += ["", f"{'scenario':<15}{'truth':<11}{'configuration':<19}"
+              f"{'max err mean [95% CI]':>23}{'crash':>6}{'cont':>5}{'fallb':>6}{'sat':>6}"
+              f"{'cover':>7}"]
+    for s in summary:
+        lines.append(f"{key(s)}"
+                     f"{s['max_error_mean']:>7.3f} [{s['max_error_lo']:.3f}, {s['max_error_hi']:.3f}]"
+                     f"{s['crashes']:>6d}{s['contacts']:>5d}{s['fallbacks_mean']:>6.1f}"
+                     f"{s['saturated_mean']:>6.0f}{s['coverage_mean']:>7.3f}")
     return "\n".join(lines)
 
 

@@ -257,7 +257,8 @@ def test_the_evaluation_smoke_spec_runs_every_cell(tmp_path, capsys):
     assert len(rows) == 25 and all(r["crashed"] == 0 for r in rows)
     assert {r["truth"] for r in rows} == {"in-class", "aero-shift", "dryden", "gusts", "mismatch"}
     printed = capsys.readouterr().out
-    assert printed.count("figure8") == 25 and "RMSE / ref" in printed
+    # One line per cell in each of the summary's two tables.
+    assert printed.count("figure8") == 50 and "RMSE / ref" in printed
 
 
 def test_the_summary_command_reads_a_table_and_pivots_it(tmp_path, capsys):
@@ -388,3 +389,17 @@ def test_a_malformed_row_is_left_out_and_named(tmp_path):
     assert len(problems) == 2 and "line 3" in problems[0] and "cells" in problems[0]
     assert "'obstacles'" in problems[1]
     assert summarize(rows)
+
+
+def test_summary_tables_fit_100_columns():
+    cells = [(c, b) for c in ("ml-cbac-diff", "ml-mpc") for b in ("ipopt", "rti")] * 5
+    rows = []
+    for i, (c, b) in enumerate(cells):
+        row = {k: 0.0 for k in COLUMNS}
+        row.update(run_id=i, scenario="obstacles_course_long", truth="aero-shift-long",
+                   configuration=c, backend=b, seed=i // 4, rmse=0.01 * (1 + i % 3),
+                   max_error=0.05, bound_coverage=1.0, model="", metric="", error="", tube="")
+        rows.append(row)
+    text = format_summary(summarize(rows, "ml-mpc"))
+    assert max(len(line) for line in text.splitlines()) <= 100, text
+    assert "RMSE / ref" in text and "max err mean" in text and "ml-cbac-diff/ipopt" in text
