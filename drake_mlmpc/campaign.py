@@ -700,7 +700,8 @@ def format_summary(summary: Sequence[Mapping]) -> str:
 def format_pivot(summary: Sequence[Mapping], value: str = "rmse",
                  truths: Optional[Sequence[str]] = None) -> str:
     """One table per scenario: a row per configuration, a column per truth, each cell the
-    mean of ``value`` ("rmse", "max_error" or "ratio") with its 95 % interval.
+    mean of ``value`` ("rmse", "max_error" or "ratio") with its 95 % interval; within 100
+    columns (truths that do not fit follow in a second block).
     Configurations are in registry order; truths in the order ``truths`` gives (default:
     the summary's)."""
     from .configurations import names as registered
@@ -712,20 +713,25 @@ def format_pivot(summary: Sequence[Mapping], value: str = "rmse",
     cells = {(s["scenario"], s["truth"], s["configuration"]): s for s in summary}
     digits = 2 if value == "ratio" else 4
     width = 24 if value != "ratio" else 18
+    # As many truths side by side as fit in 100 columns; the others in a block below.
+    per_block = max(1, (100 - 14) // width)
+    blocks = [truths[i:i + per_block] for i in range(0, len(truths), per_block)] or [[]]
     lines = []
     for scenario in scenarios:
         lines.append(f"{scenario}: {value} mean [95% CI]")
-        lines.append(f"{'configuration':<14}" + "".join(f"{t[:width - 1]:>{width}}" for t in truths))
-        for config in configs:
-            row = f"{config:<14}"
-            for truth in truths:
-                s = cells.get((scenario, truth, config))
-                if s is None or value == "ratio" and not s.get("ratio_pairs"):
-                    row += f"{'-':>{width}}"
-                    continue
-                mean, lo, hi = (s[f"{value}_mean"], s[f"{value}_lo"], s[f"{value}_hi"])
-                row += f"{f'{mean:.{digits}f} [{lo:.{digits}f},{hi:.{digits}f}]':>{width}}"
-            lines.append(row)
+        for block in blocks:
+            lines.append(f"{'configuration':<14}"
+                         + "".join(f"{t[:width - 1]:>{width}}" for t in block))
+            for config in configs:
+                row = f"{config[:13]:<14}"
+                for truth in block:
+                    s = cells.get((scenario, truth, config))
+                    if s is None or value == "ratio" and not s.get("ratio_pairs"):
+                        row += f"{'-':>{width}}"
+                        continue
+                    mean, lo, hi = (s[f"{value}_mean"], s[f"{value}_lo"], s[f"{value}_hi"])
+                    row += f"{f'{mean:.{digits}f} [{lo:.{digits}f},{hi:.{digits}f}]':>{width}}"
+                lines.append(row)
         lines.append("")
     return "\n".join(lines).rstrip()
 

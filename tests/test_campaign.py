@@ -403,3 +403,21 @@ def test_summary_tables_fit_100_columns():
     text = format_summary(summarize(rows, "ml-mpc"))
     assert max(len(line) for line in text.splitlines()) <= 100, text
     assert "RMSE / ref" in text and "max err mean" in text and "ml-cbac-diff/ipopt" in text
+
+
+def test_pivot_tables_fit_100_columns_with_five_truths():
+    from drake_mlmpc.campaign import format_pivot
+    rows = []
+    for i, (truth, c) in enumerate([(t, c) for t in ("in-class", "aero-shift", "dryden", "gusts",
+                                                       "mismatch")
+                                    for c in ("nominal", "ml-mpc")] * 3):
+        row = {k: 0.0 for k in COLUMNS}
+        row.update(run_id=i, scenario="figure8", truth=truth, configuration=c, backend="rti",
+                   seed=i // 10, rmse=0.01 + 0.001 * i, max_error=0.05, model="", metric="",
+                   error="", tube="")
+        rows.append(row)
+    summary = summarize(rows, "ml-mpc")
+    for value in ("rmse", "ratio"):
+        text = format_pivot(summary, value)
+        assert max(len(line) for line in text.splitlines()) <= 100, text
+        assert all(t in text for t in ("in-class", "mismatch")) and "nominal" in text
