@@ -242,15 +242,26 @@ class ProblemDescription:
         n = (self.horizon + 1) * NX
         return z[:n].reshape(self.horizon + 1, NX), z[n:].reshape(self.horizon, NU)
 
+    def variable_bounds(self):
+        """(lower (nz,), upper (nz,)): the fixed bounds on z, the input box (eq. ch6_p_3)
+        on every u_k and the tilt bound on the roll and pitch of x_1..x_N; -inf/inf on
+        every other entry (x_0 and the terminal set are set per solve)."""
+        lower, upper = np.full(self.size, -np.inf), np.full(self.size, np.inf)
+        inputs, tilt = self.input_columns.ravel(), self.state_columns[1:, 6:8].ravel()
+        lower[inputs] = np.tile(self.input_lower, self.horizon)
+        upper[inputs] = np.tile(self.input_upper, self.horizon)
+        lower[tilt], upper[tilt] = -self.max_tilt, self.max_tilt
+        return lower, upper
+
     def add_bounds(self, prog: MathematicalProgram, X, U):
         """Adds the initial-state box (returned, for its bounds to be set per solve), the
-        input bounds and the tilt bounds over the decision variables ``X``, ``U``."""
-        N = self.horizon
+        input bounds and the tilt bounds (:meth:`variable_bounds`) over the decision
+        variables ``X``, ``U``."""
         initial = prog.AddBoundingBoxConstraint(np.zeros(NX), np.zeros(NX), X[0])
-        prog.AddBoundingBoxConstraint(np.tile(self.input_lower, N), np.tile(self.input_upper, N),
-                                      U.ravel())
-        tilt = np.full(2 * N, self.max_tilt)
-        prog.AddBoundingBoxConstraint(-tilt, tilt, X[1:, 6:8].ravel())
+        lower, upper = self.variable_bounds()
+        for columns, variables in ((self.input_columns.ravel(), U.ravel()),
+                                   (self.state_columns[1:, 6:8].ravel(), X[1:, 6:8].ravel())):
+            prog.AddBoundingBoxConstraint(lower[columns], upper[columns], variables)
         return initial
 
     @property

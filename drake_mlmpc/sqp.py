@@ -69,7 +69,6 @@ class OsqpQp:
         d = description
         N, nz = d.horizon, d.size
         J = len(d.obstacles)
-        self._N, self._J, self._nz = N, J, nz
         # The dynamics rows keep the blocks' structural nonzeros only (``block_mask``, the
         # 9 x 22 pattern of the step Jacobians; None: dense blocks).
         mask = (np.ones((NX, 2 * NX + NU), dtype=bool) if block_mask is None
@@ -83,11 +82,7 @@ class OsqpQp:
             cols.append(block[self._mask_cols])
         n_dyn = N * NX
         # One row per bounded entry of z: x_0, the terminal box, the inputs and the tilt.
-        box_lower, box_upper = np.full(nz, -np.inf), np.full(nz, np.inf)
-        box_lower[d.input_columns.ravel()] = np.tile(d.input_lower, N)
-        box_upper[d.input_columns.ravel()] = np.tile(d.input_upper, N)
-        box_lower[d.state_columns[1:, 6:8].ravel()] = -d.max_tilt
-        box_upper[d.state_columns[1:, 6:8].ravel()] = d.max_tilt
+        box_lower, box_upper = d.variable_bounds()
         bounded = np.zeros(nz, dtype=bool)
         bounded[d.state_columns[0]] = True
         if d.has_terminal_set:
@@ -162,6 +157,95 @@ class OsqpQp:
         return np.array(result.x), status
 
 
+class DrakeQp:
+    """The same QP as :class:`OsqpQp`, as a MathematicalProgram built once and solved by
+    Drake's OsqpSolver (which re-assembles OSQP's matrices from the program at every Solve):
+    the cross-check of :class:`OsqpQp`, with the same methods."""
+
+    def __init__(self, description, weights: np.ndarray, settings: dict):
+        d = description
+        N, nz = d.horizon, d.size
+        self._N, self._nz = N, nz
+        qp = MathematicalProgram()
+        X = qp.NewContinuousVariables(N + 1, NX, "x")
+        U = qp.NewContinuousVariables(N, NU, "u")
+        variables = np.concatenate([X.ravel(), U.ravel()])
+        # sum w (z - target)^2: the constant Hessian as small per-knot blocks (one dense
+        # nz x nz Hessian costs Drake a pass over all its entries at every Solve) and the
+        # reference-dependent linear term as one linear cost, updated per solve.
+        for k in range(N + 1):
+            qp.AddQuadraticCost(2.0 * np.diag(d.state_weights[k]), np.zeros(NX), 0.0,
+                                X[k], is_convex=True)
+        for k in range(N):
+            qp.AddQuadraticCost(2.0 * np.diag(d.input_weight), np.zeros(NU), 0.0, U[k],
+                                is_convex=True)
+        self._cost = qp.AddLinearCost(np.zeros(nz), 0.0, variables)
+        # Dynamics rows: x_{k+1} - A_k x_k - B_k u_k = f(xb, ub) - A_k xb - B_k ub.
+        rows, cols = [], []
+        for k in range(N):
+            r = k * NX + np.arange(NX)
+            block = np.concatenate([d.state_columns[k], d.input_columns[k],
+                                    d.state_columns[k + 1]])
+            rr, cc = np.meshgrid(r, block, indexing="ij")  # row-major, as blocks.ravel()
+            rows.append(rr.ravel())
+            cols.append(cc.ravel())
+        rows, cols = np.concatenate(rows), np.concatenate(cols)
+        # The pattern is fixed: build the CSC structure once and keep the permutation
+        # that takes the blocks' values (row-major) to CSC order.
+        A0 = sp.csc_matrix((np.arange(1, len(rows) + 1, dtype=float), (rows, cols)),
+                           shape=(N * NX, nz))
+        self._csc_order = A0.data.astype(int) - 1
+        self._csc_indices, self._csc_indptr = A0.indices.copy(), A0.indptr.copy()
+        self._dyn = qp.AddLinearEqualityConstraint(A0, np.zeros(N * NX), variables)
+        self._initial = d.add_bounds(qp, X, U)
+        self._terminal = d.add_terminal_set(qp, X)
+        self._obs = None
+        J = len(d.obstacles)
+        if J:
+            self._obs = qp.AddLinearConstraint(np.zeros((N * J, 3 * N)), np.full(N * J, -np.inf),
+                                               np.full(N * J, np.inf), X[1:, 0:3].ravel())
+        self._qp = qp
+        # Where each of the variables sits in the program's decision vector: get_x_val()[_order]
+        # is the solution in knot order, much cheaper than GetSolution.
+        self._order = np.asarray(qp.FindDecisionVariableIndices(variables))
+        self._solver = OsqpSolver()
+        self._options = SolverOptions()
+        for name, value in settings.items():
+            self._options.SetOption(OsqpSolver.id(), name, value)
+
+    def set_cost(self, q: np.ndarray) -> None:
+        self._cost.evaluator().UpdateCoefficients(q, 0.0)
+
+    def set_initial_state(self, x0: np.ndarray) -> None:
+        self._initial.evaluator().set_bounds(x0, x0)
+
+    def set_terminal_box(self, lower: np.ndarray, upper: np.ndarray) -> None:
+        self._terminal.evaluator().set_bounds(lower, upper)
+
+    def set_dynamics(self, blocks: np.ndarray, rhs: np.ndarray) -> None:
+        A = sp.csc_matrix((blocks.ravel()[self._csc_order], self._csc_indices,
+                           self._csc_indptr), shape=(self._N * NX, self._nz))
+        self._dyn.evaluator().UpdateCoefficients(A, rhs)
+
+    def set_obstacles(self, normals: np.ndarray, lower: np.ndarray) -> None:
+        N = self._N
+        J = len(normals) // N
+        G = np.zeros((N, J, 3 * N))
+        for k in range(N):
+            G[k, :, 3 * k:3 * k + 3] = normals.reshape(N, J, 3)[k]
+        self._obs.evaluator().UpdateCoefficients(G.reshape(N * J, 3 * N), lower,
+                                                 np.full(N * J, np.inf))
+
+    def solve(self, guess: np.ndarray):
+        """(z in knot order or None, status text) from the primal guess ``guess``."""
+        ordered = np.empty(self._nz)  # in the program's variable order
+        ordered[self._order] = guess
+        result = self._solver.Solve(self._qp, ordered, self._options)
+        if not result.is_success():
+            return None, str(result.get_solution_result())
+        return result.get_x_val()[self._order], "solved"
+
+
 class SqpSolver:
     """Gauss-Newton SQP on an :class:`MpcProblem` (same ``solve`` signature).
 
@@ -190,7 +274,6 @@ class SqpSolver:
             raise ValueError(f"max_iterations must be >= 1, got {max_iterations!r}")
         if qp not in ("osqp", "drake"):
             raise ValueError(f"qp must be 'osqp' or 'drake', got {qp!r}")
-        self.qp_interface = qp
         self._p = problem
         self._max_iter = 1 if rti else int(max_iterations)
         self._first_iter = int(max_iterations)
@@ -203,60 +286,10 @@ class SqpSolver:
         self.defect_tolerance = float(defect_tolerance)
         N = d.horizon
         self._N = N
-        qp = MathematicalProgram()
-        X = qp.NewContinuousVariables(N + 1, NX, "x")
-        U = qp.NewContinuousVariables(N, NU, "u")
-        self._vars = np.concatenate([X.ravel(), U.ravel()])
-        nz = d.size
-        self._nz = nz
-        w = np.concatenate([d.state_weights.ravel(), np.tile(d.input_weight, N)])
-        self._w = w
-        # sum w (z - target)^2: the constant Hessian as small per-knot blocks (one dense
-        # nz x nz Hessian costs Drake a pass over all its entries at every Solve) and the
-        # reference-dependent linear term as one linear cost, updated per solve.
-        for k in range(N + 1):
-            qp.AddQuadraticCost(2.0 * np.diag(d.state_weights[k]), np.zeros(NX), 0.0,
-                                X[k], is_convex=True)
-        for k in range(N):
-            qp.AddQuadraticCost(2.0 * np.diag(d.input_weight), np.zeros(NU), 0.0, U[k],
-                                is_convex=True)
-        self._cost = qp.AddLinearCost(np.zeros(nz), 0.0, self._vars)
-        # Dynamics rows: x_{k+1} - A_k x_k - B_k u_k = f(xb, ub) - A_k xb - B_k ub.
-        rows, cols = [], []
-        for k in range(N):
-            r = k * NX + np.arange(NX)
-            block = np.concatenate([d.state_columns[k], d.input_columns[k],
-                                    d.state_columns[k + 1]])
-            rr, cc = np.meshgrid(r, block, indexing="ij")  # row-major, as blocks.ravel()
-            rows.append(rr.ravel())
-            cols.append(cc.ravel())
-        rows, cols = np.concatenate(rows), np.concatenate(cols)
-        # The pattern is fixed: build the CSC structure once and keep the permutation
-        # that takes the blocks' values (row-major) to CSC order.
-        A0 = sp.csc_matrix((np.arange(1, len(rows) + 1, dtype=float), (rows, cols)),
-                           shape=(N * NX, nz))
-        self._csc_order = A0.data.astype(int) - 1
-        self._csc_indices, self._csc_indptr = A0.indices.copy(), A0.indptr.copy()
-        self._dyn = qp.AddLinearEqualityConstraint(A0, np.zeros(N * NX), self._vars)
-        self._initial = d.add_bounds(qp, X, U)
-        self._terminal = d.add_terminal_set(qp, X)
-        self._obs = None
-        J = len(d.obstacles)
-        if J:
-            self._obs = qp.AddLinearConstraint(np.zeros((N * J, 3 * N)), np.full(N * J, -np.inf),
-                                               np.full(N * J, np.inf), X[1:, 0:3].ravel())
-        self._qp = qp
-        # Where each of _vars sits in the program's decision vector: get_x_val()[_order] is
-        # the solution in _vars' order, much cheaper than GetSolution(_vars).
-        self._order = np.asarray(qp.FindDecisionVariableIndices(self._vars))
-        self._solver = OsqpSolver()
-        self._options = SolverOptions()
-        sid = OsqpSolver.id()
+        self._w = np.concatenate([d.state_weights.ravel(), np.tile(d.input_weight, N)])
         settings = dict(DEFAULT_OSQP_OPTIONS, **dict(osqp_options or {}))
-        for name, value in settings.items():
-            self._options.SetOption(sid, name, value)
-        self._native = (OsqpQp(d, w, settings, problem.dynamics_sparsity)
-                        if self.qp_interface == "osqp" else None)
+        self._qp = (OsqpQp(d, self._w, settings, problem.dynamics_sparsity)
+                    if qp == "osqp" else DrakeQp(d, self._w, settings))
 
     def _rollout(self, x0: np.ndarray, U: np.ndarray) -> np.ndarray:
         X = np.zeros((self._N + 1, NX))
@@ -289,33 +322,9 @@ class SqpSolver:
             lower = (np.einsum("kjc,jc->kj", n, centres) + radii[None]
                      + np.maximum(margins, 0.0)[:, None]).ravel()
             normals = n.reshape(-1, 3)
-        if self._native is not None:
-            self._native.set_dynamics(blocks, beq)
-            if normals is not None:
-                self._native.set_obstacles(normals, lower)
-            return
-        Aeq = sp.csc_matrix((blocks.ravel()[self._csc_order], self._csc_indices, self._csc_indptr),
-                            shape=(N * NX, self._nz))
-        self._dyn.evaluator().UpdateCoefficients(Aeq, beq)
+        self._qp.set_dynamics(blocks, beq)
         if normals is not None:
-            J = len(obstacles)
-            G = np.zeros((N, J, 3 * N))
-            for k in range(N):
-                G[k, :, 3 * k:3 * k + 3] = normals.reshape(N, J, 3)[k]
-            self._obs.evaluator().UpdateCoefficients(G.reshape(N * J, 3 * N), lower,
-                                                     np.full(N * J, np.inf))
-
-    def _solve_qp(self, Xb: np.ndarray, Ub: np.ndarray):
-        """(z of the QP's solution in knot order, or None, status text) from the guess."""
-        z_guess = np.concatenate([Xb.ravel(), Ub.ravel()])
-        if self._native is not None:
-            return self._native.solve(z_guess)
-        guess = np.empty(self._nz)  # in the program's variable order
-        guess[self._order] = z_guess
-        result = self._solver.Solve(self._qp, guess, self._options)
-        if not result.is_success():
-            return None, str(result.get_solution_result())
-        return result.get_x_val()[self._order], "solved"
+            self._qp.set_obstacles(normals, lower)
 
     def solve(self, x0: np.ndarray, reference: np.ndarray,
               guess_states: Optional[np.ndarray] = None,
@@ -329,17 +338,10 @@ class SqpSolver:
             return None, None, SolveInfo(False, "non-finite input", time.perf_counter() - start,
                                          math.inf, math.inf)
         target = np.concatenate([reference.ravel(), np.tile(self._d.input_reference, N)])
-        if self._native is not None:
-            self._native.set_cost(-2.0 * self._w * target)
-            self._native.set_initial_state(x0)
-            if self._terminal is not None:
-                self._native.set_terminal_box(*self._d.terminal_bounds(reference))
-        else:
-            self._cost.evaluator().UpdateCoefficients(-2.0 * self._w * target,
-                                                      float(target @ (self._w * target)))
-            self._initial.evaluator().set_bounds(x0, x0)
-            if self._terminal is not None:
-                self._terminal.evaluator().set_bounds(*self._d.terminal_bounds(reference))
+        self._qp.set_cost(-2.0 * self._w * target)
+        self._qp.set_initial_state(x0)
+        if self._d.has_terminal_set:
+            self._qp.set_terminal_box(*self._d.terminal_bounds(reference))
         Ub = (np.tile(self._d.input_reference, (N, 1)) if guess_inputs is None
               else np.array(guess_inputs, dtype=float))
         Xb = (np.array(guess_states, dtype=float) if guess_states is not None
@@ -351,7 +353,7 @@ class SqpSolver:
             cap = self._first_iter if guess_inputs is None else self._max_iter
             for iterations in range(1, cap + 1):
                 self._linearize(Xb, Ub, margins)
-                z_qp, qp_status = self._solve_qp(Xb, Ub)
+                z_qp, qp_status = self._qp.solve(np.concatenate([Xb.ravel(), Ub.ravel()]))
                 if z_qp is None:
                     status = f"QP failed: {qp_status}"
                     return None, None, SolveInfo(False, status, time.perf_counter() - start,

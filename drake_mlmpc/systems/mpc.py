@@ -278,15 +278,20 @@ class MlMpc(NominalMpc):
             prerequisites_of_calc={self._adaptation.ticket(), self._covariance.ticket()})
         self._midpoints = mpc.time_step * (np.arange(mpc.horizon) + 0.5)
 
+    def _margins(self, context, a: np.ndarray) -> Optional[np.ndarray]:
+        """The tube e_bar_k (N) at a_hat = ``a`` and the input P; None without a tube or
+        obstacles."""
+        if self._tube is None or not self._problem.obstacles:
+            return None
+        h = self._basis.h
+        P = self._covariance.Eval(context).reshape(h, h)
+        return np.maximum(np.asarray(self._tube(self._offsets, a, P), dtype=float), 0.0)
+
     def _calc_tube_margins(self, context, output: BasicVector) -> None:
-        margins = np.zeros(self._mpc.horizon)
-        if self._tube is not None and self._problem.obstacles:
-            a = self._adaptation.Eval(context)
-            P = self._covariance.Eval(context).reshape(self._basis.h, self._basis.h)
-            if np.all(np.isfinite(a)) and np.all(np.isfinite(P)):
-                margins = np.maximum(np.asarray(self._tube(self._offsets, a, P), dtype=float),
-                                     0.0)
-        output.SetFromVector(margins)
+        a = self._adaptation.Eval(context)
+        margins = self._margins(context, a) if np.all(np.isfinite(a)) else None
+        ok = margins is not None and np.all(np.isfinite(margins))
+        output.SetFromVector(margins if ok else np.zeros(self._mpc.horizon))
 
     def _before_solve(self, context, t: float) -> None:
         from ..adaptation import predicted_coefficients
@@ -303,7 +308,6 @@ class MlMpc(NominalMpc):
             s = self._surface.Eval(context)
             if np.all(np.isfinite(s)):
                 self._problem.disturbance.surface = np.array(s)
-        if self._tube is not None and self._problem.obstacles:
-            h = self._basis.h
-            P = self._covariance.Eval(context).reshape(h, h)
-            self._problem.set_obstacle_margins(self._tube(self._offsets, a_now, P))
+        margins = self._margins(context, a_now)
+        if margins is not None:
+            self._problem.set_obstacle_margins(margins)
