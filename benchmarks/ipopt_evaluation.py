@@ -47,17 +47,20 @@ class PerKnotProblem(planning.MpcProblem):
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
-        prog, N = self._prog, self._N
-        prog.RemoveConstraint(self._dynamics)
+        prog, N = self.prog, self.mpc_params.horizon
+        X, U = self.states, self.inputs
+        self.set_dynamics_constraint(None)
         self._knot_keys = [None] * N
         self._collector = prog.AddConstraint(self._collect, np.array([-np.inf]),
-                                             np.array([np.inf]), self._vars,
+                                             np.array([np.inf]), self.decision_variables,
                                              description="dynamics batch")
         self._collector.evaluator().SetGradientSparsityPattern([])
-        self._zero = InitializeAutoDiff(np.zeros(1), np.zeros((1, self._nz))).ravel()
-        pattern = list(zip(self._mask_rows.tolist(), self._mask_cols.tolist()))
+        self._zero = InitializeAutoDiff(np.zeros(1),
+                                        np.zeros((1, self.description.size))).ravel()
+        rows, cols = np.nonzero(self.dynamics_sparsity)
+        pattern = list(zip(rows.tolist(), cols.tolist()))
         for k in range(N):
-            v = np.concatenate([self._X[k], self._U[k], self._X[k + 1]])
+            v = np.concatenate([X[k], U[k], X[k + 1]])
             c = prog.AddConstraint(lambda z, k=k: self._eval_knot(k, z), np.zeros(NX),
                                    np.zeros(NX), v, description=f"dynamics {k}")
             c.evaluator().SetGradientSparsityPattern(pattern)
@@ -66,11 +69,12 @@ class PerKnotProblem(planning.MpcProblem):
     def _collect(self, z):
         if z.dtype == object:  # the Jacobian pass: the values pass at this point came first
             return self._zero
-        X, U = self._description.split(np.asarray(z, dtype=float))
-        x_next, A, B = rk4_step(X[:-1], U, self._mpc.time_step, self._params, self.disturbance)
+        X, U = self.description.split(np.asarray(z, dtype=float))
+        x_next, A, B = rk4_step(X[:-1], U, self.mpc_params.time_step, self.params,
+                                self.disturbance)
         self._knot_defects = X[1:] - x_next
         self._knot_blocks = np.concatenate(
-            [-A, -B, np.broadcast_to(np.eye(NX), (self._N, NX, NX))], axis=2)
+            [-A, -B, np.broadcast_to(np.eye(NX), (len(U), NX, NX))], axis=2)
         rows = np.concatenate([X[:-1], U, X[1:]], axis=1)
         self._knot_keys = [row.tobytes() for row in rows]
         return np.zeros(1)
@@ -83,19 +87,19 @@ class PerKnotProblem(planning.MpcProblem):
         else:  # not this iterate's batch: this knot alone
             self.batch_misses += 1
             x, u = value[:NX], value[NX:NX + NU]
-            x_next, A, B = rk4_step(x[None], u[None], self._mpc.time_step, self._params,
+            x_next, A, B = rk4_step(x[None], u[None], self.mpc_params.time_step, self.params,
                                     self.disturbance)
             d = value[NX + NU:] - x_next[0]
             block = np.concatenate([-A[0], -B[0], np.eye(NX)], axis=1)
         if not autodiff:
             return d.copy()
         grad = ExtractGradient(v)
-        if not (grad.shape == (2 * NX + NU,) * 2 and planning._is_identity(grad)):
+        if not (grad.shape == (2 * NX + NU,) * 2 and planning.is_identity_gradient(grad)):
             block = block @ grad
         return InitializeAutoDiff(d, block).ravel()
 
     def solve(self, *args, **kwargs):
-        self._knot_keys = [None] * self._N
+        self._knot_keys = [None] * self.mpc_params.horizon
         return super().solve(*args, **kwargs)
 
 
@@ -117,7 +121,7 @@ def ipopt_split(name, basis, duration):
                                               ("print_timing_statistics", "yes")))
     problem = planning.MpcProblem(QuadrotorParams(), mpc, _disturbance(name, basis))
     inside = [0.0]
-    evaluate = problem._eval_defects
+    evaluate = problem.evaluate_dynamics
 
     def timed(z):
         start = time.perf_counter()
@@ -127,13 +131,7 @@ def ipopt_split(name, basis, duration):
             inside[0] += time.perf_counter() - start
 
     # The dynamics constraint again, calling the timed function.
-    prog = problem.prog
-    prog.RemoveConstraint(problem._dynamics)
-    N = mpc.horizon
-    problem._dynamics = prog.AddConstraint(timed, np.zeros(N * NX), np.zeros(N * NX),
-                                           problem._vars, description="dynamics")
-    problem._dynamics.evaluator().SetGradientSparsityPattern(
-        list(zip(problem._jac_rows.tolist(), problem._jac_cols.tolist())))
+    problem.set_dynamics_constraint(timed)
     sums = dict.fromkeys(TIMERS, 0.0)
     iterations, wall, count = 0, 0.0, 0
     X = U = None

@@ -52,11 +52,10 @@ except ImportError:  # the module stays importable; main() says what to install
 
 from drake_mlmpc.learning.features import MAX_HEIGHT
 from drake_mlmpc.params import MpcParams, QuadrotorParams
-from drake_mlmpc.planning import DEFAULT_IPOPT_OPTIONS, MpcProblem
+from drake_mlmpc.planning import DEFAULT_IPOPT_OPTIONS, NU, NX, MpcProblem
 from drake_mlmpc.references import Figure8
 from drake_mlmpc.sqp import SqpSolver
 
-NX, NU = 9, 4
 PROBLEMS = ("nominal", "ml")
 
 MISSING_CASADI = ("benchmarks/peers.py needs CasADi 3.8.2: pip install -e '.[bench]' "

@@ -10,6 +10,7 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
+from .backends import make_solver
 from .params import MpcParams, QuadrotorParams
 from .planning import MpcProblem
 from .references import Figure8
@@ -51,11 +52,9 @@ def planner_solve_times(mpc: MpcParams, params: QuadrotorParams = QuadrotorParam
         from .learning import LearnedDisturbance, load_shipped_model
         basis = load_shipped_model()
         disturbance = LearnedDisturbance(basis, np.array(basis.a_init), np.zeros(6))
+    mpc = replace(mpc, backend=backend)
     problem = MpcProblem(params, mpc, disturbance)
-    solver = problem
-    if backend != "ipopt":
-        from .sqp import SqpSolver
-        solver = SqpSolver(problem, mpc.sqp_iterations, rti=backend == "rti", qp=mpc.qp)
+    solver = make_solver(problem, mpc)
     offsets = mpc.time_step * np.arange(mpc.horizon + 1)
     times, ok, defects, evaluations, iterations = [], [], [], [], []
     X = U = None
@@ -123,7 +122,8 @@ def print_planner_benchmark(duration: float = 16.0, closed_loop: bool = True,
                   f"{'scenario':<28}{'sim s':>7}{'wall s':>8}{'RTF':>7}{'median solve ms':>17}"
                   f"{'p90 ms':>8}{'failed':>8}"]
         print("\n".join(lines[-3:]))
-        from .runner import fly, load_artefacts
+        from .artefacts import load_artefacts
+        from .runner import fly
         basis, metric = load_artefacts()
         cases = [("nominal", "ipopt", 0.2), ("ml-cbac", "ipopt", 0.2), ("ml-mpc", "ipopt", 0.2),
                  ("ml-mpc", "sqp", 0.2), ("ml-mpc", "sqp", 0.02), ("ml-mpc", "rti", 0.02)]
@@ -141,7 +141,7 @@ def print_planner_benchmark(duration: float = 16.0, closed_loop: bool = True,
 
 def _fresh(basis):
     """``basis`` with its recent evaluations forgotten, so that a timed call computes phi."""
-    basis._recent.clear()
+    basis.forget_recent()
     return basis
 
 
@@ -209,14 +209,21 @@ def print_cbac_benchmark() -> List[str]:
     est.GetInputPort("state").FixValue(ctx, x)
     est.GetInputPort("thrust_torque").FixValue(ctx, np.array([params.hover_thrust, 0, 0, 0]))
     est.GetInputPort("desired_state").FixValue(ctx, x_d)
-    values = est.AllocateDiscreteVariables()
-    est._update(ctx, values)  # primes the previous-velocity sample: later calls do full updates
-    ctx.SetDiscreteState(values.get_vector(0).get_value())
+    # The estimator's periodic update, as Drake evaluates it. The first primes the
+    # previous-velocity sample: later calls do full updates. Each timed call moves the
+    # time by 1 ns, so that Drake's cache of the update is stale and it is recomputed.
+    ctx.SetDiscreteState(est.EvalUniquePeriodicDiscreteUpdate(ctx).get_vector(0).get_value())
+    clock = [0.0]
+
+    def update():
+        clock[0] += 1e-9
+        ctx.SetTime(clock[0])
+        est.EvalUniquePeriodicDiscreteUpdate(ctx)
     # phi computed at every call (the basis would otherwise answer repeated inputs from its
     # recent evaluations; in the loop one of the two systems computes it, the other reads it).
     t_cbac = _best_time(lambda: (_fresh(basis), cbac.compute(x, x_d, u_d, basis.a_init, surface)),
                         number=1000)
-    t_est = _best_time(lambda: (_fresh(basis), est._update(ctx, values)), number=1000)
+    t_est = _best_time(lambda: (_fresh(basis), update()), number=1000)
     lines = ["CBAC at 100 Hz (shipped model and metric)",
              f"{'step':<40}{'time per call [ms]':>20}",
              f"{'Cbac control law (phi at x, x_d; M; K)':<40}{1000 * t_cbac:>20.4f}",

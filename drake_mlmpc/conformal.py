@@ -48,10 +48,6 @@ from .ccm.bounds import force_std
 #: The shipped tube, ``tube: calibrated``'s default file: the one-margin tube (score
 #: "within") of the full method on RTI over the obstacle course (conditions in its JSON).
 SHIPPED_TUBE = os.path.join(os.path.dirname(__file__), "data", "tube_obstacles.npz")
-#: The shipped k-step tube (score "horizon") of the same flights, recalibrated on flights
-#: that flew the first one; pass it as ``tube_file``.
-SHIPPED_HORIZON_TUBE = os.path.join(os.path.dirname(__file__), "data",
-                                    "tube_obstacles_horizon.npz")
 
 #: Plans solved before this [s] are not scored: the estimator starts from the model's
 #: prior a_init, and the first plans predict with it (k-step errors of metres at 2 s in a

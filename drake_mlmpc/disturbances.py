@@ -64,6 +64,14 @@ def translational_lift_force(velocity: np.ndarray, eta: np.ndarray, wind: np.nda
     return coefficient * in_plane * max(float(thrust), 0.0) * b3
 
 
+def aero_shift_force(velocity: np.ndarray, eta: np.ndarray, wind: np.ndarray, thrust: float,
+                     rotor_drag, translational_lift: float) -> np.ndarray:
+    """The aerodynamic force of the shifted truth [N]: :func:`rotor_drag_force` with D =
+    ``rotor_drag`` plus :func:`translational_lift_force` with c = ``translational_lift``."""
+    return (rotor_drag_force(velocity, eta, wind, rotor_drag)
+            + translational_lift_force(velocity, eta, wind, thrust, translational_lift))
+
+
 def ground_effect_ratio(height: float, rotor_radius: float, min_height: float) -> float:
     """Cheeseman-Bennett thrust ratio T_IGE / T_OGE = 1 / (1 - (r / 4h)^2).
 

@@ -25,34 +25,40 @@ def _read_only(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def _check_finite(name: str, value) -> np.ndarray:
+# -- the checks every parameter class (and the references) validates its fields with ----------
+
+def check_finite(name: str, value) -> np.ndarray:
+    """``value`` as a float array; raises naming ``name`` unless every entry is finite."""
     arr = np.asarray(value, dtype=float)
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite, got {value!r}")
     return arr
 
 
-def _check_positive(name: str, value: float) -> None:
-    _check_finite(name, value)
+def check_positive(name: str, value: float) -> None:
+    """Raises naming ``name`` unless ``value`` is finite and > 0."""
+    check_finite(name, value)
     if not value > 0:
         raise ValueError(f"{name} must be positive, got {value!r}")
 
 
-def _check_nonnegative(name: str, value: float) -> None:
-    _check_finite(name, value)
+def check_nonnegative(name: str, value: float) -> None:
+    """Raises naming ``name`` unless ``value`` is finite and >= 0."""
+    check_finite(name, value)
     if not value >= 0:
         raise ValueError(f"{name} must be non-negative, got {value!r}")
 
 
-def _check_integer(name: str, value, minimum: int) -> None:
+def check_integer(name: str, value, minimum: int) -> None:
     """``value`` must be an integer >= ``minimum`` (0: non-negative, 1: positive)."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
         kind = "positive" if minimum == 1 else "non-negative"
         raise ValueError(f"{name} must be a {kind} integer, got {value!r}")
 
 
-def _as_tuple(name: str, value, size: int) -> tuple:
-    arr = _check_finite(name, value).reshape(-1)
+def as_tuple(name: str, value, size: int) -> tuple:
+    """``value`` as a tuple of ``size`` finite floats (any shape with that many entries)."""
+    arr = check_finite(name, value).reshape(-1)
     if arr.size != size:
         raise ValueError(f"{name} must have {size} entries, got {value!r}")
     return tuple(float(v) for v in arr)
@@ -95,12 +101,12 @@ class QuadrotorParams:
     max_torque: Vector3 = (1.0, 1.0, 0.2)
 
     def __post_init__(self):
-        _check_positive("mass", self.mass)
-        _check_positive("gravity", self.gravity)
-        _check_positive("arm_length", self.arm_length)
-        _check_positive("rotor_radius", self.rotor_radius)
-        _check_nonnegative("min_thrust", self.min_thrust)
-        _check_positive("max_thrust", self.max_thrust)
+        check_positive("mass", self.mass)
+        check_positive("gravity", self.gravity)
+        check_positive("arm_length", self.arm_length)
+        check_positive("rotor_radius", self.rotor_radius)
+        check_nonnegative("min_thrust", self.min_thrust)
+        check_positive("max_thrust", self.max_thrust)
         if not self.max_thrust > self.min_thrust:
             raise ValueError(
                 f"max_thrust ({self.max_thrust!r}) must exceed min_thrust ({self.min_thrust!r})")
@@ -108,11 +114,11 @@ class QuadrotorParams:
             raise ValueError(
                 f"max_thrust ({self.max_thrust!r} N) cannot hold the vehicle's weight "
                 f"({self.mass * self.gravity:.3f} N)")
-        torque = _as_tuple("max_torque", self.max_torque, 3)
+        torque = as_tuple("max_torque", self.max_torque, 3)
         if min(torque) <= 0:
             raise ValueError(f"max_torque entries must be positive, got {self.max_torque!r}")
         object.__setattr__(self, "max_torque", torque)
-        J = _check_finite("inertia", self.inertia)
+        J = check_finite("inertia", self.inertia)
         if J.shape == (3,):
             J = np.diag(J)
         if J.shape != (3, 3):
@@ -165,8 +171,8 @@ class AeroParams:
     rotor_drag: float = 0.07
 
     def __post_init__(self):
-        _check_nonnegative("parasitic_drag", self.parasitic_drag)
-        _check_nonnegative("rotor_drag", self.rotor_drag)
+        check_nonnegative("parasitic_drag", self.parasitic_drag)
+        check_nonnegative("rotor_drag", self.rotor_drag)
 
 
 @dataclass(frozen=True)
@@ -188,7 +194,7 @@ class GroundEffectParams:
     enabled: bool = True
 
     def __post_init__(self):
-        _check_positive("min_height", self.min_height)
+        check_positive("min_height", self.min_height)
         if not (self.surface_radius > 0):
             raise ValueError(f"surface_radius must be positive, got {self.surface_radius!r}")
 
@@ -236,20 +242,20 @@ class WindProfile:
         if self.kind not in WIND_KINDS:
             raise ValueError(f"wind kind must be one of {WIND_KINDS}, got {self.kind!r}")
         for name in ("speed", "speed_before", "start_time", "amplitude"):
-            _check_finite(name, getattr(self, name))
+            check_finite(name, getattr(self, name))
         for name in ("speed", "speed_before"):
             value = getattr(self, name)
             if not 0.0 <= value <= MAX_WIND_SPEED:
                 raise ValueError(f"wind {name} must lie in [0, {MAX_WIND_SPEED:g}] m/s, "
                                  f"got {value!r}")
-        _check_nonnegative("amplitude", self.amplitude)
+        check_nonnegative("amplitude", self.amplitude)
         if self.kind == "sinusoid" and not (0.0 <= self.speed - self.amplitude and
                                             self.speed + self.amplitude <= MAX_WIND_SPEED):
             raise ValueError(f"wind speed +- amplitude must stay in [0, {MAX_WIND_SPEED:g}] m/s, "
                              f"got speed={self.speed!r}, amplitude={self.amplitude!r}")
-        _check_positive("duration", self.duration)
-        _check_nonnegative("frequency", self.frequency)
-        d = _as_tuple("direction", self.direction, 3)
+        check_positive("duration", self.duration)
+        check_nonnegative("frequency", self.frequency)
+        d = as_tuple("direction", self.direction, 3)
         if np.linalg.norm(d) == 0:
             raise ValueError(f"wind direction must be non-zero, got {self.direction!r}")
         object.__setattr__(self, "direction", d)
@@ -265,15 +271,17 @@ class WindProfile:
         return WindProfile(kind="constant", speed=0.0)
 
 
-TRUTH_KINDS = ("in-class", "aero-shift", "dryden")
 TURBULENCE_INTENSITIES = ("light", "moderate", "severe")
 
 
 @dataclass(frozen=True)
 class TruthModel:
-    """Which law the built-in disturbance source simulates.
+    """Which truth the disturbance source simulates, and the parameters of the built-in ones.
 
-    kind:
+    kind: a name of the truth registry :mod:`drake_mlmpc.truths` (``drake-mlmpc run
+    --truth list`` prints them), or a user's disturbance factory by import path,
+    ``"package.module:function"`` (a callable scenario -> LeafSystem meeting the port
+    contract of :mod:`drake_mlmpc.systems.disturbance`). The built-in ones:
         "in-class": the crosswind drag of :class:`AeroParams` (the law that generated
             D_meta) and the ground effect.
         "aero-shift": another aerodynamic structure: the rotor drag of Faessler et al.
@@ -281,9 +289,11 @@ class TruthModel:
             lift c |v_a in the rotor plane| f_u b3; the ground effect as in-class.
         "dryden": in-class drag in the mean wind plus Dryden turbulence
             (:class:`~drake_mlmpc.turbulence.DrydenGusts`).
+    The name is checked against the registry (an import path: imported) where the
+    diagram is built and where scenario files and campaign specs are read.
 
     Fields:
-        kind: one of "in-class", "aero-shift", "dryden".
+        kind: a truth's name or ``"module:function"``.
         rotor_drag: D = (d_x, d_y, d_z) of aero-shift [kg/s]. Default: 2.0 N from a
             12 m/s crosswind on the level vehicle, as in-class gives.
         translational_lift: c of aero-shift [s/m]. Default 0.004: +4.8 % thrust at
@@ -307,19 +317,21 @@ class TruthModel:
     turbulence_period: float = 0.01
 
     def __post_init__(self):
-        if self.kind not in TRUTH_KINDS:
-            raise ValueError(f"truth kind must be one of {TRUTH_KINDS}, got {self.kind!r}")
-        d = _as_tuple("rotor_drag", self.rotor_drag, 3)
+        if not (isinstance(self.kind, str) and self.kind.strip() == self.kind and self.kind
+                and self.kind.count(":") <= 1):
+            raise ValueError(f"truth kind must be a truth's name or 'module:function', got "
+                             f"{self.kind!r}")
+        d = as_tuple("rotor_drag", self.rotor_drag, 3)
         if min(d) < 0:
             raise ValueError(f"rotor_drag entries must be non-negative, got {self.rotor_drag!r}")
         object.__setattr__(self, "rotor_drag", d)
-        _check_nonnegative("translational_lift", self.translational_lift)
+        check_nonnegative("translational_lift", self.translational_lift)
         if self.turbulence not in TURBULENCE_INTENSITIES:
             raise ValueError(f"turbulence must be one of {TURBULENCE_INTENSITIES}, got "
                              f"{self.turbulence!r}")
-        _check_nonnegative("turbulence_altitude", self.turbulence_altitude)
-        _check_integer("turbulence_seed", self.turbulence_seed, 0)
-        _check_positive("turbulence_period", self.turbulence_period)
+        check_nonnegative("turbulence_altitude", self.turbulence_altitude)
+        check_integer("turbulence_seed", self.turbulence_seed, 0)
+        check_positive("turbulence_period", self.turbulence_period)
 
 
 @dataclass(frozen=True)
@@ -339,7 +351,7 @@ class AttitudeGains:
 
     def __post_init__(self):
         for name in ("k_rotation", "k_rate"):
-            v = _as_tuple(name, getattr(self, name), 3)
+            v = as_tuple(name, getattr(self, name), 3)
             if min(v) <= 0:
                 raise ValueError(f"{name} entries must be positive, got {getattr(self, name)!r}")
             object.__setattr__(self, name, v)
@@ -372,14 +384,14 @@ class TrackingGains:
 
     def __post_init__(self):
         for name in ("k_position", "k_velocity", "k_integral"):
-            v = _as_tuple(name, getattr(self, name), 3)
+            v = as_tuple(name, getattr(self, name), 3)
             if min(v) < 0:
                 raise ValueError(f"{name} entries must be non-negative, got {getattr(self, name)!r}")
             object.__setattr__(self, name, v)
         if not 0 < self.max_tilt < math.pi / 2:
             raise ValueError(f"max_tilt must lie in (0, pi/2) rad, got {self.max_tilt!r}")
-        _check_positive("max_integral_acceleration", self.max_integral_acceleration)
-        _check_positive("integral_period", self.integral_period)
+        check_positive("max_integral_acceleration", self.max_integral_acceleration)
+        check_positive("integral_period", self.integral_period)
 
     @property
     def has_integral(self) -> bool:
@@ -412,8 +424,11 @@ class MpcParams:
             used when its dynamics defect is below this [-].
         ipopt_options: extra (name, value) Ipopt options, applied after the
             project's defaults (``drake_mlmpc.planning.DEFAULT_IPOPT_OPTIONS``).
-        backend: "ipopt" (the paper's), "sqp" (Gauss-Newton SQP with OSQP) or "rti"
-            (its real-time iteration: one QP per period).
+        backend: the planner's back end, a name of :mod:`drake_mlmpc.backends` (the one
+            list of them): "ipopt" (the paper's), "sqp" (Gauss-Newton SQP with OSQP) or
+            "rti" (its real-time iteration: one QP per period). The name is checked
+            against that registry where the planner is built and where scenario files
+            and campaign specs are read.
         sqp_iterations: QP iterations per solve of the "sqp" back end.
         qp: how the "sqp" and "rti" back ends hand their QP to OSQP: "osqp" (set up once
             in OSQP's own form and updated in place, the default) or "drake" (a
@@ -457,8 +472,8 @@ class MpcParams:
     terminal_velocity_tolerance: float = math.inf
 
     def __post_init__(self):
-        if self.backend not in ("ipopt", "sqp", "rti"):
-            raise ValueError(f"backend must be 'ipopt', 'sqp' or 'rti', got {self.backend!r}")
+        if not (isinstance(self.backend, str) and self.backend):
+            raise ValueError(f"backend must be a back end's name, got {self.backend!r}")
         if self.tube not in ("auto", "heuristic", "calibrated", "none"):
             raise ValueError(f"tube must be 'auto', 'heuristic', 'calibrated' or 'none', "
                              f"got {self.tube!r}")
@@ -471,31 +486,31 @@ class MpcParams:
                     and value > 0):
                 raise ValueError(f"{name} must be positive (inf: no terminal set) [m, m/s], "
                                  f"got {value!r}")
-        _check_integer("sqp_iterations", self.sqp_iterations, 1)
+        check_integer("sqp_iterations", self.sqp_iterations, 1)
         if self.qp not in ("osqp", "drake"):
             raise ValueError(f"qp must be 'osqp' or 'drake', got {self.qp!r}")
         for item in self.ipopt_options:
             if not (isinstance(item, tuple) and len(item) == 2 and isinstance(item[0], str)):
                 raise ValueError(f"ipopt_options must be (name, value) pairs, got {item!r}")
-        _check_integer("horizon", self.horizon, 1)
-        _check_positive("time_step", self.time_step)
-        _check_positive("period", self.period)
+        check_integer("horizon", self.horizon, 1)
+        check_positive("time_step", self.time_step)
+        check_positive("period", self.period)
         for name in ("position_weight", "velocity_weight", "attitude_weight"):
-            v = _as_tuple(name, getattr(self, name), 3)
+            v = as_tuple(name, getattr(self, name), 3)
             if min(v) < 0:
                 raise ValueError(f"{name} entries must be non-negative, got {getattr(self, name)!r}")
             object.__setattr__(self, name, v)
-        _check_nonnegative("terminal_scale", self.terminal_scale)
-        _check_positive("thrust_weight", self.thrust_weight)
-        _check_positive("rate_weight", self.rate_weight)
+        check_nonnegative("terminal_scale", self.terminal_scale)
+        check_positive("thrust_weight", self.thrust_weight)
+        check_positive("rate_weight", self.rate_weight)
         if not 0 < self.max_tilt < math.pi / 2:
             raise ValueError(f"max_tilt must lie in (0, pi/2) rad, got {self.max_tilt!r}")
-        _check_positive("max_euler_rate", self.max_euler_rate)
-        _check_integer("max_iterations", self.max_iterations, 1)
-        _check_positive("tolerance", self.tolerance)
+        check_positive("max_euler_rate", self.max_euler_rate)
+        check_integer("max_iterations", self.max_iterations, 1)
+        check_positive("tolerance", self.tolerance)
         if not self.max_solve_time > 0:
             raise ValueError(f"max_solve_time must be positive, got {self.max_solve_time!r}")
-        _check_positive("accept_tolerance", self.accept_tolerance)
+        check_positive("accept_tolerance", self.accept_tolerance)
 
     @property
     def stage_weight(self) -> np.ndarray:
@@ -543,15 +558,15 @@ class EstimatorParams:
         return self.rate_time_constant > 0
 
     def __post_init__(self):
-        _check_positive("period", self.period)
-        _check_nonnegative("sigma", self.sigma)
+        check_positive("period", self.period)
+        check_nonnegative("sigma", self.sigma)
         if self.sigma * self.period >= 1.0:
             raise ValueError(f"sigma * period must be < 1, got sigma={self.sigma!r}, "
                              f"period={self.period!r}")
-        _check_positive("process_noise", self.process_noise)
-        _check_positive("measurement_noise", self.measurement_noise)
-        _check_nonnegative("rate_time_constant", self.rate_time_constant)
-        _check_nonnegative("rate_process_noise", self.rate_process_noise)
+        check_positive("process_noise", self.process_noise)
+        check_positive("measurement_noise", self.measurement_noise)
+        check_nonnegative("rate_time_constant", self.rate_time_constant)
+        check_nonnegative("rate_process_noise", self.rate_process_noise)
         if self.models_rate and not self.rate_time_constant > self.period:
             raise ValueError(f"rate_time_constant must exceed the period ({self.period!r} s), "
                              f"got {self.rate_time_constant!r}")
@@ -590,9 +605,9 @@ class CbacParams:
     cancellation: str = "difference"
 
     def __post_init__(self):
-        _check_positive("period", self.period)
-        _check_nonnegative("attitude_lead", self.attitude_lead)
-        _check_positive("max_euler_rate", self.max_euler_rate)
+        check_positive("period", self.period)
+        check_nonnegative("attitude_lead", self.attitude_lead)
+        check_positive("max_euler_rate", self.max_euler_rate)
         if self.cancellation not in CANCELLATIONS:
             raise ValueError(f"cancellation must be one of {CANCELLATIONS}, got "
                              f"{self.cancellation!r}")
@@ -634,10 +649,10 @@ class FaultParams:
     def __post_init__(self):
         for name in ("position_noise", "velocity_noise", "attitude_noise", "rate_noise",
                      "planner_delay"):
-            _check_nonnegative(name, getattr(self, name))
-        _check_positive("noise_period", self.noise_period)
-        _check_integer("seed", self.seed, 0)
-        _check_integer("fail_every", self.fail_every, 0)
+            check_nonnegative(name, getattr(self, name))
+        check_positive("noise_period", self.noise_period)
+        check_integer("seed", self.seed, 0)
+        check_integer("fail_every", self.fail_every, 0)
 
     @property
     def noisy(self) -> bool:
@@ -683,8 +698,8 @@ class IntegratorParams:
         if self.scheme not in INTEGRATION_SCHEMES:
             raise ValueError(f"integrator scheme must be one of {INTEGRATION_SCHEMES}, got "
                              f"{self.scheme!r}")
-        _check_positive("max_step", self.max_step)
-        _check_positive("accuracy", self.accuracy)
+        check_positive("max_step", self.max_step)
+        check_positive("accuracy", self.accuracy)
         if not isinstance(self.fixed_step, bool):
             raise ValueError(f"fixed_step must be true or false, got {self.fixed_step!r}")
         if self.scheme == "runge_kutta2" and not self.fixed_step:

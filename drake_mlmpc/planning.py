@@ -20,10 +20,12 @@ import numpy as np
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 from pydrake.solvers import IpoptSolver, MathematicalProgram, SolverOptions
 
-from .dynamics import DisturbanceModel, hover_input, rk4_step
+from .dynamics import (REDUCED_INPUT_SIZE, REDUCED_STATE_SIZE, DisturbanceModel, hover_input,
+                       rk4_step)
 from .params import MpcParams, QuadrotorParams
 
-NX, NU = 9, 4
+#: The planner's state and input sizes: the reduced model's x = [p, v, eta], u = [f_u, eta_u].
+NX, NU = REDUCED_STATE_SIZE, REDUCED_INPUT_SIZE
 
 #: Ipopt options measured to be fastest on this problem (benchmarks/planner_benchmark.py):
 #: Drake's Ipopt has SPRAL and a limited-memory Hessian only. A long L-BFGS history
@@ -120,40 +122,6 @@ class Plan:
         X = self._interpolate(k, np.clip(s - k, 0.0, 1.0))
         X[times >= self.end_time] = self.states[-1]
         return X, self.inputs[k[:-1]].copy()
-
-
-@dataclass(frozen=True)
-class Obstacle:
-    """An obstacle for the planner: a sphere, or a vertical cylinder of infinite height.
-
-    Fields:
-        centre: centre [m] (for a cylinder, its axis passes through it).
-        radius: radius [m].
-        kind: "sphere" or "cylinder".
-    """
-
-    centre: tuple
-    radius: float
-    kind: str = "cylinder"
-
-    def __post_init__(self):
-        c = np.asarray(self.centre, dtype=float)
-        if c.shape != (3,) or not np.all(np.isfinite(c)):
-            raise ValueError(f"obstacle centre must be 3 finite values, got {self.centre!r}")
-        object.__setattr__(self, "centre", tuple(float(v) for v in c))
-        if not self.radius > 0:
-            raise ValueError(f"obstacle radius must be positive, got {self.radius!r}")
-        if self.kind not in ("sphere", "cylinder"):
-            raise ValueError(f"obstacle kind must be 'sphere' or 'cylinder', got {self.kind!r}")
-
-    def selector(self) -> np.ndarray:
-        """The components of p - centre that count: all (sphere) or x, y (cylinder)."""
-        return np.array([1.0, 1.0, 1.0 if self.kind == "sphere" else 0.0])
-
-    def clearance(self, positions: np.ndarray) -> np.ndarray:
-        """Distance from ``positions`` (K, 3) to the obstacle's surface [m] (negative inside)."""
-        d = (np.atleast_2d(positions) - np.asarray(self.centre)) * self.selector()
-        return np.linalg.norm(d, axis=1) - self.radius
 
 
 @dataclass(frozen=True)
@@ -338,11 +306,9 @@ class MpcProblem:
         self._jac_rows = np.concatenate(rows)
         self._jac_cols = np.concatenate(cols)
         self._mask_rows, self._mask_cols = r_loc, c_loc
-        self._dynamics = prog.AddConstraint(
-            self._eval_defects, np.zeros(N * NX), np.zeros(N * NX), self._vars,
-            description="dynamics")
-        self._dynamics.evaluator().SetGradientSparsityPattern(
-            list(zip(self._jac_rows.tolist(), self._jac_cols.tolist())))
+        self._prog = prog
+        self._dynamics = None
+        self.set_dynamics_constraint(self.evaluate_dynamics)
         self._cache_key = None
         self._cache = None
         self._evaluations = 0
@@ -375,7 +341,6 @@ class MpcProblem:
                 description="obstacles")
             self.set_obstacle_margins(np.zeros(N))
 
-        self._prog = prog
         self._solver = IpoptSolver()
         options = SolverOptions()
         sid = IpoptSolver.id()
@@ -407,12 +372,53 @@ class MpcProblem:
         return self._prog
 
     @property
-    def solver_options(self) -> SolverOptions:
-        return self._options
-
-    @property
     def obstacles(self):
         return self._obstacles
+
+    @property
+    def params(self) -> QuadrotorParams:
+        """The vehicle the problem plans for."""
+        return self._params
+
+    @property
+    def mpc_params(self) -> MpcParams:
+        """The horizon, weights, bounds and solver settings."""
+        return self._mpc
+
+    @property
+    def states(self) -> np.ndarray:
+        """(N+1, 9) the decision variables X of the reduced states."""
+        return self._X
+
+    @property
+    def inputs(self) -> np.ndarray:
+        """(N, 4) the decision variables U of the inputs."""
+        return self._U
+
+    @property
+    def decision_variables(self) -> np.ndarray:
+        """The decision vector z = [X (knot by knot), U] that the dynamics constraint and
+        :attr:`description` use."""
+        return self._vars
+
+    def set_dynamics_constraint(self, function=None) -> None:
+        """Removes the whole-horizon dynamics constraint from the program and, with
+        ``function``, adds it again as ``function`` over :attr:`decision_variables` with the
+        same bounds (the defects are zero) and gradient sparsity. ``function`` is called as
+        Drake calls a constraint: with floats, or with AutoDiffXd for the Jacobian
+        (:meth:`evaluate_dynamics` is the problem's own; a wrapper around it can time or
+        count the solver's evaluations). Without ``function`` the caller adds dynamics of its
+        own (e.g. one constraint per knot)."""
+        if self._dynamics is not None:
+            self._prog.RemoveConstraint(self._dynamics)
+            self._dynamics = None
+        if function is None:
+            return
+        n = self._N * NX
+        self._dynamics = self._prog.AddConstraint(function, np.zeros(n), np.zeros(n), self._vars,
+                                                  description="dynamics")
+        self._dynamics.evaluator().SetGradientSparsityPattern(
+            list(zip(self._jac_rows.tolist(), self._jac_cols.tolist())))
 
     # -- dynamics constraint -------------------------------------------------
 
@@ -492,13 +498,15 @@ class MpcProblem:
         J[self._jac_rows, self._jac_cols] = values
         return d, J
 
-    def _eval_defects(self, z):
+    def evaluate_dynamics(self, z):
+        """The dynamics constraint's function, as Drake calls it: the defects (9N) at the
+        decision vector z of floats, or with their Jacobian for z of AutoDiffXd."""
         if z.dtype != object:
             return self.defects(z)
         value = ExtractValue(z).ravel()
         d, J = self.defects_and_jacobian(value)
         grad = ExtractGradient(z)
-        if grad.shape != (self._nz, self._nz) or not _is_identity(grad):
+        if grad.shape != (self._nz, self._nz) or not is_identity_gradient(grad):
             J = J @ grad
         return InitializeAutoDiff(d, J).ravel()
 
@@ -559,6 +567,8 @@ class MpcProblem:
         return states.copy(), inputs.copy(), info
 
 
-def _is_identity(M: np.ndarray) -> bool:
+def is_identity_gradient(M: np.ndarray) -> bool:
+    """Whether the AutoDiff gradient ``M`` is the identity (Drake's, for the variables
+    themselves), so that a Jacobian needs no chain rule."""
     n = M.shape[0]
     return (np.count_nonzero(M) == n and np.all(np.diagonal(M) == 1.0))

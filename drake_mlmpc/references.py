@@ -15,7 +15,7 @@ from typing import Tuple
 import numpy as np
 
 from .dynamics import euler_from_thrust_direction
-from .params import _as_tuple, _check_nonnegative, _check_positive
+from .params import as_tuple, check_nonnegative, check_positive
 
 Vector3 = Tuple[float, float, float]
 
@@ -48,15 +48,11 @@ class Figure8:
     gravity: float = 9.81
 
     def __post_init__(self):
-        object.__setattr__(self, "centre", _as_tuple("centre", self.centre, 3))
-        _check_nonnegative("amplitude_x", self.amplitude_x)
-        _check_nonnegative("amplitude_z", self.amplitude_z)
-        _check_positive("period", self.period)
-        _check_positive("gravity", self.gravity)
-
-    @property
-    def lowest_height(self) -> float:
-        return self.centre[2] - self.amplitude_z
+        object.__setattr__(self, "centre", as_tuple("centre", self.centre, 3))
+        check_nonnegative("amplitude_x", self.amplitude_x)
+        check_nonnegative("amplitude_z", self.amplitude_z)
+        check_positive("period", self.period)
+        check_positive("gravity", self.gravity)
 
     def sample(self, times) -> np.ndarray:
         t = np.atleast_1d(np.asarray(times, dtype=float))
@@ -104,13 +100,13 @@ class PlatformMotion:
     gravity: float = 9.81
 
     def __post_init__(self):
-        object.__setattr__(self, "start", _as_tuple("start", self.start, 3))
-        object.__setattr__(self, "velocity", _as_tuple("velocity", self.velocity, 3))
-        _check_nonnegative("heave_amplitude", self.heave_amplitude)
-        _check_nonnegative("heave_frequency", self.heave_frequency)
-        _check_positive("radius", self.radius)
-        _check_nonnegative("final_height", self.final_height)
-        _check_nonnegative("descent_rate", self.descent_rate)
+        object.__setattr__(self, "start", as_tuple("start", self.start, 3))
+        object.__setattr__(self, "velocity", as_tuple("velocity", self.velocity, 3))
+        check_nonnegative("heave_amplitude", self.heave_amplitude)
+        check_nonnegative("heave_frequency", self.heave_frequency)
+        check_positive("radius", self.radius)
+        check_nonnegative("final_height", self.final_height)
+        check_nonnegative("descent_rate", self.descent_rate)
         if self.start_height < self.final_height:
             raise ValueError(f"start_height ({self.start_height!r}) must be at least "
                              f"final_height ({self.final_height!r})")
@@ -202,9 +198,9 @@ class Transit:
     gravity: float = 9.81
 
     def __post_init__(self):
-        object.__setattr__(self, "start", _as_tuple("start", self.start, 3))
-        object.__setattr__(self, "goal", _as_tuple("goal", self.goal, 3))
-        _check_positive("duration", self.duration)
+        object.__setattr__(self, "start", as_tuple("start", self.start, 3))
+        object.__setattr__(self, "goal", as_tuple("goal", self.goal, 3))
+        check_positive("duration", self.duration)
 
     def sample(self, times) -> np.ndarray:
         t = np.atleast_1d(np.asarray(times, dtype=float))

@@ -39,7 +39,7 @@ from .planning import NX, NU, MpcProblem, SolveInfo
 #: solution. Two Ruiz equilibration passes instead of ten: OSQP re-equilibrates at every
 #: update of the constraint matrix, i.e. at every linearization; two are faster and
 #: take fewer ADMM iterations for the same polished plans (``benchmarks/peers.py``
-#: and ``tests/test_ml_mpc.py``).
+#: and ``tests/test_mpc.py``).
 DEFAULT_OSQP_OPTIONS = {"eps_abs": 1e-4, "eps_rel": 1e-4, "max_iter": 4000, "verbose": 0,
                         "rho": 0.01, "check_termination": 10, "adaptive_rho_interval": 50,
                         "polishing": 1, "scaling": 2}

@@ -137,6 +137,11 @@ class DisturbanceBasis:
             self._recent[key] = phi.copy()
         return phi
 
+    def forget_recent(self) -> None:
+        """Forgets the remembered recent evaluations (see :meth:`evaluate`), so that the next
+        call computes phi (e.g. to time it)."""
+        self._recent.clear()
+
     def evaluate_with_jacobian(self, x: np.ndarray, surface: np.ndarray):
         """(phi (K, 3, h), d phi / d x (K, 3, h, 9)) in one batched pass."""
         z, dz = features_and_jacobian(x, surface)

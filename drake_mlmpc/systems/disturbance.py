@@ -1,9 +1,10 @@
 """The disturbance source: the simulated truth that pushes the vehicle, and its port contract.
 
 Every configuration's diagram has one system named "disturbance" between the plant's
-state and its ``disturbance_force`` input. The built-in one is
-:class:`WindGroundEffectSource`; a builder's ``disturbance`` argument (a callable
-``scenario -> LeafSystem``) puts any other in its place. The contract such a system
+state and its ``disturbance_force`` input: the source of the scenario's truth
+(``Scenario.truth.kind``, a name of :mod:`drake_mlmpc.truths` or a user's factory by import
+path), whose built-in ones are :class:`WindGroundEffectSource`; a builder's
+``disturbance`` argument (a callable ``scenario -> LeafSystem``) puts any other in its place. The contract such a system
 meets (checked by :func:`check_disturbance_source` when the diagram is built):
 
 Inputs:
@@ -53,18 +54,19 @@ def check_disturbance_source(system) -> None:
         raise ValueError(f"{label}: output port {name!r} has size "
                          f"{system.GetOutputPort(name).size()}, expected {size}")
 
-from ..disturbances import (crosswind_drag_force, ground_effect_force, rotor_drag_force,
-                            translational_lift_force, wind_velocity)
-from ..params import AeroParams, GroundEffectParams, QuadrotorParams, TruthModel, WindProfile
+from ..disturbances import crosswind_drag_force, ground_effect_force, wind_velocity
+from ..params import AeroParams, GroundEffectParams, QuadrotorParams, WindProfile
 
 
 class WindGroundEffectSource(LeafSystem):
-    """The disturbance force on the vehicle: crosswind drag plus Cheeseman-Bennett ground effect.
+    """The disturbance force on the vehicle: the wind's aerodynamic force plus
+    Cheeseman-Bennett ground effect.
 
-    ``truth`` picks the drag law: in-class (:func:`~drake_mlmpc.disturbances.crosswind_drag_force`
-    with ``aero``, the law of D_meta) or aero-shift (rotor drag linear in the body-frame
-    airspeed plus translational lift); ``gusts`` (an object with ``velocity(t)``, e.g.
-    :class:`~drake_mlmpc.turbulence.DrydenGusts`) adds to the wind profile's velocity.
+    ``drag`` is the aerodynamic law, a callable (velocity (3,), eta (3,), wind (3,), thrust
+    f_u) -> force [N]; None: :func:`~drake_mlmpc.disturbances.crosswind_drag_force` with
+    ``aero`` (the in-class law, which generated D_meta). ``gusts`` (an object with
+    ``velocity(t)``, e.g. :class:`~drake_mlmpc.turbulence.DrydenGusts`) adds to the wind
+    profile's velocity. The named truths of :mod:`drake_mlmpc.truths` build it.
 
     .. pydrake_system::
 
@@ -92,12 +94,11 @@ class WindGroundEffectSource(LeafSystem):
                  wind: WindProfile = WindProfile(),
                  aero: AeroParams = AeroParams(),
                  ground_effect: GroundEffectParams = GroundEffectParams(),
-                 truth: TruthModel = TruthModel(), gusts=None):
+                 drag=None, gusts=None):
         super().__init__()
         for name, value, cls in (("params", params, QuadrotorParams), ("wind", wind, WindProfile),
                                  ("aero", aero, AeroParams),
-                                 ("ground_effect", ground_effect, GroundEffectParams),
-                                 ("truth", truth, TruthModel)):
+                                 ("ground_effect", ground_effect, GroundEffectParams)):
             if not isinstance(value, cls):
                 raise TypeError(f"{name} must be {cls.__name__}, got {type(value).__name__}")
         if ground_effect.min_height <= params.rotor_radius / 4:
@@ -105,10 +106,13 @@ class WindGroundEffectSource(LeafSystem):
                 f"ground_effect.min_height ({ground_effect.min_height!r} m) must exceed "
                 f"rotor_radius/4 = {params.rotor_radius / 4:.4f} m, where the "
                 "Cheeseman-Bennett ratio diverges")
+        if drag is not None and not callable(drag):
+            raise TypeError(f"drag must be a callable (velocity, eta, wind, thrust) -> force, "
+                            f"got {drag!r}")
         if gusts is not None and not callable(getattr(gusts, "velocity", None)):
             raise TypeError(f"gusts must have a velocity(t) method, got {gusts!r}")
         self._params, self._wind, self._aero, self._ground = params, wind, aero, ground_effect
-        self._truth, self._gusts = truth, gusts
+        self._drag, self._gusts = drag, gusts
         self._state = self.DeclareVectorInputPort("state", 12)
         self._thrust = self.DeclareVectorInputPort("thrust_torque", 4)
         self._surface = self.DeclareVectorInputPort("surface_state", 6)
@@ -119,10 +123,6 @@ class WindGroundEffectSource(LeafSystem):
     @property
     def wind(self) -> WindProfile:
         return self._wind
-
-    @property
-    def truth(self) -> TruthModel:
-        return self._truth
 
     def wind_at(self, t: float) -> np.ndarray:
         """The wind w(t) [m/s]: the profile's, plus the gusts'."""
@@ -137,12 +137,10 @@ class WindGroundEffectSource(LeafSystem):
         thrust = self._thrust.Eval(context)[0]
         surface = self._surface.Eval(context) if self._surface.HasValue(context) else np.zeros(6)
         w = self.wind_at(context.get_time())
-        if self._truth.kind == "aero-shift":
-            force = (rotor_drag_force(x[3:6], x[6:9], w, self._truth.rotor_drag)
-                     + translational_lift_force(x[3:6], x[6:9], w, thrust,
-                                                self._truth.translational_lift))
-        else:
+        if self._drag is None:
             force = crosswind_drag_force(x[3:6], x[6:9], w, self._aero)
+        else:
+            force = self._drag(x[3:6], x[6:9], w, thrust)
         force = force + ground_effect_force(x[0:3], x[6:9], thrust, surface[0:3],
                                             self._params, self._ground)
         output.SetFromVector(force)

@@ -11,6 +11,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from ..backends import make_solver
 from ..dynamics import reduced_state
 from ..params import FaultParams, MpcParams, QuadrotorParams
 from ..planning import MpcProblem, Plan
@@ -56,8 +57,8 @@ class NominalMpc(LeafSystem):
 
     The MathematicalProgram (:class:`~drake_mlmpc.planning.MpcProblem`) is built
     once; a periodic unrestricted update (and one at initialization) solves it
-    from the measured state with the back end of ``mpc.backend`` (Ipopt, or the
-    SQP of :mod:`drake_mlmpc.sqp`), warm-started from the previous plan
+    from the measured state with the back end of ``mpc.backend``
+    (:func:`~drake_mlmpc.backends.make_solver`: Ipopt, or the SQP of :mod:`drake_mlmpc.sqp`), warm-started from the previous plan
     shifted to the current time, and stores the plan in abstract state. A
     failed or over-time solve keeps the previous plan, which the interpolating
     outputs fly on shifted in time, and counts a failure.
@@ -101,11 +102,7 @@ class NominalMpc(LeafSystem):
             raise TypeError(f"faults must be FaultParams, got {type(faults).__name__}")
         self._params, self._mpc, self._faults = params, mpc, faults
         self._problem = problem if problem is not None else MpcProblem(params, mpc)
-        self._solver = self._problem
-        if mpc.backend != "ipopt":
-            from ..sqp import SqpSolver
-            self._solver = SqpSolver(self._problem, mpc.sqp_iterations, rti=mpc.backend == "rti",
-                                     qp=mpc.qp)
+        self._solver = make_solver(self._problem, mpc)
         N = mpc.horizon
         self._state = self.DeclareVectorInputPort("state", 12)
         self._reference = self.DeclareVectorInputPort("reference_horizon", 9 * (N + 1))

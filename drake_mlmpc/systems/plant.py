@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from ..dynamics import FULL_STATE_SIZE, full_dynamics
+from ..dynamics import FULL_INPUT_SIZE, FULL_STATE_SIZE, full_dynamics
 from ..params import QuadrotorParams, check_vector
 
 
@@ -34,7 +34,7 @@ class QuadrotorPlant(LeafSystem):
             raise TypeError(f"params must be QuadrotorParams, got {type(params).__name__}")
         self._params = params
         self.DeclareContinuousState(FULL_STATE_SIZE)
-        self._thrust_torque = self.DeclareVectorInputPort("thrust_torque", 4)
+        self._thrust_torque = self.DeclareVectorInputPort("thrust_torque", FULL_INPUT_SIZE)
         self._disturbance = self.DeclareVectorInputPort("disturbance_force", 3)
         self.DeclareVectorOutputPort(
             "state", FULL_STATE_SIZE, self._calc_state,
