@@ -11,7 +11,8 @@ from dataclasses import replace
 
 from drake_mlmpc.configurations import names
 from drake_mlmpc.params import FaultParams
-from drake_mlmpc.runner import fly, load_artefacts
+from drake_mlmpc.artefacts import load_artefacts
+from drake_mlmpc.runner import fly
 from drake_mlmpc.scenarios import figure8
 
 BASE_NOISE = dict(position_noise=0.005, velocity_noise=0.02, attitude_noise=0.003,

@@ -9,7 +9,8 @@ import argparse
 from dataclasses import replace
 
 from drake_mlmpc.params import EstimatorParams, FaultParams, WindProfile
-from drake_mlmpc.runner import fly, load_artefacts
+from drake_mlmpc.artefacts import load_artefacts
+from drake_mlmpc.runner import fly
 from drake_mlmpc.scenarios import figure8
 
 

@@ -1,17 +1,21 @@
 """drake-mlmpc: meta-learning augmented MPC for disturbance-aware quadrotor flight, on Drake.
 
-Modules:
-    params: frozen parameter dataclasses with units.
-    dynamics: the one shared dynamics module (rotation, Euler-rate map, full and
-        reduced models, Jacobians, batched RK4).
-    disturbances: the simulated wind and ground-effect truth.
-    references: figure-8 and moving-platform trajectories as data.
-    planning: the planner's MathematicalProgram and the Plan.
-    systems: the LeafSystems; diagrams: the wired configurations.
-    configurations: the registry of named configurations.
-    scenarios, config: runs as data (dataclasses, YAML files).
-    runner, simulation, campaign: flying, scoring and Monte-Carlo campaigns.
-    datagen: the D_meta flights and DAIML training behind `drake-mlmpc train`.
+The package is built in layers (docs/architecture.md lists them; a module imports only its
+own layer and those below):
+
+    foundations: params (dataclasses with units), registry, outputs, npzfile, progress,
+        turbulence, glossary.
+    models: dynamics (the one shared dynamics module), adaptation, disturbances,
+        references, obstacles, learning (phi, DAIML), ccm (Problem 1, bounds), conformal.
+    planner: planning (Problem 2 as a MathematicalProgram), sqp, backends.
+    scenarios: a run as data.
+    systems: the LeafSystems; truths and diagrams: the disturbance truths, the wired
+        configurations.
+    flying: artefacts, configurations (the registry of named configurations), simulation,
+        metrics, runner (build, fly), scenario_files, experiments, reports, timeseries,
+        plots, replay, datagen (the D_meta flights behind `drake-mlmpc train`).
+    campaigns: campaign (Monte-Carlo campaigns), tubes (calibrating and testing tubes).
+    front ends: cli, benchmarking.
 """
 
-__version__ = "0.4.0"
+__version__ = "0.5.0"

@@ -15,7 +15,10 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
-from typing import Callable, Dict, Tuple
+from typing import Callable
+
+from .artefacts import load_artefacts
+from .registry import Registry
 
 
 @dataclass(frozen=True)
@@ -47,23 +50,12 @@ class Configuration:
                             disturbance=disturbance)
 
 
-_REGISTRY: Dict[str, Configuration] = {}
-
-
-def register(configuration: Configuration) -> Configuration:
-    """Adds ``configuration`` to the registry (a name registered twice is an error)."""
-    if not isinstance(configuration, Configuration):
-        raise TypeError(f"expected a Configuration, got {type(configuration).__name__}")
-    if configuration.name in _REGISTRY or configuration.name in ("all", "list"):
-        raise ValueError(f"configuration {configuration.name!r} is already registered "
-                         f"(or reserved)")
-    _REGISTRY[configuration.name] = configuration
-    return configuration
-
-
-def names() -> Tuple[str, ...]:
-    """The registered names, in registration order."""
-    return tuple(_REGISTRY)
+#: The one list of configurations; :func:`register`, :func:`names`, :func:`get` and
+#: :func:`describe` are its methods ("all" and "list" are the command line's words).
+REGISTRY: Registry[Configuration] = Registry("configuration", Configuration,
+                                             reserved=("all", "list"))
+register, names, get, describe = (REGISTRY.register, REGISTRY.names, REGISTRY.get,
+                                  REGISTRY.describe)
 
 
 #: The colours of the configurations, in registry order (matplotlib's "C0".."C9").
@@ -78,21 +70,6 @@ def colour_of(name: str) -> str:
     return COLOURS[registered.index(name) % len(COLOURS)] if name in registered else "#000000"
 
 
-def get(name: str) -> Configuration:
-    """The configuration called ``name``; a ValueError naming it and the choices otherwise."""
-    try:
-        return _REGISTRY[name]
-    except (KeyError, TypeError):
-        raise ValueError(f"unknown configuration {name!r}; choose from {list(_REGISTRY)}") \
-            from None
-
-
-def describe() -> str:
-    """One line per configuration: its name and description."""
-    width = max(len(n) for n in _REGISTRY)
-    return "\n".join(f"{c.name:<{width}}  {c.description}" for c in _REGISTRY.values())
-
-
 # -- the paper's configurations and the baselines a practitioner would fly instead -----------
 
 #: The integral gain of ``nominal-pid`` [1/s^3]. Alone, with K_p = 16 and K_v = 7.2, the
@@ -105,7 +82,6 @@ PID_INTEGRAL_GAIN = (6.0, 6.0, 6.0)
 
 
 def _shipped(basis, metric):
-    from .runner import load_artefacts
     return load_artefacts(basis=basis, metric=metric)
 
 

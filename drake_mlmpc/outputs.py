@@ -25,6 +25,13 @@ def check_writable(path: str, label: str, folder: bool = False) -> None:
     directory = target if folder else os.path.dirname(target)
     if not folder and os.path.isdir(target):
         raise OutputPathError(f"{label} {path}: is a folder, expected a file name")
+    # A file where a folder of the path must be (e.g. a/x.json with a a file).
+    parent = directory
+    while parent and not os.path.exists(parent):
+        parent = os.path.dirname(parent) if os.path.dirname(parent) != parent else ""
+    if parent and not os.path.isdir(parent):
+        raise OutputPathError(f"{label} {path}: cannot write there ({parent} is a file, not a "
+                              f"folder)")
     try:
         os.makedirs(directory, exist_ok=True)
         fd, probe = tempfile.mkstemp(prefix=".write-check-", dir=directory)

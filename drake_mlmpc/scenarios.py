@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Optional, Union
+from typing import Callable, Dict, Optional, Union
 
 import numpy as np
 
 from .params import (AeroParams, AttitudeGains, CbacParams, EstimatorParams, FaultParams,
                      GroundEffectParams, IntegratorParams, MpcParams, QuadrotorParams, TrackingGains, TruthModel,
                      WindProfile, check_vector)
-from .planning import Obstacle
+from .obstacles import Obstacle
 from .references import Figure8, PlatformMotion, Transit
 
 
@@ -32,7 +32,7 @@ class Scenario:
         mpc, tracking, attitude: planner and controller settings.
         estimator: the online adaptation law's settings.
         cbac: the contraction-based adaptive controller's settings.
-        obstacles: :class:`~drake_mlmpc.planning.Obstacle` s the planners keep out of.
+        obstacles: :class:`~drake_mlmpc.obstacles.Obstacle` s the planners keep out of.
         faults: injected faults (sensor noise, planner delay, failed solves).
         initial_state: full 12-state at t = 0, or None to start on the
             reference (its position, velocity and attitude, at rest in rotation).
@@ -116,14 +116,6 @@ def figure8(wind_speed: float = 0.0, duration: float = 16.0, **kwargs) -> Scenar
                     **kwargs)
 
 
-def landing(wind_speed: float = 0.0, duration: float = 8.0, **kwargs) -> Scenario:
-    """Descent onto a moving platform."""
-    return Scenario(name=f"landing_wind{wind_speed:g}", duration=duration,
-                    reference=PlatformMotion(),
-                    wind=WindProfile(kind="constant", speed=wind_speed, direction=(0.0, 1.0, 0.0)),
-                    **kwargs)
-
-
 def landing_on(surface: str = "ground", wind_speed: float = 0.0, duration: float = 8.0,
                **kwargs) -> Scenario:
     """Soft landing (Fig. 4 of the paper): descend from 1 m to touch the surface (final
@@ -183,3 +175,64 @@ def obstacle_gap(wind_speed: float = 8.0, duration: float = 12.0, **kwargs) -> S
     obstacles = (Obstacle((0.0, 0.7, 1.0), 0.4, "cylinder"),
                  Obstacle((0.0, -0.7, 1.0), 0.4, "cylinder"))
     return _transit_past(f"gap_wind{wind_speed:g}", obstacles, wind_speed, duration, **kwargs)
+
+
+def _direction_words(direction) -> str:
+    d = np.asarray(direction, dtype=float)
+    for i, axis in enumerate("xyz"):
+        if abs(abs(d[i]) - 1.0) < 1e-9:
+            return f"{'+' if d[i] > 0 else '-'}{axis}"
+    return "(" + ", ".join(f"{v:.2f}" for v in d) + ")"
+
+
+def disturbance_summary(scenario: Scenario, source: Optional[str] = None) -> str:
+    """One line on what pushes the vehicle in ``scenario``: its wind, its truth, the ground
+    effect and a true vehicle that differs from the believed one, e.g. "constant wind
+    12 m/s towards +y, in-class drag, ground effect". ``source``: the class name of the
+    disturbance system flown, when it is not the built-in WindGroundEffectSource (a source
+    of one's own: it is named in place of the truth and the ground effect)."""
+    w = scenario.wind
+    towards = _direction_words(w.unit_direction)
+    if w.kind == "constant":
+        wind = f"constant wind {w.speed:g} m/s" if w.speed > 0 else "no wind"
+    elif w.kind == "step":
+        wind = f"wind stepping {w.speed_before:g} -> {w.speed:g} m/s at {w.start_time:g} s"
+    elif w.kind == "gust":
+        wind = (f"wind {w.speed_before:g} m/s with a gust to {w.speed:g} m/s at "
+                f"{w.start_time:g} s")
+    else:
+        wind = f"wind {w.speed:g} +- {w.amplitude:g} m/s at {w.frequency:g} Hz"
+    parts = [wind + (f" towards {towards}" if wind != "no wind" else "")]
+    truth = scenario.truth
+    if source not in (None, "", "WindGroundEffectSource"):
+        parts.append(f"disturbance source {source}")
+    elif truth.kind == "dryden":
+        parts.append(f"in-class drag with {truth.turbulence} Dryden turbulence")
+    elif truth.kind == "in-class":
+        parts.append("in-class drag")
+    else:
+        parts.append(f"truth {truth.kind}")
+    if scenario.ground_effect.enabled and source in (None, "", "WindGroundEffectSource"):
+        parts.append("ground effect")
+    if scenario.true_quadrotor is not None and scenario.true_quadrotor != scenario.quadrotor:
+        parts.append(f"true mass {scenario.true_quadrotor.mass:g} kg (believed "
+                     f"{scenario.quadrotor.mass:g} kg)")
+    return ", ".join(parts)
+
+
+#: The named scenarios: the starting points of scenario files (``preset: NAME``) and of the
+#: paper's experiments (:data:`~drake_mlmpc.experiments.EXPERIMENTS`).
+PRESETS: Dict[str, Callable[[], Scenario]] = {
+    "figure8": lambda: figure8(12.0),
+    "landing_ground": lambda: landing_on("ground"),
+    "landing_platform": lambda: landing_on("platform"),
+    "obstacles": lambda: obstacle_course(12.0),
+    "gap": lambda: obstacle_gap(8.0),
+}
+
+
+def preset(name: str) -> Scenario:
+    """The scenario of preset ``name``; a ValueError naming it and the choices otherwise."""
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; expected one of {sorted(PRESETS)}")
+    return PRESETS[name]()

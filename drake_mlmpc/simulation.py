@@ -10,7 +10,7 @@ import numpy as np
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import EventStatus
 
-from .diagrams.wiring import BuiltDiagram
+from .diagrams.wiring import BuiltDiagram, Viewer
 
 
 @dataclass(frozen=True)
@@ -32,6 +32,12 @@ class RunResult:
         estimate: (T, 3) the estimator's disturbance_estimate phi a_hat [N], when the
             diagram has an estimator.
         signals: data of the diagram's further named loggers, (T, n) each.
+        signal_times: {name: (T_name,) sample times [s]} of each of ``signals`` (a
+            logger at the planner's period has its own).
+        solve_log: (S, 5) the planner's solver_stats
+            (:data:`~drake_mlmpc.systems.mpc.SOLVER_STATS`) logged every re-planning
+            period; solve_log_times: (S,) their times [s].
+        disturbance_source: the class name of the diagram's "disturbance" system.
         counters: the fault counters at the end of the run: "fallbacks" (failed or
             injected-failure solves, the previous plan flown), "overruns" (re-planning
             instants skipped while a delayed solve was in flight),
@@ -55,6 +61,10 @@ class RunResult:
     estimate: Optional[np.ndarray] = None
     signals: dict = field(default_factory=dict)
     counters: dict = field(default_factory=dict)
+    signal_times: dict = field(default_factory=dict)
+    solve_log: Optional[np.ndarray] = None
+    solve_log_times: Optional[np.ndarray] = None
+    disturbance_source: str = ""
 
 
 def _progress_monitor(bar):
@@ -71,12 +81,15 @@ def position_rmse(states: np.ndarray, references: np.ndarray) -> float:
 
 
 def simulate(built: BuiltDiagram, duration: float | None = None, meshcat=None,
-             progress: bool = False) -> RunResult:
+             progress: bool = False, label: Optional[str] = None) -> RunResult:
     """Simulates ``built`` from the scenario's start state; with ``meshcat``, records
-    the run so that it can be saved with ``meshcat.StaticHtml()``; with ``progress``,
-    draws a progress bar over simulated time on stderr (when it is a terminal)."""
+    the run (a Meshcat, or a :class:`~drake_mlmpc.diagrams.Viewer`'s) so that it can be
+    saved with ``meshcat.StaticHtml()``; with ``progress``,
+    draws a progress bar over simulated time on stderr (when it is a terminal), labelled
+    ``label`` (default: the scenario's name)."""
     scenario = built.scenario
     duration = scenario.duration if duration is None else duration
+    meshcat = meshcat.meshcat if isinstance(meshcat, Viewer) else meshcat
     diagram = built.diagram
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
@@ -88,7 +101,7 @@ def simulate(built: BuiltDiagram, duration: float | None = None, meshcat=None,
     bar = None
     if progress:
         from .progress import Progress
-        bar = Progress(duration, scenario.name, "s simulated", fractional=True)
+        bar = Progress(duration, label or scenario.name, "s simulated", fractional=True)
         if bar.shown:
             simulator.set_monitor(_progress_monitor(bar))
     start = time.perf_counter()
@@ -118,7 +131,12 @@ def simulate(built: BuiltDiagram, duration: float | None = None, meshcat=None,
         extra["true_force"] = built.force_logger.FindLog(context).data().T[:n]
     if built.estimate_logger is not None:
         extra["estimate"] = built.estimate_logger.FindLog(context).data().T[:n]
-    extra["signals"] = {k: log.FindLog(context).data().T[:n] for k, log in built.loggers.items()}
+    logs = {k: log.FindLog(context) for k, log in built.loggers.items()}
+    extra["signals"] = {k: log.data().T[:n] for k, log in logs.items()}
+    extra["signal_times"] = {k: log.sample_times()[:n] for k, log in logs.items()}
+    extra["solve_log"] = S
+    extra["solve_log_times"] = stats.sample_times()
+    extra["disturbance_source"] = type(built.system("disturbance")).__name__
     extra["counters"] = fault_counters(built, context)
     return RunResult(scenario.name, states.sample_times()[:n], X, R, position_rmse(X, R),
                      float(err.max()), final.solves, final.failures,

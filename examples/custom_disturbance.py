@@ -6,7 +6,8 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from drake_mlmpc.dynamics import rotation
-from drake_mlmpc.runner import fly, format_table
+from drake_mlmpc.reports import format_table
+from drake_mlmpc.runner import fly
 from drake_mlmpc.scenarios import figure8
 
 

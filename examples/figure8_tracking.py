@@ -7,7 +7,9 @@ the library's API in a dozen lines (``drake-mlmpc run figure8`` is the full comm
 import argparse
 
 from drake_mlmpc.configurations import names
-from drake_mlmpc.runner import fly, format_table, load_artefacts
+from drake_mlmpc.artefacts import load_artefacts
+from drake_mlmpc.reports import format_table
+from drake_mlmpc.runner import fly
 from drake_mlmpc.scenarios import figure8
 
 

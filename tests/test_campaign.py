@@ -327,7 +327,8 @@ def test_every_value_a_truth_can_draw_is_validated_before_any_run():
 def test_a_table_of_another_layout_is_refused(tmp_path):
     path = tmp_path / "old.csv"
     path.write_text("run_id,scenario,configuration\nx,y,z\n")
-    with pytest.raises(CampaignSpecError, match="old.csv: its columns are not this version"):
+    from drake_mlmpc.campaign import ResultsTableError
+    with pytest.raises(ResultsTableError, match="old.csv: its columns are not this version"):
         run_campaign(SPEC, str(path), LocalExecutor(1), progress=False)
 
 

@@ -121,16 +121,22 @@ def test_a_bad_scenario_file_is_one_line_naming_the_field(tmp_path, capsys, cont
 
 
 def test_bad_options_and_outputs_fail_before_anything_is_flown(tmp_path, capsys, monkeypatch):
-    import drake_mlmpc.runner as runner
+    import drake_mlmpc.experiments as experiments
 
     def no_flight(*args, **kwargs):
         raise AssertionError("flew before checking its options")
-    monkeypatch.setattr(runner, "run_experiment", no_flight)
+    monkeypatch.setattr(experiments, "run_experiment", no_flight)
     blocker = tmp_path / "a_file"
     blocker.write_text("")
     cases = [(["--duration", "0"], "--duration must be a positive flight time [s], got 0"),
              (["--duration", "-1"], "got -1"),
-             (["--json", str(blocker / "x.json")], f"--json {blocker / 'x.json'}: cannot write"),
+             (["--json", str(blocker / "x.json")],
+              f"--json {blocker / 'x.json'}: cannot write there ({blocker} is a file, not a "
+              f"folder)"),
+             (["--save-scenario", str(blocker / "s.yaml")], "--save-scenario"),
+             (["--timeseries", str(tmp_path)], "is a folder, expected a file name"),
+             (["--truth", "hurricane"], "--truth: unknown truth kind 'hurricane'"),
+             (["--truth", "no_such_module:f"], "cannot import 'no_such_module'"),
              (["--html", str(tmp_path)], "is a folder, expected a file name"),
              (["--plots", str(blocker)], f"--plots {blocker}: cannot write")]
     for extra, expected in cases:
@@ -140,11 +146,11 @@ def test_bad_options_and_outputs_fail_before_anything_is_flown(tmp_path, capsys,
 
 
 def test_ctrl_c_says_how_to_resume_and_exits_130(monkeypatch, capsys):
-    import drake_mlmpc.cli as cli
+    import drake_mlmpc.campaign as campaign
 
-    def interrupted(args):
+    def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
-    monkeypatch.setattr(cli, "_run", interrupted)
+    monkeypatch.setattr(campaign, "read_results", interrupted)
     assert main(["summary", "whatever.csv"]) == 130
     assert "interrupted: rerun the same command to resume" in capsys.readouterr().err
 
@@ -195,3 +201,109 @@ def test_every_help_page_prints(command, capsys):
     with pytest.raises(SystemExit) as exit_:
         main(command + ["--help"])
     assert exit_.value.code == 0 and "usage: drake-mlmpc" in capsys.readouterr().out
+
+
+def test_global_flags_go_before_or_after_the_subcommand(capsys):
+    for argv in (["--quiet", "run", "figure8", "--config", "list"],
+                 ["run", "figure8", "--config", "list", "--quiet"],
+                 ["run", "figure8", "--debug", "--config", "list"]):
+        assert main(argv) == 0, argv
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exit_:
+        main(["run", "figure8", "--quiet", "--verbose"])
+    assert exit_.value.code == 2 and "exclude each other" in capsys.readouterr().err
+
+
+def test_a_usage_error_exits_2_and_bad_input_exits_1(tmp_path, capsys):
+    for argv in (["run", "nowhere"], ["run", "figure8", "--bogus"], ["campaign"],
+                 ["run", "figure8", "--backend", "snopt"]):
+        with pytest.raises(SystemExit) as exit_:
+            main(argv)
+        assert exit_.value.code == 2, argv
+        assert "usage: drake-mlmpc" in capsys.readouterr().err
+    assert main(["run", "figure8", "--config", "ml-magic"]) == 1
+    assert capsys.readouterr().err.startswith("error: unknown configuration 'ml-magic'")
+
+
+def write_results(path, rows):
+    """A results table of the campaign's columns holding ``rows`` (dicts of some columns)."""
+    import csv
+    from drake_mlmpc.campaign import COLUMNS
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=COLUMNS)
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({c: row.get(c, "") for c in COLUMNS})
+
+
+def results_row(config, seed, rmse, **extra):
+    row = {"run_id": f"figure8|in-class|{config}|rti|wind0|seed{seed}", "scenario": "figure8",
+           "truth": "in-class", "configuration": config, "backend": "rti", "wind_index": 0,
+           "seed": seed, "crashed": 0, "obstacle_contacts": 0, "rmse": rmse,
+           "max_error": 2 * rmse, "fallbacks": 0, "saturated_samples": 0}
+    row.update(extra)
+    return row
+
+
+def test_summary_refuses_what_is_not_a_results_table(tmp_path, capsys):
+    junk = tmp_path / "junk.csv"
+    junk.write_text("a,b,c\n1,2,3\n")
+    binary = tmp_path / "binary.csv"
+    binary.write_bytes(b"\x89PNG\r\n\x1a\n\x00\xff\xfe")
+    for path, expected in ((junk, "junk.csv: not a results table of 'drake-mlmpc campaign' "
+                                  "(its first line is a, b, c"),
+                           (binary, "binary.csv: not a results table"),
+                           (tmp_path / "none.csv", "none.csv: no such results table")):
+        assert main(["summary", str(path)]) == 1
+        err = capsys.readouterr().err
+        assert err.startswith("error: ") and expected in err and err.count("\n") == 1, err
+    table = tmp_path / "t.csv"
+    write_results(table, [results_row("nominal", s, 0.1) for s in range(6)])
+    assert main(["summary", str(table), "--reference", "foo"]) == 1
+    assert "--reference 'foo': the table holds no such configuration; it holds ['nominal']" \
+        in capsys.readouterr().err
+
+
+def test_summary_flags_small_cells_an_incomplete_grid_crashes_and_contacts(tmp_path, capsys):
+    rows = ([results_row("ml-mpc", s, 0.01 + 0.001 * s) for s in range(6)]
+            + [results_row("nominal", s, 0.02) for s in range(3)]
+            + [results_row("nominal", 3, float("nan"), crashed=1, error="ValueError: boom"),
+               results_row("nominal", 4, 0.03, obstacle_contacts=1)])
+    table = tmp_path / "t.csv"
+    write_results(table, rows)
+    assert main(["summary", str(table), "--pivot", "ratio"]) == 0
+    out = capsys.readouterr().out
+    lines = out.splitlines()
+    nominal = next(line for line in lines if line.startswith("figure8") and "nominal" in line)
+    assert nominal.split()[3] == "5*"  # five runs, but four pairs (one crashed): flagged
+    assert "* 1 of 2 cells hold fewer than 5 runs or pairs" in out
+    assert "the grid is incomplete: cells hold 5 to 6 runs" in out
+    words = " ".join(out.split())  # the notes wrap within 100 columns
+    assert "crashed (an exception or a non-finite state; see the table's error column): 1 runs " \
+           "(nominal on figure8/in-class seed 3)" in words
+    assert "obstacle contacts (the vehicle's centre entered an obstacle): 1 runs (nominal on " \
+           "figure8/in-class seed 4)" in words
+    worst = [line for line in lines if line.startswith("figure8") and line.endswith("      -")]
+    assert len(worst) == 2  # no tube claimed: coverage "-", not "nan"
+    assert "nan" not in out
+    assert max(len(line) for line in lines) <= 100
+
+
+def test_every_column_a_user_sees_is_explained():
+    from drake_mlmpc import glossary
+    from drake_mlmpc.campaign import COLUMNS
+    from drake_mlmpc.cli import help_pages
+    pages = help_pages()
+    for name in glossary.RUN_TABLE:
+        assert name in pages["run"], name
+    for name in list(glossary.SUMMARY_ACCURACY) + list(glossary.SUMMARY_FAULTS):
+        assert name in pages["summary"] and name in pages["campaign"], name
+    for name in glossary.TUBE_TABLE:
+        assert name in pages["tube"], name
+    explained = {c.strip() for key in glossary.CAMPAIGN_COLUMNS for c in key.split(",")}
+    for column in COLUMNS:
+        base = column.replace("heuristic_", "<tube>_").replace("calibrated_", "<tube>_")
+        base = base.replace("wind_direction_x", "wind_direction_x/y/z")
+        assert base in explained or column.startswith("wind_direction_"), column
+    for page in pages.values():
+        assert "exit codes: 0 done; 1 bad input" in " ".join(page.split())

@@ -13,7 +13,8 @@ from pydrake.systems.framework import LeafSystem
 from drake_mlmpc import configurations
 from drake_mlmpc.configurations import Configuration
 from drake_mlmpc.references import Figure8
-from drake_mlmpc.runner import build, fly, run_experiment
+from drake_mlmpc.experiments import run_experiment
+from drake_mlmpc.runner import build, fly
 from drake_mlmpc.scenarios import Scenario
 
 FORCE = np.array([0.0, 1.5, 0.0])
@@ -114,8 +115,16 @@ def test_true_vehicle_with_another_gravity_is_rejected():
                                                                       gravity=9.7))
 
 
-def test_a_registered_configuration_is_flown_by_the_runner(monkeypatch):
-    monkeypatch.setattr(configurations, "_REGISTRY", dict(configurations._REGISTRY))
+@pytest.fixture
+def scratch_registries():
+    """The registries of configurations, back ends and truths as they were, after the test."""
+    from drake_mlmpc import backends, truths
+    with configurations.REGISTRY.temporarily(), backends.REGISTRY.temporarily(), \
+            truths.REGISTRY.temporarily():
+        yield
+
+
+def test_a_registered_configuration_is_flown_by_the_runner(scratch_registries):
     seen = []
 
     def pd_only(scenario, meshcat=None, basis=None, metric=None, disturbance=None):
@@ -125,7 +134,8 @@ def test_a_registered_configuration_is_flown_by_the_runner(monkeypatch):
     configurations.register(Configuration("pd-only", "the nominal stack, no estimator", pd_only))
     assert "pd-only" in configurations.names()
     runs = run_experiment("figure8", ("pd-only",), duration=0.4, progress=False)
-    assert [r.configuration for r in runs] == ["pd-only"] and seen == ["pd-only:figure8_wind12"]
+    # The builder gets the scenario as it is (the replay's label and colour travel in a Viewer).
+    assert [r.configuration for r in runs] == ["pd-only"] and seen == ["figure8_wind12"]
     with pytest.raises(ValueError, match="already registered"):
         configurations.register(Configuration("pd-only", "again", pd_only))
     with pytest.raises(ValueError, match="lower-case and hyphenated"):
@@ -140,3 +150,72 @@ def test_the_learned_model_package_imports_no_system_or_diagram():
             "'pydrake.systems'))))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "", out.stdout
+
+
+def test_a_back_end_is_one_registry_entry(scratch_registries):
+    """A back end registered once is what MpcParams, the planner, experiments, campaign specs
+    and the command line take."""
+    from drake_mlmpc import backends
+    from drake_mlmpc.campaign import expand_campaign
+    from drake_mlmpc.cli import build_parser
+    from drake_mlmpc.experiments import with_backend
+    from drake_mlmpc.sqp import SqpSolver
+    made = []
+
+    def two_qps(problem, mpc):
+        made.append(mpc.backend)
+        return SqpSolver(problem, 2)
+
+    backends.register(backends.Backend("sqp2", "SQP, two QPs a solve", two_qps,
+                                       replan_period=0.1))
+    scenario = with_backend(HOVER, "sqp2", duration=0.4)
+    assert scenario.mpc.backend == "sqp2" and scenario.mpc.period == 0.1
+    run = fly("nominal", scenario)
+    assert made == ["sqp2"] and run.metrics["solves"] == 4 and run.metrics["fallbacks"] == 0
+    runs = expand_campaign({"backend": "sqp2", "configurations": ["nominal"],
+                            "scenarios": [{"preset": "figure8", "duration": 0.2}]})
+    assert runs[0].backend == "sqp2"
+    run_parser = build_parser()._subparsers._group_actions[0].choices["run"]
+    backend_choices = next(a.choices for a in run_parser._actions if a.dest == "backend")
+    assert "sqp2" in backend_choices
+    with pytest.raises(ValueError, match="unknown planner back end 'sqp3'; choose from"):
+        fly("nominal", dataclasses.replace(HOVER, mpc=dataclasses.replace(HOVER.mpc,
+                                                                          backend="sqp3")))
+    with pytest.raises(ValueError, match="already registered"):
+        backends.register(backends.Backend("sqp2", "again", two_qps))
+
+
+def test_a_truth_is_one_registry_entry_or_an_import_path(scratch_registries, monkeypatch,
+                                                         tmp_path):
+    """A truth registered once, or a factory named by import path, is flown from a scenario,
+    a scenario file and a campaign, and checked where they are read."""
+    from drake_mlmpc import truths
+    from drake_mlmpc.campaign import CampaignSpecError, LocalExecutor, run_campaign
+    from drake_mlmpc.scenario_files import ScenarioFileError, scenario_from_dict
+    truths.register(truths.Truth("push", "a constant 1.5 N push along +y",
+                                 lambda scenario: ConstantForce(FORCE)))
+    short = dataclasses.replace(HOVER, duration=0.5,
+                                truth=dataclasses.replace(HOVER.truth, kind="push"))
+    run = fly("nominal", short)
+    np.testing.assert_allclose(run.result.true_force, np.tile(FORCE, (len(run.result.times), 1)))
+    assert scenario_from_dict({"preset": "figure8", "truth": {"kind": "push"}}).truth.kind \
+        == "push"
+    # By import path: a module of one's own, found from the current folder.
+    (tmp_path / "my_forces.py").write_text(
+        "import numpy as np\n"
+        "from test_extension import ConstantForce\n"
+        "def down(scenario):\n"
+        "    return ConstantForce(np.array([0.0, 0.0, -2.0]))\n")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "path", list(sys.path))  # the current folder is appended to it
+    spec = {"name": "t", "configurations": ["nominal"], "backend": "rti", "seeds": 1,
+            "scenarios": [{"preset": "figure8", "name": "figure8", "duration": 0.3}],
+            "truths": [{"name": "down", "truth": {"kind": "my_forces:down"}}]}
+    row, = run_campaign(spec, str(tmp_path / "t.csv"), LocalExecutor(1), progress=False)
+    assert row["crashed"] == 0 and row["truth"] == "down"
+    with pytest.raises(ScenarioFileError, match=r"scenario.truth.kind: truth kind "
+                                                r"'my_forces:up': 'my_forces' has no 'up'"):
+        scenario_from_dict({"preset": "figure8", "truth": {"kind": "my_forces:up"}})
+    with pytest.raises(CampaignSpecError, match=r"campaign.truths\[0\] \('down'\).*no_module"):
+        run_campaign(dict(spec, truths=[{"name": "down", "truth": {"kind": "no_module:f"}}]),
+                     str(tmp_path / "u.csv"), LocalExecutor(1), progress=False)

@@ -13,7 +13,8 @@ import pytest
 from drake_mlmpc import dynamics
 from drake_mlmpc.learning.basis import LearnedDisturbance
 from drake_mlmpc.params import IntegratorParams, MpcParams, QuadrotorParams, WindProfile
-from drake_mlmpc.planning import MpcProblem, Obstacle, Plan
+from drake_mlmpc.obstacles import Obstacle
+from drake_mlmpc.planning import MpcProblem, Plan
 from drake_mlmpc.references import Figure8
 from drake_mlmpc.sqp import SqpSolver
 from drake_mlmpc.systems.mpc import PlannerState

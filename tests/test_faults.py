@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from drake_mlmpc.params import FaultParams, QuadrotorParams, WindProfile
-from drake_mlmpc.runner import build, run_metrics
+from drake_mlmpc.metrics import run_metrics
+from drake_mlmpc.runner import build
 from drake_mlmpc.scenarios import figure8
 from drake_mlmpc.simulation import simulate
 from drake_mlmpc.systems.faults import SampleCounter, StateSensor, sensor_noise

@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 
 from drake_mlmpc.cli import main
-from drake_mlmpc.runner import JSON_SCHEMA, RUN_KEYS, results_json, run_experiment
+from drake_mlmpc.experiments import experiment_scenarios, run_experiment
+from drake_mlmpc.scenario_files import scenario_from_dict
+from drake_mlmpc.reports import JSON_SCHEMA, RUN_KEYS, results_json
 
 
 def test_json_schema_is_stable(tmp_path, capsys):
@@ -15,15 +17,18 @@ def test_json_schema_is_stable(tmp_path, capsys):
     assert main(["run", "landing", "--config", "nominal", "--duration", "0.6",
                  "--json", str(path), "--plots", str(tmp_path / "plots")]) == 0
     data = json.loads(path.read_text())
-    # The layout of drake-mlmpc/run/3: changing it must change JSON_SCHEMA.
-    assert JSON_SCHEMA == "drake-mlmpc/run/3"
+    # The layout of drake-mlmpc/run/4: changing it must change JSON_SCHEMA.
+    assert JSON_SCHEMA == "drake-mlmpc/run/4"
     assert set(data) == {"schema", "version", "experiment", "backend", "runs"}
     from drake_mlmpc import __version__
     assert data["version"] == __version__
     assert data["schema"] == JSON_SCHEMA and data["experiment"] == "landing"
     assert data["backend"] == "ipopt"
     assert [r["scenario"] for r in data["runs"]] == ["landing_ground", "landing_platform"]
-    for run in data["runs"]:
+    flown_scenarios = experiment_scenarios("landing", "ipopt", 0.6)
+    for run, scenario in zip(data["runs"], flown_scenarios):
+        # What was saved comes back: the scenario as flown, ground effect's inf radius too.
+        assert scenario_from_dict(run["scenario_data"]) == scenario
         assert set(run) == set(RUN_KEYS) | {"final_height_error", "touchdown_vertical_speed",
                                             "wall_time_s", "scenario_data"}
         assert run["wall_time_s"] > 0
@@ -89,7 +94,7 @@ def test_run_flies_a_scenario_file(tmp_path, capsys):
 
 def test_run_tables_fit_100_columns():
     from types import SimpleNamespace
-    from drake_mlmpc.runner import TABLE_WIDTH, format_table
+    from drake_mlmpc.reports import TABLE_WIDTH, format_table
     metrics = {k: 0 for k in ("fallbacks", "overruns", "skipped_estimator_updates", "solves")}
     metrics["saturated_samples"] = 3
     metrics.update(rmse=0.0152, max_error=0.083, final_error=0.0043, solve_time_median_ms=93.5,
@@ -102,3 +107,21 @@ def test_run_tables_fit_100_columns():
     assert "min_clearance_0" in text and "saturated_samples" in text  # the second table
     assert "skipped_estimator_updates" not in text  # a zero counter is left out
     assert text.splitlines()[1].startswith("ml-cbac-diff")
+
+
+def test_run_tables_mark_collisions_and_numbers_that_are_not(capsys):
+    from types import SimpleNamespace
+    from drake_mlmpc.reports import format_table
+    metrics = dict(rmse=0.2, max_error=0.3, final_error=0.1, solve_time_median_ms=float("nan"),
+                   solve_time_p90_ms=float("nan"), fallbacks=0, overruns=0, solves=0,
+                   realtime_factor=2.0, min_clearance_0=-0.014, min_clearance_1=0.5,
+                   time_to_goal=float("nan"))
+    runs = [SimpleNamespace(configuration="nominal", scenario=SimpleNamespace(name="obstacles"),
+                            metrics=metrics)]
+    lines = format_table(runs).splitlines()
+    assert lines[1].split()[5:7] == ["n/a", "n/a"]  # no solve: no solve time
+    assert next(line for line in lines if "min_clearance_0" in line).endswith("-0.0140  COLLISION")
+    assert next(line for line in lines if "min_clearance_1" in line).endswith("0.5000")
+    assert next(line for line in lines if "time_to_goal" in line).endswith("n/a")
+    assert lines[-1] == "collision: nominal on obstacles: its centre entered obstacle 0 (0.014 m deep)"
+    assert "nan" not in "\n".join(lines) and max(len(line) for line in lines) <= 100

@@ -8,8 +8,8 @@ import numpy as np
 
 from drake_mlmpc.configurations import names
 from drake_mlmpc.diagrams import build_nominal_mpc
-from drake_mlmpc.runner import run_experiment
-from drake_mlmpc.scenarios import figure8, landing
+from drake_mlmpc.experiments import run_experiment
+from drake_mlmpc.scenarios import figure8, landing_on
 
 
 def embedded_commands(html: str) -> bytes:
@@ -35,6 +35,13 @@ def test_a_run_writes_its_html_recording_and_plots(tmp_path):
     for config in names():
         assert f"visualizer/{config}".encode() in commands, config
         assert f"mlmpc/{config}/plan_knots".encode() in commands, config
+    # The legend on the page: each configuration in its registry colour, and the clock.
+    from drake_mlmpc.configurations import colour_of
+    from drake_mlmpc.replay import CLOCK_ID, LEGEND_ID
+    legend = html[html.index(f'id="{LEGEND_ID}"'):]
+    assert f'id="{CLOCK_ID}"' in legend and "viewer.animator" in legend
+    for config in names():
+        assert f"background:{colour_of(config)}\"></span>{config}</div>" in legend, config
     scenario = runs[0].scenario.name
     for kind in ("path", "error", "force"):  # one of each per scenario, all configurations
         with open(tmp_path / "plots" / f"{scenario}_{kind}.png", "rb") as f:
@@ -52,7 +59,7 @@ def test_diagram_has_named_systems():
 
 def test_landing_scenario_builds_with_a_moving_platform():
     from pydrake.geometry import Meshcat
-    built = build_nominal_mpc(landing(0.0, duration=1.0), meshcat=Meshcat())
+    built = build_nominal_mpc(landing_on("platform", duration=1.0), meshcat=Meshcat())
     ref = built.system("reference")
     ctx = ref.CreateDefaultContext()
     ctx.SetTime(2.0)
@@ -82,3 +89,42 @@ def test_the_planner_draws_the_tube_it_flies(basis):
             assert np.all(margins > 0)
         else:
             assert not np.any(margins)
+
+
+def test_the_error_plot_draws_every_configuration_and_the_tube_it_names(tmp_path, basis, metric):
+    """The plan-error panel: on a log scale, a line per configuration with a plan (the
+    nominal ones too), the dashed tube where the planner inflated obstacles by one, and the
+    configurations without a logged plan named; the subtitles name the disturbance."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from drake_mlmpc.plots import _plot_error, disturbance_line
+    from drake_mlmpc.runner import fly
+    from drake_mlmpc.scenarios import obstacle_course
+    scenario = obstacle_course(12.0, duration=1.0)
+    runs = [fly(c, scenario, basis, metric) for c in ("nominal", "ml-mpc")]
+    assert disturbance_line(runs) == "constant wind 12 m/s towards +y, in-class drag, ground effect"
+    saved = []
+    original = plt.Figure.savefig
+    try:
+        plt.Figure.savefig = lambda fig, *a, **k: (saved.append(fig), original(fig, *a, **k))
+        _plot_error(plt, runs, str(tmp_path), "t")
+    finally:
+        plt.Figure.savefig = original
+    lower = saved[0].axes[1]
+    assert lower.get_yscale() == "log"
+    labels = [line.get_label() for line in lower.get_lines()]
+    assert "nominal" in labels and "ml-mpc" in labels
+    assert any(label.startswith("ml-mpc: tube e_1") for label in labels)
+    assert "dashed: the tube e_1" in lower.get_title()
+    # A run without a logged plan is named, not silently left out.
+    from dataclasses import replace
+    bare = replace(runs[0], result=replace(runs[0].result, signals={}))
+    saved.clear()
+    try:
+        plt.Figure.savefig = lambda fig, *a, **k: (saved.append(fig), original(fig, *a, **k))
+        _plot_error(plt, [bare, runs[1]], str(tmp_path), "t")
+    finally:
+        plt.Figure.savefig = original
+    texts = [t.get_text() for t in saved[0].axes[1].texts]
+    assert texts == ["not shown (no plan logged): nominal"]

@@ -3,7 +3,7 @@
 
 from .adaptive import build_ml_mpc, build_mpc_ml_cbac
 from .nominal import build_nominal_mpc
-from .wiring import BuiltDiagram, DisturbanceFactory, wind_ground_effect
+from .wiring import BuiltDiagram, DisturbanceFactory, Viewer
 
 __all__ = ["BuiltDiagram", "DisturbanceFactory", "build_nominal_mpc", "build_mpc_ml_cbac",
-           "build_ml_mpc", "wind_ground_effect"]
+           "build_ml_mpc", "Viewer"]

@@ -37,8 +37,9 @@ def build_adaptive_configuration(scenario: Scenario, planner, basis, metric, lab
     and P to the planner) and using the plan's desired_state and ``metric`` for its
     tracking term. With ``scenario.cbac.cancellation == "whole"`` (a NominalMpc only), the
     planner plans from the NominalEquivalentState ("nominal_state") of the measured state.
-    Logs desired_state, adaptation, covariance, control and plan_positions. ``tube``: the planner's tube,
-    recorded in the result for scoring."""
+    Logs desired_state, adaptation, covariance, control and plan_positions (and
+    tube_margins where a tube inflates obstacles). ``tube``: the planner's tube, recorded in
+    the result for scoring."""
     builder = DiagramBuilder()
     reference = add_reference(builder, scenario)
     surface = reference.GetOutputPort("surface_state") if scenario.is_landing else None
@@ -100,6 +101,11 @@ def build_adaptive_configuration(scenario: Scenario, planner, basis, metric, lab
     extra["plan_positions"] = LogVectorOutput(planner.GetOutputPort("plan_positions"), builder,
                                               scenario.mpc.period)
     extra["plan_positions"].set_name("plan_positions_logger")
+    if tube is not None and scenario.obstacles and planner.HasOutputPort("tube_margins"):
+        # The tube that inflates the obstacles, at every re-plan (for the plots and exports).
+        extra["tube_margins"] = LogVectorOutput(planner.GetOutputPort("tube_margins"), builder,
+                                                scenario.mpc.period)
+        extra["tube_margins"].set_name("tube_margins_logger")
     if meshcat is not None:
         add_visualization(builder, scenario, meshcat, vehicle.plant, planner, reference)
     diagram = builder.Build()

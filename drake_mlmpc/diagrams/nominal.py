@@ -6,6 +6,7 @@ from typing import Optional
 
 from pydrake.geometry import Meshcat
 from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
 
 from ..planning import MpcProblem
 from ..scenarios import Scenario
@@ -18,7 +19,8 @@ def build_nominal_mpc(scenario: Scenario, meshcat: Optional[Meshcat] = None,
                       estimator_basis=None, obstacles=None,
                       disturbance: Optional[DisturbanceFactory] = None) -> BuiltDiagram:
     """Builds the nominal configuration: reference -> NominalMpc -> position PD ->
-    geometric attitude loop -> plant, with the disturbance source acting on the plant.
+    geometric attitude loop -> plant, with the disturbance source acting on the plant;
+    logs the plan's desired_state besides what every configuration logs.
     ``meshcat``: draw the vehicle, the reference and the plan.
     ``estimator_basis``: also run an AdaptiveEstimator with this learned basis
     (it observes only; the nominal controllers do not use its estimate).
@@ -45,6 +47,8 @@ def build_nominal_mpc(scenario: Scenario, meshcat: Optional[Meshcat] = None,
     builder.Connect(reference.GetOutputPort("reference_horizon"),
                     planner.GetInputPort("reference_horizon"))
     loggers = add_loggers(builder, scenario, vehicle, reference, planner)
+    desired = LogVectorOutput(planner.GetOutputPort("desired_state"), builder, scenario.log_period)
+    desired.set_name("desired_state_logger")
     estimate_logger = None
     if estimator_basis is not None:
         _, estimate_logger = add_estimator(builder, scenario, estimator_basis, vehicle, reference)
@@ -52,4 +56,4 @@ def build_nominal_mpc(scenario: Scenario, meshcat: Optional[Meshcat] = None,
         add_visualization(builder, scenario, meshcat, vehicle.plant, planner, reference)
     diagram = builder.Build()
     diagram.set_name(f"nominal:{scenario.name}")
-    return BuiltDiagram(diagram, scenario, *loggers, estimate_logger)
+    return BuiltDiagram(diagram, scenario, *loggers, estimate_logger, {"desired_state": desired})

@@ -25,6 +25,7 @@ from ..systems.plant import QuadrotorPlant
 from ..systems.references import Figure8Reference, MovingPlatform, ReferenceSource
 from ..systems.tracking import TrackingController
 from ..systems.visualization import PlanVisualizer, QuadrotorGeometry
+from ..truths import make_source
 
 #: A builder's ``disturbance`` argument: a callable scenario -> LeafSystem meeting the port
 #: contract of :mod:`drake_mlmpc.systems.disturbance`.
@@ -77,33 +78,52 @@ def add_reference(builder: DiagramBuilder, scenario: Scenario) -> ReferenceSourc
     return ref
 
 
-def wind_ground_effect(scenario: Scenario) -> WindGroundEffectSource:
-    """The built-in disturbance source of a scenario: its wind's drag (by the law of
-    ``scenario.truth``, with Dryden turbulence for ``truth.kind == "dryden"``) and the
-    ground effect on the simulated vehicle."""
-    truth = scenario.truth
-    gusts = None
-    if truth.kind == "dryden":
-        from ..turbulence import DrydenGusts
-        mean = scenario.wind.speed * scenario.wind.unit_direction
-        gusts = DrydenGusts(mean, scenario.duration + 1.0, truth.turbulence,
-                            truth.turbulence_altitude, truth.turbulence_seed,
-                            truth.turbulence_period)
-    return WindGroundEffectSource(scenario.simulated_quadrotor, scenario.wind, scenario.aero,
-                                  scenario.ground_effect, truth, gusts)
-
-
 def make_disturbance(scenario: Scenario, disturbance: Optional[DisturbanceFactory] = None):
-    """The disturbance source for ``scenario``: ``disturbance(scenario)``, checked against
-    the port contract, or the built-in one for None."""
+    """The disturbance source for ``scenario``: ``disturbance(scenario)``, or with None the
+    source of the scenario's truth (:func:`~drake_mlmpc.truths.make_source`); checked
+    against the port contract either way."""
     if disturbance is None:
-        return wind_ground_effect(scenario)
+        return make_source(scenario)
     if not callable(disturbance):
         raise TypeError(f"disturbance must be a callable scenario -> LeafSystem, got "
                         f"{type(disturbance).__name__}: {disturbance!r}")
     system = disturbance(scenario)
     check_disturbance_source(system)
     return system
+
+
+@dataclass(frozen=True)
+class Viewer:
+    """Where and how a diagram is drawn in Meshcat.
+
+    Fields:
+        meshcat: the Meshcat instance.
+        label: the name its vehicle, plan and paths are drawn under
+            (``visualizer/<label>``, ``/drake/mlmpc/<label>``), e.g. the configuration's.
+        colour: the vehicle's hub and arms, as "#rrggbb" (e.g. the configuration's
+            colour in the plots).
+    """
+
+    meshcat: Meshcat
+    label: str = "vehicle"
+    colour: str = "#26262e"
+
+    def __post_init__(self):
+        if not (isinstance(self.colour, str) and len(self.colour) == 7
+                and self.colour.startswith("#")):
+            raise ValueError(f"colour must be '#rrggbb', got {self.colour!r}")
+
+    @property
+    def rgba(self) -> Rgba:
+        return Rgba(*[int(self.colour[i:i + 2], 16) / 255 for i in (1, 3, 5)], 1.0)
+
+
+def as_viewer(meshcat) -> Optional[Viewer]:
+    """``meshcat`` as a :class:`Viewer`: a Viewer as it is, a bare Meshcat with the default
+    label and colour, None as None."""
+    if meshcat is None or isinstance(meshcat, Viewer):
+        return meshcat
+    return Viewer(meshcat)
 
 
 @dataclass
@@ -191,20 +211,19 @@ def add_scenario_vehicle(builder: DiagramBuilder, scenario: Scenario, surface_st
                           scenario.simulated_quadrotor)
 
 
-def add_visualization(builder: DiagramBuilder, scenario: Scenario, meshcat: Meshcat,
-                      plant, planner, reference) -> None:
+def add_visualization(builder: DiagramBuilder, scenario: Scenario, meshcat, plant, planner,
+                      reference) -> None:
+    """Draws the vehicle, the reference, the plan (and its tube) and the static scene in
+    ``meshcat`` (a :class:`Viewer`, or a bare Meshcat: label "vehicle")."""
+    viewer = as_viewer(meshcat)
+    meshcat, label = viewer.meshcat, viewer.label
     scene_graph = builder.AddSystem(SceneGraph())
     scene_graph.set_name("scene_graph")
     # A landing surface wider than the ground drawn (8 m) is the ground itself.
     platform = (scenario.reference.radius
                 if scenario.is_landing and scenario.reference.radius < GROUND_HALF_WIDTH else None)
-    # The configuration flown, from the run's scenario name "<configuration>:<scenario>":
-    # its vehicle, plan and paths in Meshcat are its own, in its registry colour.
-    label = scenario.name.split(":")[0] if ":" in scenario.name else "vehicle"
-    from ..configurations import colour_of
-    hub = Rgba(*[int(colour_of(label)[i:i + 2], 16) / 255 for i in (1, 3, 5)], 1.0)
     geometry = builder.AddSystem(QuadrotorGeometry(scene_graph, scenario.simulated_quadrotor,
-                                                   platform, hub))
+                                                   platform, viewer.rgba))
     geometry.set_name("geometry")
     builder.Connect(plant.get_output_port(), geometry.GetInputPort("state"))
     if scenario.is_landing:

@@ -49,7 +49,8 @@ class QuadrotorGeometry(LeafSystem):
         params: the vehicle, for the arm length and rotor radius.
         surface_radius: radius of a moving landing platform to draw, or None
             for the ground plane only.
-        hub_rgba: the hub's colour (e.g. its configuration's); None: dark grey.
+        hub_rgba: the colour of the hub and the arms (e.g. its configuration's); None:
+            dark grey.
     """
 
     def __init__(self, scene_graph: SceneGraph, params: QuadrotorParams = QuadrotorParams(),
@@ -60,12 +61,14 @@ class QuadrotorGeometry(LeafSystem):
         self._body_frame = scene_graph.RegisterFrame(sid, GeometryFrame("quadrotor"))
         L, r = params.arm_length, params.rotor_radius
         body = self._body_frame
-        _add(scene_graph, sid, body, "hub", Box(0.12, 0.12, 0.05), RigidTransform(),
-             hub_rgba if hub_rgba is not None else Rgba(0.15, 0.15, 0.18, 1.0))
+        # The hub, the arms and a beacon above the rotors carry the vehicle's colour (its
+        # configuration's in a replay of several), to tell the vehicles apart from any side.
+        colour = hub_rgba if hub_rgba is not None else Rgba(0.15, 0.15, 0.18, 1.0)
+        _add(scene_graph, sid, body, "hub", Box(0.16, 0.16, 0.07), RigidTransform(), colour)
+        _add(scene_graph, sid, body, "beacon", Sphere(0.06), RigidTransform([0, 0, 0.1]), colour)
         for i, angle in enumerate((math.pi / 4, 3 * math.pi / 4)):
             X = RigidTransform(RotationMatrix.MakeZRotation(angle), [0, 0, 0])
-            _add(scene_graph, sid, body, f"arm{i}", Box(2 * L, 0.025, 0.015), X,
-                 Rgba(0.3, 0.3, 0.35, 1.0))
+            _add(scene_graph, sid, body, f"arm{i}", Box(2 * L, 0.04, 0.025), X, colour)
         colors = (Rgba(0.9, 0.2, 0.2, 0.6), Rgba(0.9, 0.2, 0.2, 0.6),
                   Rgba(0.2, 0.4, 0.9, 0.6), Rgba(0.2, 0.4, 0.9, 0.6))
         for i, angle in enumerate((math.pi / 4, -math.pi / 4, 3 * math.pi / 4, -3 * math.pi / 4)):

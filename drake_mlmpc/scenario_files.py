@@ -14,6 +14,11 @@ A scenario file names a preset and overrides any field, at any depth::
 from the believed ``quadrotor`` (e.g. ``true_quadrotor: {mass: 1.1}``: a 1.1 kg vehicle
 flown by controllers tuned for the believed one); ``null`` makes them the same again.
 
+A file may also hold a list of such mappings (several scenarios, as ``drake-mlmpc run
+--save-scenario`` writes them: every field, no preset). ``truth.kind`` and ``mpc.backend``
+must be names of their registries (:mod:`drake_mlmpc.truths`, :mod:`drake_mlmpc.backends`;
+a truth may be a factory's import path, which is imported here).
+
 Without ``preset`` the fields start from :class:`~drake_mlmpc.scenarios.Scenario`'s
 defaults. ``reference`` takes a ``kind`` (figure8, platform, transit) to replace the
 preset's reference, or only fields to change it. Every key must be a field of the
@@ -24,25 +29,18 @@ dataclass it lands in: an unknown key, a wrong type or a bad value raises a
 from __future__ import annotations
 
 import dataclasses
-from typing import Callable, Dict, Mapping
+import math
+from typing import List, Mapping, Sequence
 
+from . import backends, truths
 from . import references as _references
-from .planning import Obstacle
-from .scenarios import Scenario, figure8, landing_on, obstacle_course, obstacle_gap
+from .obstacles import Obstacle
+from .scenarios import PRESETS, Scenario
 
 
 class ScenarioFileError(ValueError):
     """A scenario file or dict that does not describe a valid scenario."""
 
-
-#: Named starting points of a scenario file.
-PRESETS: Dict[str, Callable[[], Scenario]] = {
-    "figure8": lambda: figure8(12.0),
-    "landing_ground": lambda: landing_on("ground"),
-    "landing_platform": lambda: landing_on("platform"),
-    "obstacles": lambda: obstacle_course(12.0),
-    "gap": lambda: obstacle_gap(8.0),
-}
 
 #: Reference kinds for ``reference: {kind: ...}``.
 REFERENCE_KINDS = {"figure8": _references.Figure8, "platform": _references.PlatformMotion,
@@ -123,8 +121,14 @@ def _value(current, value, path: str, annotation: str = ""):
         return _merge(current, value, path)
     if isinstance(value, Mapping):
         raise ScenarioFileError(f"{path}: expected a value, got a mapping {dict(value)!r}")
+    if annotation.replace("Optional[", "").rstrip("]") == "float" and value in NON_FINITE:
+        return float(value)  # "inf" where JSON, which has no infinity, holds one
     _check_type(annotation, value, path)
     return _plain(value)
+
+
+#: The spellings of a non-finite number a float field accepts as text: JSON has none.
+NON_FINITE = ("inf", "-inf", "nan")
 
 
 def _check_type(annotation: str, value, path: str) -> None:
@@ -182,15 +186,60 @@ def scenario_from_dict(data: Mapping, path: str = "scenario") -> Scenario:
                                 f"{sorted(PRESETS)}")
     else:
         scenario = _merge(PRESETS[preset](), data, path)
-    if truth is _ABSENT:
-        return scenario
-    where = f"{path}.true_quadrotor"
-    # The true vehicle is the believed one with the given fields changed.
-    true_quadrotor = None if truth is None else _merge(scenario.simulated_quadrotor, truth, where)
-    try:
-        return dataclasses.replace(scenario, true_quadrotor=true_quadrotor)
-    except (TypeError, ValueError) as err:
-        raise ScenarioFileError(f"{where}: {err}") from err
+    if truth is not _ABSENT:
+        where = f"{path}.true_quadrotor"
+        # The true vehicle is the believed one with the given fields changed.
+        true_quadrotor = (None if truth is None
+                          else _merge(scenario.simulated_quadrotor, truth, where))
+        try:
+            scenario = dataclasses.replace(scenario, true_quadrotor=true_quadrotor)
+        except (TypeError, ValueError) as err:
+            raise ScenarioFileError(f"{where}: {err}") from err
+    # The names the registries own: a back end and a truth (a factory path is imported).
+    for check, value, where in ((backends.check, scenario.mpc.backend, f"{path}.mpc.backend"),
+                                (truths.check, scenario.truth.kind, f"{path}.truth.kind")):
+        try:
+            check(value, where)
+        except ValueError as err:
+            raise ScenarioFileError(str(err)) from None
+    return scenario
+
+
+def scenario_to_dict(scenario: Scenario, portable: bool = False) -> dict:
+    """``scenario`` as plain data (every field, no preset) that :func:`scenario_from_dict`
+    turns back into the same scenario: lists for tuples, the reference with its ``kind``,
+    the true vehicle in full (or None). ``portable``: non-finite numbers as the text
+    "inf", "-inf" or "nan" (for JSON, which has none; :func:`scenario_from_dict` reads
+    them back)."""
+    kinds = {cls: name for name, cls in REFERENCE_KINDS.items()}
+
+    def plain(value):
+        if dataclasses.is_dataclass(value) and not isinstance(value, type):
+            out = {f.name: plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+            if type(value) in kinds:
+                out = {"kind": kinds[type(value)], **out}
+            return out
+        if isinstance(value, (list, tuple)):
+            return [plain(v) for v in value]
+        if isinstance(value, float) and portable and not math.isfinite(value):
+            return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
+        return value
+
+    return plain(scenario)
+
+
+def save_scenarios(scenarios: Sequence[Scenario], path: str) -> None:
+    """Writes ``scenarios`` to the YAML file ``path`` (atomically) as :func:`scenario_to_dict`
+    gives them: one scenario as a mapping, several as a list; :func:`load_scenarios` reads
+    them back."""
+    import yaml
+    from .outputs import write_text
+    data = [scenario_to_dict(s) for s in scenarios]
+    header = ("# Scenarios as flown (drake-mlmpc run --save-scenario): every field, no preset.\n"
+              "# drake-mlmpc run EXPERIMENT --scenario THIS_FILE flies them again.\n")
+    write_text(path, header + yaml.safe_dump(data[0] if len(data) == 1 else data,
+                                             sort_keys=False, default_flow_style=None,
+                                             width=100))
 
 
 _ABSENT = object()
@@ -212,7 +261,21 @@ def read_yaml(path: str, error=ScenarioFileError):
         raise error(f"{path}: not valid YAML{where}: {problem}") from err
 
 
-def load_scenario(path: str) -> Scenario:
-    """Reads and validates a YAML scenario file; errors name the file and the key."""
+def load_scenarios(path: str) -> List[Scenario]:
+    """Reads and validates a YAML scenario file: one scenario (a mapping) or several (a
+    list of them, as :func:`save_scenarios` writes); errors name the file and the key."""
     data = read_yaml(path)
-    return scenario_from_dict(data if data is not None else {}, path)
+    if isinstance(data, list):
+        if not data:
+            raise ScenarioFileError(f"{path}: an empty list of scenarios")
+        return [scenario_from_dict(d, f"{path}[{i}]") for i, d in enumerate(data)]
+    return [scenario_from_dict(data if data is not None else {}, path)]
+
+
+def load_scenario(path: str) -> Scenario:
+    """Reads and validates a YAML file of one scenario; errors name the file and the key."""
+    scenarios = load_scenarios(path)
+    if len(scenarios) != 1:
+        raise ScenarioFileError(f"{path}: holds {len(scenarios)} scenarios, expected one "
+                                f"(load_scenarios reads them all)")
+    return scenarios[0]

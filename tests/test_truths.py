@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from drake_mlmpc.config import ScenarioFileError, scenario_from_dict
-from drake_mlmpc.diagrams import wind_ground_effect
+from drake_mlmpc.scenario_files import ScenarioFileError, scenario_from_dict
 from drake_mlmpc.disturbances import (crosswind_drag_force, ground_effect_force, rotor_drag_force,
                                       translational_lift_force)
 from drake_mlmpc.dynamics import rotation
 from drake_mlmpc.params import QuadrotorParams, TruthModel
 from drake_mlmpc.scenarios import figure8
+from drake_mlmpc.truths import make_source
 from drake_mlmpc.turbulence import (DrydenGusts, dryden_low_altitude, dryden_psd,
                                     dryden_transfer_functions)
 
@@ -61,7 +61,7 @@ def test_translational_lift_grows_with_the_in_plane_airspeed_only():
 
 def test_the_source_simulates_the_shifted_law_and_the_same_ground_effect():
     sc = figure8(12.0, truth=TruthModel(kind="aero-shift"))
-    source = wind_ground_effect(sc)
+    source = make_source(sc)
     ctx = source.CreateDefaultContext()
     x = np.zeros(12)
     x[2], x[3:6], x[6:9] = 0.1, [1.0, 0.5, -0.2], [0.1, -0.05, 0.3]
@@ -149,7 +149,7 @@ def test_a_realisation_is_seeded_held_and_along_the_mean_wind(long_realisation):
 def test_the_dryden_truth_adds_the_gusts_to_the_wind(long_realisation):
     sc = figure8(12.0, duration=3.0, truth=TruthModel(kind="dryden", turbulence="moderate",
                                                       turbulence_seed=11))
-    source = wind_ground_effect(sc)
+    source = make_source(sc)
     ctx = source.CreateDefaultContext()
     gusts = DrydenGusts([0.0, 12.0, 0.0], 4.0, "moderate", seed=11)
     for t in (0.0, 1.234, 2.9):
@@ -162,7 +162,8 @@ def test_truth_in_scenario_files_and_bad_values():
     s = scenario_from_dict({"preset": "figure8", "truth": {"kind": "dryden",
                                                             "turbulence": "severe"}})
     assert s.truth.kind == "dryden" and s.truth.turbulence == "severe"
-    with pytest.raises(ScenarioFileError, match=r"scenario.truth: truth kind must be one of"):
+    with pytest.raises(ScenarioFileError, match=r"scenario.truth.kind: unknown truth kind "
+                                                r"'hurricane'; choose from \['in-class'"):
         scenario_from_dict({"truth": {"kind": "hurricane"}})
     with pytest.raises(ScenarioFileError, match="turbulence must be one of"):
         scenario_from_dict({"truth": {"turbulence": "gale"}})

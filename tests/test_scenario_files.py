@@ -7,7 +7,7 @@ import pytest
 
 from drake_mlmpc.ccm.bounds import chi2_radius
 from drake_mlmpc.ccm.tube import planning_tube
-from drake_mlmpc.config import ScenarioFileError, load_scenario, scenario_from_dict
+from drake_mlmpc.scenario_files import ScenarioFileError, load_scenario, scenario_from_dict
 from drake_mlmpc.params import MAX_WIND_SPEED, MpcParams, QuadrotorParams, WindProfile
 from drake_mlmpc.references import PlatformMotion
 
@@ -102,7 +102,7 @@ def test_unreadable_and_malformed_files_name_the_file(tmp_path):
         load_scenario(str(bad))
     listed = tmp_path / "list.yaml"
     listed.write_text("- 1\n- 2\n")
-    with pytest.raises(ScenarioFileError, match="list.yaml: expected a mapping"):
+    with pytest.raises(ScenarioFileError, match=r"list.yaml\[0\]: expected a mapping"):
         load_scenario(str(listed))
 
 
@@ -134,3 +134,23 @@ def test_tube_rejects_a_negative_margin_or_mass(basis, metric):
         planning_tube(metric, basis, mass=0.0)
     assert math.isfinite(planning_tube(metric, basis)(np.array([0.5]), basis.a_init,
                                                       basis.p_init)[0])
+
+
+def test_a_scenario_saved_as_flown_flies_again_to_the_same_numbers(tmp_path, capsys):
+    """run --save-scenario, then run --scenario on that file: the same scenarios (both
+    landings, RTI's period, the shortened flight) and the same RMSE to 1e-9."""
+    import json
+    from drake_mlmpc.cli import main
+    from drake_mlmpc.experiments import experiment_scenarios
+    from drake_mlmpc.scenario_files import load_scenarios
+    saved = tmp_path / "landing.yaml"
+    assert main(["run", "landing", "--config", "ml-mpc", "--backend", "rti", "--duration", "0.5",
+                 "--save-scenario", str(saved), "--json", str(tmp_path / "a.json")]) == 0
+    assert load_scenarios(str(saved)) == experiment_scenarios("landing", "rti", 0.5)
+    assert main(["run", "landing", "--config", "ml-mpc", "--scenario", str(saved),
+                 "--json", str(tmp_path / "b.json")]) == 0
+    first, again = (json.loads((tmp_path / f"{n}.json").read_text())["runs"] for n in "ab")
+    assert [r["scenario"] for r in again] == ["landing_ground", "landing_platform"]
+    for a, b in zip(first, again):
+        assert abs(a["rmse"] - b["rmse"]) <= 1e-9 and b["rmse"] > 0
+    assert f"wrote {saved}" in capsys.readouterr().out

@@ -1,0 +1,113 @@
+"""The campaign summary as text: the accuracy table, the worst-case and faults table, and
+the configuration x truth pivots, each within 100 columns."""
+
+from __future__ import annotations
+
+import math
+from typing import Mapping, Optional, Sequence
+
+from ..configurations import names as registered
+
+#: A cell with fewer runs (or pairs) than this is flagged "*": its interval says little.
+FEW_RUNS = 5
+
+
+def _number(value: float, width: int, digits: int, missing: str = "n/a") -> str:
+    value = float(value)
+    return f"{value:>{width}.{digits}f}" if math.isfinite(value) else f"{missing:>{width}}"
+
+
+def _interval(mean: float, lo: float, hi: float, head: int, digits: int) -> str:
+    """ "mean [lo, hi]", the mean right-aligned in ``head`` characters; "n/a" in the same
+    width when the mean is not finite."""
+    if not math.isfinite(float(mean)):
+        return f"{'n/a':>{head + 2 * digits + 9}}"
+    return f"{mean:>{head}.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def format_summary(summary: Sequence[Mapping]) -> str:
+    """The summary as two fixed-width tables within 100 columns. First the accuracy: RMSE
+    [m] as mean [95 % interval] and the paired RMSE ratio to the reference (where there is
+    one) with the fraction of pairs it was below 1; then the worst case and the faults:
+    the maximum error [m] as mean [95 % interval], crashes, obstacle contacts, fallbacks
+    and saturated samples per run (means), and the tube coverage (mean; "-" for a
+    configuration that claims no tube). A cell of fewer than :data:`FEW_RUNS` runs (or
+    paired runs) is flagged "*" after its count of runs, a number that is not finite reads "n/a"
+    (:func:`~drake_mlmpc.campaign.statistics.grid_notes` says what the flags mean, and
+    which runs crashed or touched an obstacle)."""
+    paired = any("ratio_mean" in s for s in summary)
+    several_backends = len({s.get("backend") for s in summary}) > 1
+    if several_backends:  # label each row with its back end
+        summary = [dict(s, configuration=f"{s['configuration']}/{s['backend']}") for s in summary]
+
+    def key(s) -> str:
+        return f"{s['scenario'][:14]:<15}{s['truth'][:10]:<11}{s['configuration'][:18]:<19}"
+
+    head = f"{'scenario':<15}{'truth':<11}{'configuration':<19}{'runs':>5}{'RMSE mean [95% CI]':>25}"
+    if paired:
+        head += f"{'RMSE / ref [95% CI]':>20}{'<1':>5}"
+    lines = [head]
+    for s in summary:
+        pairs = s.get("ratio_pairs") or 0
+        few = s["runs"] < FEW_RUNS or (paired and 0 < pairs < FEW_RUNS)
+        runs = f"{s['runs']:>4d}*" if few else f"{s['runs']:>5d}"
+        line = f"{key(s)}{runs}{_interval(s['rmse_mean'], s['rmse_lo'], s['rmse_hi'], 9, 4)}"
+        if paired:
+            if pairs:
+                line += (_interval(s["ratio_mean"], s["ratio_lo"], s["ratio_hi"], 6, 2)
+                         + f"{s['ratio_better']:>5.2f}")
+            else:
+                line += f"{'-':>20}{'-':>5}"
+        lines.append(line)
+    lines += ["", f"{'scenario':<15}{'truth':<11}{'configuration':<19}"
+              f"{'max err mean [95% CI]':>23}{'crash':>6}{'cont':>5}{'fallb':>6}{'sat':>6}"
+              f"{'cover':>7}"]
+    for s in summary:
+        lines.append(f"{key(s)}"
+                     f"{_interval(s['max_error_mean'], s['max_error_lo'], s['max_error_hi'], 7, 3)}"
+                     f"{s['crashes']:>6d}{s['contacts']:>5d}{_number(s['fallbacks_mean'], 6, 1)}"
+                     f"{_number(s['saturated_mean'], 6, 0)}"
+                     f"{_number(s['coverage_mean'], 7, 3, missing='-')}")
+    return "\n".join(lines)
+
+
+def format_pivot(summary: Sequence[Mapping], value: str = "rmse",
+                 truths: Optional[Sequence[str]] = None) -> str:
+    """One table per scenario: a row per configuration, a column per truth, each cell the
+    mean of ``value`` ("rmse", "max_error" or "ratio") with its 95 % interval; within 100
+    columns (truths that do not fit follow in a second block).
+    Configurations are in registry order; truths in the order ``truths`` gives (default:
+    the summary's). A cell of fewer than :data:`FEW_RUNS` runs (pairs, for the ratio) is
+    flagged "*", one with no finite value reads "n/a"."""
+    order = {name: i for i, name in enumerate(registered())}
+    scenarios = list(dict.fromkeys(s["scenario"] for s in summary))
+    truths = list(truths) if truths is not None else \
+        list(dict.fromkeys(s["truth"] for s in summary))
+    configs = sorted({s["configuration"] for s in summary}, key=lambda c: (order.get(c, 99), c))
+    cells = {(s["scenario"], s["truth"], s["configuration"]): s for s in summary}
+    digits = 2 if value == "ratio" else 4
+    width = 24 if value != "ratio" else 18
+    # As many truths side by side as fit in 100 columns; the others in a block below.
+    per_block = max(1, (100 - 14) // width)
+    blocks = [truths[i:i + per_block] for i in range(0, len(truths), per_block)] or [[]]
+    lines = []
+    for scenario in scenarios:
+        lines.append(f"{scenario}: {value} mean [95% CI]")
+        for block in blocks:
+            lines.append(f"{'configuration':<14}"
+                         + "".join(f"{t[:width - 1]:>{width}}" for t in block))
+            for config in configs:
+                row = f"{config[:13]:<14}"
+                for truth in block:
+                    s = cells.get((scenario, truth, config))
+                    if s is None or value == "ratio" and not s.get("ratio_pairs"):
+                        row += f"{'-':>{width}}"
+                        continue
+                    mean, lo, hi = (s[f"{value}_mean"], s[f"{value}_lo"], s[f"{value}_hi"])
+                    text = (f"{mean:.{digits}f} [{lo:.{digits}f},{hi:.{digits}f}]"
+                            if math.isfinite(mean) else "n/a")
+                    n = s.get("ratio_pairs", 0) if value == "ratio" else s["runs"]
+                    row += f"{text + ('*' if n < FEW_RUNS else ''):>{width}}"
+                lines.append(row)
+        lines.append("")
+    return "\n".join(lines).rstrip()
