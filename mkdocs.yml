@@ -27,6 +27,8 @@ plugins:
 nav:
   - Home: index.md
   - The library: library.md
+  - Tutorial: tutorial.md
+  - The house: architecture.md
   - The paper:
       - The learned disturbance model: model.md
       - The contraction metric and the CBAC: ccm.md
@@ -41,6 +43,7 @@ nav:
       - Open points: open-points.md
   - Reference:
       - Command line: cli.md
+      - Glossary of the tables: glossary.md
       - API: api.md
       - Tests: tests.md
 exclude_docs: |

@@ -1,22 +1,22 @@
-"""Writes the generated pages of the documentation: the paper-to-code map and the CLI reference.
+"""Writes the generated pages of the documentation: the paper-to-code map, the CLI reference
+and the glossary of the tables' columns.
 
-    python docs/generate.py          # rewrites docs/paper-map.md and docs/cli.md
+    python docs/generate.py          # rewrites docs/paper-map.md, docs/cli.md, docs/glossary.md
     python docs/generate.py --check  # exits 1 if either is out of date (the tests run it)
 
 The paper-to-code map lists every function and class whose docstring names an equation
 of the paper (``eq. label``), a Problem, Theorem, Lemma or Corollary, read from the
-source with ``ast``; the CLI reference is each command's ``--help``.
+source with ``ast``; the CLI reference is each command's ``--help``; the glossary is
+``drake_mlmpc.glossary``'s.
 """
 
 from __future__ import annotations
 
 import argparse
 import ast
-import io
 import os
 import re
 import sys
-from contextlib import redirect_stdout
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -53,26 +53,25 @@ def paper_map() -> str:
 def cli_reference() -> str:
     os.environ["COLUMNS"] = "100"  # argparse wraps help to the terminal's width
     sys.path.insert(0, str(ROOT))
-    from drake_mlmpc.cli import _parser
-    parser = _parser()
+    from drake_mlmpc.cli import help_pages
     out = ["# Command-line reference", "",
            "`drake-mlmpc` (installed in `.venv/bin` by `make demo` or `make test`). Generated "
-           "by `python docs/generate.py` from the parser.", ""]
-
-    def usage(p) -> str:
-        buffer = io.StringIO()
-        with redirect_stdout(buffer):
-            p.print_help()
-        return buffer.getvalue().replace("\t", " ")
-
-    out += ["```", usage(parser).rstrip(), "```", ""]
-    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-    for name, command in sub.choices.items():
-        out += [f"## {name}", "", "```", usage(command).rstrip(), "```", ""]
+           "by `python docs/generate.py` from the parser. The columns of every table are "
+           "explained in the [glossary](glossary.md).", ""]
+    for name, page in help_pages().items():
+        if name:
+            out += [f"## {name}", ""]
+        out += ["```", page.rstrip(), "```", ""]
     return "\n".join(out)
 
 
-PAGES = {"paper-map.md": paper_map, "cli.md": cli_reference}
+def glossary() -> str:
+    sys.path.insert(0, str(ROOT))
+    from drake_mlmpc.glossary import glossary_page
+    return glossary_page()
+
+
+PAGES = {"paper-map.md": paper_map, "cli.md": cli_reference, "glossary.md": glossary}
 
 
 def main(argv=None) -> int:
