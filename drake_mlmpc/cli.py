@@ -16,7 +16,7 @@ import sys
 from dataclasses import dataclass
 from typing import Callable, Dict
 
-from . import __version__
+from . import __version__, glossary
 
 EXIT_CODES = ("exit codes: 0 done; 1 bad input (one line 'error: ...' naming the file, field "
               "or value); 2 usage error; 130 interrupted (rerun the same command to resume)")
@@ -304,23 +304,18 @@ class Command:
     tables: tuple = ()
 
 
-def _tables(*names: str) -> tuple:
-    from . import glossary
-    return tuple(getattr(glossary, n) for n in names)
-
-
 #: The subcommands, in the order --help lists them.
 COMMANDS = (
     Command("run", "the paper's experiments: figure8, landing, obstacles", _add_run, _cmd_run,
-            ("RUN_TABLE", "RUN_METRICS")),
+            (glossary.RUN_TABLE, glossary.RUN_METRICS)),
     Command("campaign", "a Monte-Carlo campaign from a YAML spec (scenarios x truths x winds x "
             "seeds x configurations)", _add_campaign, _cmd_campaign,
-            ("SUMMARY_ACCURACY", "SUMMARY_FAULTS")),
+            (glossary.SUMMARY_ACCURACY, glossary.SUMMARY_FAULTS)),
     Command("tube", "calibrate the planner's tube by split conformal prediction on a campaign, "
-            "or test a tube's coverage on one", _add_tube, _cmd_tube, ("TUBE_TABLE",)),
+            "or test a tube's coverage on one", _add_tube, _cmd_tube, (glossary.TUBE_TABLE,)),
     Command("summary", "summarise a campaign's results table again: per scenario, truth and "
             "configuration, with 95 %% intervals", _add_summary, _cmd_summary,
-            ("SUMMARY_ACCURACY", "SUMMARY_FAULTS", "PIVOT")),
+            (glossary.SUMMARY_ACCURACY, glossary.SUMMARY_FAULTS, glossary.PIVOT)),
     Command("train", "generate D_meta, train phi with DAIML, save the model", _add_train,
             _cmd_train),
     Command("ccm", "synthesize and verify the contraction metric (Problem 1)", _add_ccm,
@@ -343,10 +338,9 @@ def build_parser() -> argparse.ArgumentParser:
     import textwrap
     for command in COMMANDS:
         epilog = textwrap.fill(EXIT_CODES, 96)
-        tables = _tables(*command.tables)
-        if tables:
-            from .glossary import explain
-            epilog = "the columns of its tables:\n" + explain(*tables) + "\n\n" + epilog
+        if command.tables:
+            epilog = ("the columns of its tables:\n" + glossary.explain(*command.tables)
+                      + "\n\n" + epilog)
         p = sub.add_parser(command.name, help=command.help,
                            description=textwrap.fill(command.help.replace("%%", "%"), 96),
                            epilog=epilog, formatter_class=argparse.RawDescriptionHelpFormatter)

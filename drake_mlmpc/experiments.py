@@ -17,6 +17,7 @@ from .backends import replan_period
 from .configurations import colour_of
 from .configurations import get as get_configuration
 from .configurations import names as configuration_names
+from .diagrams import Viewer
 from .runner import Run, fly
 from .scenarios import Scenario, preset
 
@@ -100,17 +101,15 @@ def run_experiment(name: str, configurations: Optional[Sequence[str]] = None,
         meshcat = Meshcat()
     runs = []
     for si, scenario in enumerate(scenarios):
+        record = meshcat is not None and si == 0
         for config in configurations:
             # Every configuration of the first scenario goes into the one replay, each vehicle
             # under its own path (visualizer/<configuration>) in its registry colour.
-            viewer = None
-            if meshcat is not None and si == 0:
-                from .diagrams import Viewer
-                viewer = Viewer(meshcat, config, colour_of(config))
+            viewer = Viewer(meshcat, config, colour_of(config)) if record else None
             runs.append(fly(config, scenario, basis, metric, viewer, disturbance, progress))
             if viewer is not None:
                 meshcat.Delete(f"/drake/mlmpc/{config}/plan")  # the last plan's static line
-        if meshcat is not None and si == 0:
+        if record:
             from .replay import write_replay
             write_replay(meshcat, html, scenario,
                          [(c, colour_of(c)) for c in configurations])

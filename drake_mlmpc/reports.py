@@ -95,9 +95,11 @@ TABLE_KEYS = ("rmse", "max_error", "final_error", "solve_time_median_ms", "solve
 NOT_A_NUMBER = "n/a"
 
 
-def _cell(value: float, width: int, digits: int) -> str:
+def number_cell(value: float, width: int, digits: int, missing: str = NOT_A_NUMBER) -> str:
+    """``value`` right-aligned in ``width`` with ``digits`` decimals; ``missing`` (default
+    "n/a") when it is not finite. Every table of the project prints its numbers with it."""
     value = float(value)
-    return f"{value:>{width}.{digits}f}" if math.isfinite(value) else f"{NOT_A_NUMBER:>{width}}"
+    return f"{value:>{width}.{digits}f}" if math.isfinite(value) else f"{missing:>{width}}"
 
 
 def format_table(runs: List[Run]) -> str:
@@ -113,10 +115,11 @@ def format_table(runs: List[Run]) -> str:
     for r in runs:
         m = r.metrics
         lines.append(f"{r.configuration[:13]:<14}{r.scenario.name[:17]:<18}"
-                     f"{_cell(m['rmse'], 8, 4)}{_cell(m['max_error'], 7, 3)}"
-                     f"{_cell(m['final_error'], 8, 4)}{_cell(m['solve_time_median_ms'], 9, 1)}"
-                     f"{_cell(m['solve_time_p90_ms'], 8, 1)}"
-                     f"{m['fallbacks']:>10d}{m['overruns']:>9d}{_cell(m['realtime_factor'], 7, 2)}")
+                     f"{number_cell(m['rmse'], 8, 4)}{number_cell(m['max_error'], 7, 3)}"
+                     f"{number_cell(m['final_error'], 8, 4)}"
+                     f"{number_cell(m['solve_time_median_ms'], 9, 1)}"
+                     f"{number_cell(m['solve_time_p90_ms'], 8, 1)}"
+                     f"{m['fallbacks']:>10d}{m['overruns']:>9d}{number_cell(m['realtime_factor'], 7, 2)}")
     extra = [(r, k, v) for r in runs for k, v in sorted(r.metrics.items())
              if k not in TABLE_KEYS and k != "solves" and isinstance(v, (int, float, np.number))
              and not (k in QUIET_WHEN_ZERO and v == 0)]
@@ -125,7 +128,7 @@ def format_table(runs: List[Run]) -> str:
         lines += ["", f"{'configuration':<14}{'scenario':<18}{'metric':<40}{'value':>12}"]
         for r, k, v in extra:
             line = (f"{r.configuration[:13]:<14}{r.scenario.name[:17]:<18}{k[:39]:<40}"
-                    f"{_cell(v, 12, 4)}")
+                    f"{number_cell(v, 12, 4)}")
             if k.startswith("min_clearance_") and float(v) < 0:
                 line += "  COLLISION"
                 collisions.append(f"collision: {r.configuration} on {r.scenario.name}: its "

@@ -204,7 +204,8 @@ def disturbance_summary(scenario: Scenario, source: Optional[str] = None) -> str
         wind = f"wind {w.speed:g} +- {w.amplitude:g} m/s at {w.frequency:g} Hz"
     parts = [wind + (f" towards {towards}" if wind != "no wind" else "")]
     truth = scenario.truth
-    if source not in (None, "", "WindGroundEffectSource"):
+    own_source = source not in (None, "", "WindGroundEffectSource")
+    if own_source:
         parts.append(f"disturbance source {source}")
     elif truth.kind == "dryden":
         parts.append(f"in-class drag with {truth.turbulence} Dryden turbulence")
@@ -212,7 +213,7 @@ def disturbance_summary(scenario: Scenario, source: Optional[str] = None) -> str
         parts.append("in-class drag")
     else:
         parts.append(f"truth {truth.kind}")
-    if scenario.ground_effect.enabled and source in (None, "", "WindGroundEffectSource"):
+    if scenario.ground_effect.enabled and not own_source:
         parts.append("ground effect")
     if scenario.true_quadrotor is not None and scenario.true_quadrotor != scenario.quadrotor:
         parts.append(f"true mass {scenario.true_quadrotor.mass:g} kg (believed "

@@ -10,7 +10,7 @@ import numpy as np
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import EventStatus
 
-from .diagrams.wiring import BuiltDiagram, Viewer
+from .diagrams.wiring import BuiltDiagram, as_viewer
 
 
 @dataclass(frozen=True)
@@ -89,7 +89,8 @@ def simulate(built: BuiltDiagram, duration: float | None = None, meshcat=None,
     ``label`` (default: the scenario's name)."""
     scenario = built.scenario
     duration = scenario.duration if duration is None else duration
-    meshcat = meshcat.meshcat if isinstance(meshcat, Viewer) else meshcat
+    viewer = as_viewer(meshcat)
+    meshcat = viewer.meshcat if viewer is not None else None
     diagram = built.diagram
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()

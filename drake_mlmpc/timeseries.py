@@ -145,6 +145,7 @@ def _write_csv(groups: Dict[str, Dict[str, Signal]], path: str) -> None:
             for c, u in zip(s.columns, s.units):
                 header.setdefault(f"{name}.{c} [{u}]", None)
     names = list(header)
+    column = {name: j for j, name in enumerate(names)}
     with atomic_path(path) as tmp, open(tmp, "w", newline="", encoding="utf-8") as f:
         writer = csv.writer(f)
         writer.writerow(["configuration", "scenario", "time [s]"] + names)
@@ -156,8 +157,8 @@ def _write_csv(groups: Dict[str, Dict[str, Signal]], path: str) -> None:
             for name, s in signals.items():
                 rows = np.searchsorted(times, np.round(s.times, 6))
                 for j, (c, u) in enumerate(zip(s.columns, s.units)):
-                    cells[rows, names.index(f"{name}.{c} [{u}]")] = [repr(float(v))
-                                                                      for v in s.values[:, j]]
+                    cells[rows, column[f"{name}.{c} [{u}]"]] = [repr(float(v))
+                                                                 for v in s.values[:, j]]
             for t, row in zip(times, cells):
                 writer.writerow([configuration, scenario, repr(float(t))] + list(row))
 

@@ -24,8 +24,8 @@ from typing import List, Mapping, Optional, Sequence
 
 import numpy as np
 
-from .campaign import expand_campaign, make_executor, row_truth, run_campaign, run_scenario
-from .campaign.spec import CampaignSpecError
+from .campaign import (CampaignSpecError, expand_campaign, make_executor, row_truth,
+                       run_campaign, run_scenario)
 from .conformal import calibrate_rows, coverage_lines, load_tube
 from .outputs import check_writable
 

@@ -7,21 +7,17 @@ import math
 from typing import Mapping, Optional, Sequence
 
 from ..configurations import names as registered
+from ..reports import NOT_A_NUMBER, number_cell
 
 #: A cell with fewer runs (or pairs) than this is flagged "*": its interval says little.
 FEW_RUNS = 5
-
-
-def _number(value: float, width: int, digits: int, missing: str = "n/a") -> str:
-    value = float(value)
-    return f"{value:>{width}.{digits}f}" if math.isfinite(value) else f"{missing:>{width}}"
 
 
 def _interval(mean: float, lo: float, hi: float, head: int, digits: int) -> str:
     """ "mean [lo, hi]", the mean right-aligned in ``head`` characters; "n/a" in the same
     width when the mean is not finite."""
     if not math.isfinite(float(mean)):
-        return f"{'n/a':>{head + 2 * digits + 9}}"
+        return f"{NOT_A_NUMBER:>{head + 2 * digits + 9}}"
     return f"{mean:>{head}.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
 
 
@@ -65,9 +61,9 @@ def format_summary(summary: Sequence[Mapping]) -> str:
     for s in summary:
         lines.append(f"{key(s)}"
                      f"{_interval(s['max_error_mean'], s['max_error_lo'], s['max_error_hi'], 7, 3)}"
-                     f"{s['crashes']:>6d}{s['contacts']:>5d}{_number(s['fallbacks_mean'], 6, 1)}"
-                     f"{_number(s['saturated_mean'], 6, 0)}"
-                     f"{_number(s['coverage_mean'], 7, 3, missing='-')}")
+                     f"{s['crashes']:>6d}{s['contacts']:>5d}{number_cell(s['fallbacks_mean'], 6, 1)}"
+                     f"{number_cell(s['saturated_mean'], 6, 0)}"
+                     f"{number_cell(s['coverage_mean'], 7, 3, missing='-')}")
     return "\n".join(lines)
 
 
@@ -105,7 +101,7 @@ def format_pivot(summary: Sequence[Mapping], value: str = "rmse",
                         continue
                     mean, lo, hi = (s[f"{value}_mean"], s[f"{value}_lo"], s[f"{value}_hi"])
                     text = (f"{mean:.{digits}f} [{lo:.{digits}f},{hi:.{digits}f}]"
-                            if math.isfinite(mean) else "n/a")
+                            if math.isfinite(mean) else NOT_A_NUMBER)
                     n = s.get("ratio_pairs", 0) if value == "ratio" else s["runs"]
                     row += f"{text + ('*' if n < FEW_RUNS else ''):>{width}}"
                 lines.append(row)
