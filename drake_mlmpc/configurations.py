@@ -153,16 +153,23 @@ def planner_tubes(scenario, basis, metric, configuration: str = "ml-mpc"):
 
 
 def _ml_mpc(scenario, meshcat=None, basis=None, metric=None, disturbance=None,
-            configuration: str = "ml-mpc"):
+            configuration: str = "ml-mpc", cancellation: str = "residual"):
+    """The ML-MPC above the CBAC; the CBAC cancels what its plan did not predict
+    (``cancellation`` "residual"), or Theorem 1's difference for ``ml-mpc-paper``."""
     from .diagrams import build_ml_mpc
     basis, metric = _shipped(basis, metric)
-    scenario = _with_cancellation(scenario, "difference")
+    scenario = _with_cancellation(scenario, cancellation)
     tube, tubes = planner_tubes(scenario, basis, metric, configuration)
     built = build_ml_mpc(scenario, meshcat=meshcat, basis=basis, metric=metric, tube=tube,
                          disturbance=disturbance)
     # The tubes only act on obstacles: elsewhere the run logs its plan errors, unscored.
     built.tubes = tubes if scenario.obstacles else {}
     return built
+
+
+def _ml_mpc_paper(scenario, meshcat=None, basis=None, metric=None, disturbance=None):
+    return _ml_mpc(scenario, meshcat, basis, metric, disturbance, configuration="ml-mpc-paper",
+                   cancellation="difference")
 
 
 def _offset_free(scenario, meshcat=None, basis=None, metric=None, disturbance=None):
@@ -184,6 +191,9 @@ register(Configuration("ml-cbac", "the paper's configuration 2: nominal MPC + CB
 register(Configuration("ml-cbac-diff", "configuration 2 as Theorem 1 reads: nominal MPC + "
                                        "CBAC cancelling phi(x) a_hat - phi(x_d) a_hat",
                        _ml_cbac_diff))
-register(Configuration("ml-mpc", "the paper's configuration 3, the full method: ML-MPC "
-                                 "(phi a_hat in the prediction, obstacles inflated by the "
-                                 "tube) + CBAC", _ml_mpc))
+register(Configuration("ml-mpc", "the full method: ML-MPC (phi a_hat in the prediction, "
+                                 "obstacles inflated by the tube) + CBAC cancelling what the "
+                                 "plan did not predict", _ml_mpc))
+register(Configuration("ml-mpc-paper", "the paper's configuration 3 as Theorem 1 reads: "
+                                       "ML-MPC + CBAC cancelling phi(x) a_hat - phi(x_d) a_hat",
+                       _ml_mpc_paper))

@@ -543,6 +543,11 @@ class EstimatorParams:
         rate_process_noise: spectral density of the noise driving a_dot [1/s^3]
             (with rate_time_constant > 0; a_dot's stationary variance is this times
             tau / 2).
+        prior: a_hat(0): "trained" (the model's a_init, the mean over D_meta's conditions)
+            or "zero" (no learned force until the filter has seen one).
+        initial_covariance_scale: P(0) is this times the model's p_init (the spread of
+            a over D_meta's conditions) [-]: above 1 the filter trusts its prior less and
+            converges faster at start-up.
     """
 
     period: float = 0.01
@@ -551,6 +556,8 @@ class EstimatorParams:
     measurement_noise: float = 0.02
     rate_time_constant: float = 0.0
     rate_process_noise: float = 0.0
+    prior: str = "trained"
+    initial_covariance_scale: float = 1.0
 
     @property
     def models_rate(self) -> bool:
@@ -567,6 +574,9 @@ class EstimatorParams:
         check_positive("measurement_noise", self.measurement_noise)
         check_nonnegative("rate_time_constant", self.rate_time_constant)
         check_nonnegative("rate_process_noise", self.rate_process_noise)
+        if self.prior not in ("trained", "zero"):
+            raise ValueError(f"prior must be 'trained' or 'zero', got {self.prior!r}")
+        check_positive("initial_covariance_scale", self.initial_covariance_scale)
         if self.models_rate and not self.rate_time_constant > self.period:
             raise ValueError(f"rate_time_constant must exceed the period ({self.period!r} s), "
                              f"got {self.rate_time_constant!r}")
@@ -575,8 +585,11 @@ class EstimatorParams:
                              f"got {self.rate_process_noise!r}")
 
 
-#: What the CBAC cancels: Theorem 1's difference, or the whole learned force.
-CANCELLATIONS = ("difference", "whole")
+#: What the CBAC cancels: Theorem 1's difference, the whole learned force, or what the plan
+#: did not predict.
+CANCELLATIONS = ("difference", "whole", "residual")
+#: How a cancelled force reaches the vehicle (CbacParams.through).
+CANCELLATION_ROUTES = ("pseudoinverse", "thrust")
 
 
 @dataclass(frozen=True)
@@ -596,13 +609,29 @@ class CbacParams:
             part of (phi(x) - phi(x_d)) a_hat. "whole" (Neural-Fly-like, below a
             disturbance-unaware plan): all of phi(x) a_hat, taken out of the plan's
             thrust vector and realised as thrust and attitude
-            (:func:`~drake_mlmpc.systems.cbac.compensated_plan`).
+            (:func:`~drake_mlmpc.systems.cbac.compensated_plan`). "residual" (below an
+            ML-MPC): what the plan did not predict, phi(x) a_hat(t) - phi(x_d) a_plan,
+            with a_plan the coefficients the plan was solved with (the planner's
+            ``plan_adaptation``); through the thrust vector, as "whole".
+        through: how the cancelled force reaches the vehicle: "pseudoinverse" (Theorem 1's
+            B^dagger(x), the thrust axis only) or "thrust" (the plan's thrust vector
+            minus the force, :func:`~drake_mlmpc.systems.cbac.compensated_plan`, which
+            also tilts); None: the cancellation's own ("difference": pseudoinverse,
+            "whole" and "residual": thrust). The other pairings are ablations.
     """
 
     period: float = 0.01
     attitude_lead: float = 0.0
     max_euler_rate: float = 6.0
     cancellation: str = "difference"
+    through: Optional[str] = None
+
+    @property
+    def route(self) -> str:
+        """How the cancelled force reaches the vehicle: ``through``, or the cancellation's own."""
+        if self.through is not None:
+            return self.through
+        return "pseudoinverse" if self.cancellation == "difference" else "thrust"
 
     def __post_init__(self):
         check_positive("period", self.period)
@@ -611,6 +640,9 @@ class CbacParams:
         if self.cancellation not in CANCELLATIONS:
             raise ValueError(f"cancellation must be one of {CANCELLATIONS}, got "
                              f"{self.cancellation!r}")
+        if self.through is not None and self.through not in CANCELLATION_ROUTES:
+            raise ValueError(f"through must be one of {CANCELLATION_ROUTES} or None, got "
+                             f"{self.through!r}")
 
 
 @dataclass(frozen=True)

@@ -51,18 +51,28 @@ class Plan:
         time_step: dt [s].
         states: (N+1, 9) planned states [p, v, eta].
         inputs: (N, 4) planned inputs [f_u, eta_u], held over each step.
+        coefficients: (N, h) the learned force's coefficients a each step was predicted
+            with (an ML-MPC's a_hat, or its a_dot model's a(t_k)); None: the plan predicted
+            no learned force (a nominal planner's, or a hold).
     """
 
     start_time: float
     time_step: float
     states: np.ndarray
     inputs: np.ndarray
+    coefficients: Optional[np.ndarray] = None
 
     def __post_init__(self):
-        for name in ("states", "inputs"):
+        for name in ("states", "inputs", "coefficients"):
+            if getattr(self, name) is None:
+                continue
             a = np.array(getattr(self, name), dtype=float)
             a.setflags(write=False)
             object.__setattr__(self, name, a)
+        if self.coefficients is not None and (
+                self.coefficients.ndim != 2 or len(self.coefficients) != len(self.inputs)):
+            raise ValueError(f"coefficients must have shape (N, h) with N = "
+                             f"{len(self.inputs)}, got {self.coefficients.shape}")
 
     def __deepcopy__(self, memo) -> "Plan":
         # Immutable (frozen, read-only arrays): Drake copies the planner's abstract state
@@ -112,6 +122,15 @@ class Plan:
         """u_d(t), zero-order hold over each step (the planner's model)."""
         k, _ = self._locate(t)
         return self.inputs[k].copy()
+
+    def coefficients_at(self, t: float, h: int) -> np.ndarray:
+        """a_plan(t): the coefficients the plan's step at t was predicted with (held over
+        each step, as the prediction held them); zeros (h) for a plan that predicted no
+        learned force."""
+        if self.coefficients is None:
+            return np.zeros(h)
+        k, _ = self._locate(t)
+        return self.coefficients[k].copy()
 
     def shifted(self, t: float, mpc: MpcParams) -> "tuple[np.ndarray, np.ndarray]":
         """The plan re-sampled on the grid t + k dt: the warm start of the next solve

@@ -13,7 +13,8 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 from drake_mlmpc.dynamics import rotation
 from drake_mlmpc.params import CbacParams, QuadrotorParams
 from drake_mlmpc.systems.attitude import GeometricAttitudeController
-from drake_mlmpc.systems.cbac import Cbac, cbac_control, feedback_gain
+from drake_mlmpc.systems.cbac import (Cbac, cbac_control, compensated_plan, feedback_gain,
+                                     residual_force)
 from drake_mlmpc.systems.plant import QuadrotorPlant
 
 PARAMS = QuadrotorParams()
@@ -84,6 +85,98 @@ def test_cbac_control_is_the_plan_on_the_plan():
     u = cbac_control(x_d.copy(), x_d, u_d, rng.normal(size=h), phi, phi.copy(), _spd(rng, 9),
                      np.ones(4), QuadrotorParams(mass=1.3))
     np.testing.assert_array_equal(u, u_d)
+
+
+def test_the_residual_force_reduces_to_theorem1_and_to_the_whole_force():
+    rng = np.random.default_rng(4)
+    h = 7
+    phi_x, phi_xd = rng.normal(size=(3, h)), rng.normal(size=(3, h))
+    a_hat, a_plan = rng.normal(size=h), rng.normal(size=h)
+    np.testing.assert_allclose(residual_force(phi_x, phi_xd, a_hat, a_plan),
+                               phi_x @ a_hat - phi_xd @ a_plan, rtol=1e-12, atol=1e-12)
+    # The plan solved with the present estimate: Theorem 1's phi_tilde a_hat, exactly.
+    np.testing.assert_array_equal(residual_force(phi_x, phi_xd, a_hat, a_hat),
+                                  (phi_x - phi_xd) @ a_hat)
+    # A plan that predicted no learned force: all of phi(x) a_hat.
+    np.testing.assert_allclose(residual_force(phi_x, phi_xd, a_hat, np.zeros(h)),
+                               phi_x @ a_hat, rtol=1e-12, atol=1e-12)
+
+
+def test_cbac_control_with_the_plans_coefficients_cancels_the_residual():
+    params = QuadrotorParams(mass=1.3)
+    rng = np.random.default_rng(5)
+    h = 7
+    x_d = np.concatenate([rng.normal(size=6), rng.uniform(-0.3, 0.3, 3)])
+    x = x_d + 0.1 * rng.normal(size=9)
+    u_d = np.array([params.hover_thrust, 0.1, -0.2, 0.05])
+    a_hat, a_plan = rng.normal(size=h), rng.normal(size=h)
+    phi_x, phi_xd = rng.normal(size=(3, h)), rng.normal(size=(3, h))
+    M, R = _spd(rng, 9), np.ones(4)
+    B = _input_matrix(x, params.mass)
+    matched = np.zeros(9)
+    matched[3:6] = (phi_x @ a_hat - phi_xd @ a_plan) / params.mass
+    expected = u_d - np.linalg.inv(np.diag(R)) @ B.T @ M @ (x - x_d) - np.linalg.pinv(B) @ matched
+    np.testing.assert_allclose(cbac_control(x, x_d, u_d, a_hat, phi_x, phi_xd, M, R, params,
+                                            a_plan), expected, rtol=1e-9, atol=1e-9)
+    # a_plan = a_hat is Theorem 1's law, bit for bit.
+    np.testing.assert_array_equal(
+        cbac_control(x, x_d, u_d, a_hat, phi_x, phi_xd, M, R, params, a_hat),
+        cbac_control(x, x_d, u_d, a_hat, phi_x, phi_xd, M, R, params))
+
+
+def _cbac(metric, basis, **fields):
+    return Cbac(metric, basis, PARAMS, CbacParams(**fields))
+
+
+def test_the_cancellations_meet_in_their_limit_cases(metric, basis):
+    x, x_d, u_d, a = _fixed_inputs(basis)
+    s = np.zeros(6)
+    zero = np.zeros(basis.h)
+    residual = _cbac(metric, basis, cancellation="residual")
+    # The plan was solved with the present estimate: the residual through B^dagger is
+    # Theorem 1's term ...
+    np.testing.assert_array_equal(
+        _cbac(metric, basis, cancellation="residual", through="pseudoinverse").compute(
+            x, x_d, u_d, a, s, a),
+        _cbac(metric, basis, cancellation="difference").compute(x, x_d, u_d, a, s))
+    # ... and through the thrust vector it is the difference through the thrust vector.
+    np.testing.assert_allclose(
+        residual.compute(x, x_d, u_d, a, s, a),
+        _cbac(metric, basis, cancellation="difference", through="thrust").compute(
+            x, x_d, u_d, a, s), rtol=1e-12, atol=1e-12)
+    # A plan that predicted no learned force (a_plan = 0, or unconnected): the whole force.
+    whole = _cbac(metric, basis, cancellation="whole").compute(x, x_d, u_d, a, s)
+    np.testing.assert_allclose(residual.compute(x, x_d, u_d, a, s, zero), whole,
+                               rtol=1e-10, atol=1e-10)
+    np.testing.assert_allclose(residual.compute(x, x_d, u_d, a, s), whole, rtol=1e-10,
+                               atol=1e-10)
+    # No learned force at all: every cancellation is the nominal CBAC, u_d - K (x - x_d).
+    X = x[[0, 1, 2, 3, 4, 5, 6, 7, 8]]
+    M = metric.metric(X, x_d, float(u_d[0]), PARAMS)
+    K = feedback_gain(_input_matrix(X, PARAMS.mass), M, np.asarray(metric.input_weight))
+    nominal = u_d - K @ (X - x_d)
+    for fields in ({"cancellation": "difference"}, {"cancellation": "whole"},
+                   {"cancellation": "residual"}, {"cancellation": "residual",
+                                                  "through": "pseudoinverse"}):
+        np.testing.assert_allclose(_cbac(metric, basis, **fields).compute(
+            x, x_d, u_d, zero, s, zero), nominal, rtol=1e-9, atol=1e-9, err_msg=str(fields))
+    # The plan's coefficients matter only where the residual is asked for.
+    other = a + 0.3
+    assert not np.allclose(residual.compute(x, x_d, u_d, a, s, other),
+                           residual.compute(x, x_d, u_d, a, s, a))
+    np.testing.assert_array_equal(
+        _cbac(metric, basis).compute(x, x_d, u_d, a, s, other),
+        _cbac(metric, basis).compute(x, x_d, u_d, a, s, a))
+
+
+def test_cbac_params_name_a_bad_cancellation_or_route():
+    with pytest.raises(ValueError, match="cancellation must be one of .*'sideways'"):
+        CbacParams(cancellation="sideways")
+    with pytest.raises(ValueError, match="through must be one of .*'tilt'"):
+        CbacParams(through="tilt")
+    assert CbacParams().route == "pseudoinverse"
+    assert CbacParams(cancellation="residual").route == "thrust"
+    assert CbacParams(cancellation="whole", through="pseudoinverse").route == "pseudoinverse"
 
 
 # -- the Drake system --------------------------------------------------------------------
@@ -161,24 +254,31 @@ def test_cbac_system_outputs_the_held_command(metric, basis):
 HOVER = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 
 
-@pytest.fixture(scope="module")
-def hover_flight(metric, basis):
+def _regulate(metric, basis, cbac_params=CbacParams(), force=np.zeros(3), a_hat=None,
+              a_plan=None, duration=5.0):
     """Plant + geometric attitude loop + Cbac, regulating to hover at [0, 0, 1] from an offset
-    (no disturbance, a_hat = 0); 5 s logged at 100 Hz."""
+    under a constant true ``force`` with a fixed a_hat (default 0) and plan coefficients
+    a_plan (None: unconnected); logged at 100 Hz."""
     builder = DiagramBuilder()
     plant = builder.AddSystem(QuadrotorPlant(PARAMS))
     attitude = builder.AddSystem(GeometricAttitudeController(PARAMS))
-    cbac = builder.AddSystem(Cbac(metric, basis, PARAMS))
+    cbac = builder.AddSystem(Cbac(metric, basis, PARAMS, cbac_params))
     builder.Connect(plant.get_output_port(), attitude.GetInputPort("state"))
     builder.Connect(plant.get_output_port(), cbac.GetInputPort("state"))
     builder.Connect(cbac.GetOutputPort("attitude_command"),
                     attitude.GetInputPort("attitude_command"))
     builder.Connect(attitude.GetOutputPort("thrust_torque"), plant.GetInputPort("thrust_torque"))
-    for name, value in (("desired_state", HOVER),
-                        ("desired_input", np.array([PARAMS.hover_thrust, 0.0, 0.0, 0.0])),
-                        ("adaptation", np.zeros(basis.h))):
+    inputs = [("desired_state", HOVER),
+              ("desired_input", np.array([PARAMS.hover_thrust, 0.0, 0.0, 0.0])),
+              ("adaptation", np.zeros(basis.h) if a_hat is None else a_hat)]
+    if a_plan is not None:
+        inputs.append(("plan_adaptation", a_plan))
+    for name, value in inputs:
         source = builder.AddSystem(ConstantVectorSource(value))
         builder.Connect(source.get_output_port(), cbac.GetInputPort(name))
+    if np.any(force):
+        source = builder.AddSystem(ConstantVectorSource(np.asarray(force, dtype=float)))
+        builder.Connect(source.get_output_port(), plant.GetInputPort("disturbance_force"))
     logger = LogVectorOutput(plant.get_output_port(), builder, 0.01)
     diagram = builder.Build()
     simulator = Simulator(diagram)
@@ -188,9 +288,60 @@ def hover_flight(metric, basis):
     x0[3:6] = [0.2, 0.0, 0.0]
     x0[6] = 0.05
     plant.set_initial_state(plant.GetMyMutableContextFromRoot(ctx), x0)
-    simulator.AdvanceTo(5.0)
+    simulator.AdvanceTo(duration)
     log = logger.FindLog(ctx)
     return log.sample_times(), log.data().T
+
+
+@pytest.fixture(scope="module")
+def hover_flight(metric, basis):
+    """No disturbance, a_hat = 0 (Theorem 1's CBAC); 5 s."""
+    return _regulate(metric, basis)
+
+
+def _assert_contracts(metric, t, X, target):
+    """|x(t) - target| <= 1.1 sqrt(omega) |e(0)| exp(-alpha t) + 1 cm (see below)."""
+    E = X[:, :9] - target
+    err = np.linalg.norm(E, axis=1)
+    eig = np.linalg.eigvalsh(metric.metric(X[0, :9], target))
+    bound = 1.1 * math.sqrt(eig[-1] / eig[0]) * err[0] * np.exp(-metric.alpha * t) + 0.01
+    assert np.all(err <= bound), t[err > bound]
+    assert err[-1] < 0.05 * err[0]
+    return err
+
+
+#: A constant force the learned basis holds exactly: phi's last three columns are I_3.
+FORCE = np.array([1.0, -0.8, 0.5])
+
+
+def _constant(basis, force):
+    a = np.zeros(basis.h)
+    a[basis.h_net:] = force
+    return a
+
+
+def test_the_residual_cancellation_contracts_under_a_known_constant_force(metric, basis):
+    # The plan (a hover) predicted no force (a_plan = 0); the estimate holds the true one.
+    # The residual phi(x) a_hat - phi(x_d) a_plan = F goes through the thrust vector: the
+    # loop contracts at the metric's rate to the hover tilted into F.
+    t, X = _regulate(metric, basis, CbacParams(cancellation="residual"), FORCE,
+                     _constant(basis, FORCE), np.zeros(basis.h))
+    u_d = np.array([PARAMS.hover_thrust, 0.0, 0.0, 0.0])
+    target, _ = compensated_plan(HOVER, u_d, FORCE, PARAMS)
+    assert np.linalg.norm(target[6:8]) > 0.05  # a real tilt, not the hover
+    err = _assert_contracts(metric, t, X, target)
+    assert np.linalg.norm(X[-1, 0:3] - HOVER[0:3]) < 1e-3
+    # A plan that predicted the force (a_plan = a_hat) leaves nothing to cancel: below a
+    # hover plan that did not fly with it, the vehicle is pushed off by F (Theorem 1's
+    # difference term is zero for a constant force), so the test above can fail.
+    _, Y = _regulate(metric, basis, CbacParams(cancellation="residual"), FORCE,
+                     _constant(basis, FORCE), _constant(basis, FORCE), duration=3.0)
+    _, Z = _regulate(metric, basis, CbacParams(cancellation="difference"), FORCE,
+                     _constant(basis, FORCE), duration=3.0)
+    for W in (Y, Z):
+        assert np.linalg.norm(W[-1, 0:3] - HOVER[0:3]) > 0.05
+    np.testing.assert_allclose(Y[-1, 0:3], Z[-1, 0:3], atol=2e-3)
+    assert err[0] > 0.3
 
 
 def test_closed_loop_contracts_at_the_synthesized_rate(metric, hover_flight):

@@ -20,7 +20,8 @@ from drake_mlmpc.systems.tracking import TrackingController, integrate_position_
 
 PARAMS = QuadrotorParams()
 PID = TrackingGains(k_integral=(12.0, 12.0, 12.0), max_integral_acceleration=3.0)
-BASELINES = ("nominal", "nominal-pid", "offset-free", "ml-cbac", "ml-cbac-diff", "ml-mpc")
+BASELINES = ("nominal", "nominal-pid", "offset-free", "ml-cbac", "ml-cbac-diff", "ml-mpc",
+             "ml-mpc-paper")
 
 
 # -- the PID ------------------------------------------------------------------------------
@@ -169,12 +170,19 @@ def test_each_baseline_is_built_as_it_says(basis, metric):
                ("tracking", "cbac", "estimator", "nominal_state")} for c, b in built.items()}
     assert not has["nominal"]["cbac"] and not built["nominal"].system("tracking").gains.has_integral
     assert built["nominal-pid"].system("tracking").gains.has_integral
-    for c in ("offset-free", "ml-cbac", "ml-cbac-diff", "ml-mpc"):
+    for c in ("offset-free", "ml-cbac", "ml-cbac-diff", "ml-mpc", "ml-mpc-paper"):
         assert has[c]["cbac"] and has[c]["estimator"] and not has[c]["tracking"]
     assert built["ml-cbac"].system("cbac").cancellation == "whole" and has["ml-cbac"]["nominal_state"]
-    for c in ("ml-cbac-diff", "ml-mpc", "offset-free"):
+    for c in ("ml-cbac-diff", "ml-mpc-paper"):
         assert built[c].system("cbac").cancellation == "difference" and not has[c]["nominal_state"]
-    for c in ("offset-free", "ml-mpc"):
+    # The full method (and its ablation) cancels what its plan did not predict: the plan's
+    # coefficients reach the CBAC.
+    for c in ("ml-mpc", "offset-free"):
+        assert built[c].system("cbac").cancellation == "residual" and not has[c]["nominal_state"]
+    for c in ("offset-free", "ml-mpc", "ml-mpc-paper"):
+        assert built[c].diagram.AreConnected(
+            built[c].system("planner").GetOutputPort("plan_adaptation"),
+            built[c].system("cbac").GetInputPort("plan_adaptation"))
         assert isinstance(built[c].system("planner"), MlMpc) and built[c].tube is not None
     for c in ("nominal", "nominal-pid", "ml-cbac", "ml-cbac-diff"):
         assert not isinstance(built[c].system("planner"), MlMpc) and built[c].tube is None
@@ -210,3 +218,14 @@ def test_a_steady_force_leaves_no_steady_error_with_the_pid_or_the_cancellation(
              for c in ("nominal", "nominal-pid", "ml-cbac")}
     assert final["nominal"] > 0.05
     assert final["nominal-pid"] < 0.01 and final["ml-cbac"] < 0.005
+
+
+def test_a_cancellation_that_does_not_fit_its_planner_is_refused(basis, metric):
+    from drake_mlmpc.diagrams import build_ml_mpc, build_mpc_ml_cbac
+    sc = figure8(12.0, duration=1.0)
+    with pytest.raises(ValueError, match="'residual' cancels what an ML-MPC's plan did not"):
+        build_mpc_ml_cbac(replace(sc, cbac=CbacParams(cancellation="residual")), basis=basis,
+                          metric=metric)
+    with pytest.raises(ValueError, match="'whole' is for a disturbance-unaware planner"):
+        build_ml_mpc(replace(sc, cbac=CbacParams(cancellation="whole")), basis=basis,
+                     metric=metric)

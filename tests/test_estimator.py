@@ -280,6 +280,27 @@ def test_construction_errors(basis):
     assert_array_equal(est.GetOutputPort("covariance").Eval(context), 2.0 * np.eye(h).ravel())
 
 
+def test_the_estimators_start_is_the_params_prior_and_scaled_covariance(basis):
+    h = basis.h
+    for params, a0, P0 in (
+            (EstimatorParams(), basis.a_init, basis.p_init),
+            (EstimatorParams(prior="zero", initial_covariance_scale=4.0), np.zeros(h),
+             4.0 * np.asarray(basis.p_init))):
+        est = AdaptiveEstimator(basis, PARAMS, params)
+        context = est.CreateDefaultContext()
+        assert_array_equal(est.GetOutputPort("adaptation").Eval(context), a0)
+        assert_allclose(est.GetOutputPort("covariance").Eval(context), np.ravel(P0),
+                        rtol=1e-15)
+    # Explicit initial values still win.
+    est = AdaptiveEstimator(basis, PARAMS, EstimatorParams(prior="zero"), a_init=basis.a_init)
+    assert_array_equal(est.GetOutputPort("adaptation").Eval(est.CreateDefaultContext()),
+                       basis.a_init)
+    with pytest.raises(ValueError, match="prior must be 'trained' or 'zero', got 'mean'"):
+        EstimatorParams(prior="mean")
+    with pytest.raises(ValueError, match="initial_covariance_scale"):
+        EstimatorParams(initial_covariance_scale=0.0)
+
+
 def test_disturbance_estimate_is_basis_force_of_current_context(basis):
     x, u, _ = _held_vehicle()
     est = AdaptiveEstimator(basis, PARAMS)

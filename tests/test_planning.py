@@ -206,3 +206,19 @@ def test_over_time_solves_keep_the_shifted_previous_plan():
     stats = dict(zip(SOLVER_STATS, planner.GetOutputPort("solver_stats").Eval(context)))
     assert stats["failures"] == stats["solves"] == 3
     assert planner.GetOutputPort("plan").Eval(context).start_time == first.start_time
+
+
+def test_a_plan_carries_the_coefficients_it_was_predicted_with():
+    N, h = 4, 5
+    states, inputs = np.zeros((N + 1, 9)), np.ones((N, 4))
+    A = np.arange(N * h, dtype=float).reshape(N, h)
+    plan = Plan(1.0, 0.1, states, inputs, A)
+    assert not plan.coefficients.flags.writeable
+    np.testing.assert_array_equal(plan.coefficients_at(1.25, h), A[2])  # held over a step
+    np.testing.assert_array_equal(plan.coefficients_at(0.0, h), A[0])  # before: the first
+    np.testing.assert_array_equal(plan.coefficients_at(9.0, h), A[-1])  # after: the last
+    # A plan that predicted no learned force (a nominal planner's, a hold): zeros.
+    np.testing.assert_array_equal(Plan(1.0, 0.1, states, inputs).coefficients_at(1.2, h),
+                                  np.zeros(h))
+    with pytest.raises(ValueError, match=r"coefficients must have shape \(N, h\) with N = 4"):
+        Plan(1.0, 0.1, states, inputs, np.zeros((3, h)))

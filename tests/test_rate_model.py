@@ -127,6 +127,13 @@ def test_the_planner_predicts_with_the_rate_step_by_step(basis):
         else:
             np.testing.assert_array_equal(used, a)
         assert planner.planner_state(context).failures == 0
+        # The plan carries what it was solved with, and plan_adaptation gives the step's.
+        plan = planner.planner_state(context).plan
+        np.testing.assert_array_equal(plan.coefficients, np.broadcast_to(used, plan.coefficients.shape))
+        out = planner.GetOutputPort("plan_adaptation")
+        for k in (0, 3, mpc.horizon - 1):
+            context.SetTime(plan.start_time + mpc.time_step * (k + 0.5))
+            np.testing.assert_array_equal(out.Eval(context), plan.coefficients[k])
 
 
 def test_per_step_coefficients_give_each_knot_its_own_force(basis):

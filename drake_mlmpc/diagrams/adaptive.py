@@ -37,6 +37,8 @@ def build_adaptive_configuration(scenario: Scenario, planner, basis, metric, lab
     and P to the planner) and using the plan's desired_state and ``metric`` for its
     tracking term. With ``scenario.cbac.cancellation == "whole"`` (a NominalMpc only), the
     planner plans from the NominalEquivalentState ("nominal_state") of the measured state.
+    An MlMpc's plan_adaptation (the coefficients each plan was solved with) feeds the
+    Cbac's, for ``cancellation == "residual"``.
     Logs desired_state, adaptation, covariance, control and plan_positions (and
     tube_margins where a tube inflates obstacles). ``tube``: the planner's tube, recorded in
     the result for scoring."""
@@ -51,7 +53,11 @@ def build_adaptive_configuration(scenario: Scenario, planner, basis, metric, lab
     whole = scenario.cbac.cancellation == "whole"
     if whole and learned:
         raise ValueError("cbac.cancellation 'whole' is for a disturbance-unaware planner; "
-                         "below the ML-MPC (which predicts phi(x_d) a_hat) use 'difference'")
+                         "below the ML-MPC (which predicts phi(x_d) a_hat) use 'residual' or "
+                         "'difference'")
+    if scenario.cbac.cancellation == "residual" and not learned:
+        raise ValueError("cbac.cancellation 'residual' cancels what an ML-MPC's plan did not "
+                         "predict; below a disturbance-unaware planner use 'whole'")
     if not whole:
         builder.Connect(measured, planner.GetInputPort("state"))
     builder.Connect(reference.GetOutputPort("reference_horizon"),
@@ -83,6 +89,9 @@ def build_adaptive_configuration(scenario: Scenario, planner, basis, metric, lab
     builder.Connect(planner.GetOutputPort("desired_state"), cbac.GetInputPort("desired_state"))
     builder.Connect(planner.GetOutputPort("desired_input"), cbac.GetInputPort("desired_input"))
     builder.Connect(estimator.GetOutputPort("adaptation"), cbac.GetInputPort("adaptation"))
+    if learned:
+        builder.Connect(planner.GetOutputPort("plan_adaptation"),
+                        cbac.GetInputPort("plan_adaptation"))
     if surface is not None:
         builder.Connect(surface, cbac.GetInputPort("surface_state"))
         if learned:
@@ -137,7 +146,10 @@ def build_ml_mpc(scenario: Scenario, meshcat: Optional[Meshcat] = None, basis=No
                  disturbance: Optional[DisturbanceFactory] = None) -> BuiltDiagram:
     """Configuration 3, the full method: MlMpc (phi a_hat in the prediction, obstacles
     inflated by ``tube``, None: not inflated) -> Cbac -> geometric attitude loop -> plant,
-    with the estimator feeding a_hat and P to both the planner and the CBAC;
+    with the estimator feeding a_hat and P to both the planner and the CBAC, and the plan's
+    coefficients to the CBAC. The CBAC cancels what ``scenario.cbac`` says: the registry's
+    ``ml-mpc`` sets "residual", ``ml-mpc-paper`` "difference" (Theorem 1, CbacParams'
+    default);
     ``disturbance`` as in :func:`~drake_mlmpc.diagrams.build_nominal_mpc`."""
     basis, metric, obstacles = _defaults(scenario, basis, metric, obstacles)
     planner = MlMpc(scenario.quadrotor, scenario.mpc, basis, obstacles, tube, scenario.faults,

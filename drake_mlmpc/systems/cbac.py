@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Optional
+
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
@@ -23,19 +25,31 @@ def feedback_gain(B: np.ndarray, M: np.ndarray, R: np.ndarray) -> np.ndarray:
 
 def cbac_control(x: np.ndarray, x_d: np.ndarray, u_d: np.ndarray, a_hat: np.ndarray,
                  phi_x: np.ndarray, phi_xd: np.ndarray, M: np.ndarray, R: np.ndarray,
-                 params: QuadrotorParams) -> np.ndarray:
+                 params: QuadrotorParams, a_plan: Optional[np.ndarray] = None) -> np.ndarray:
     """u = u_d - K(x, x_d)(x - x_d) - B^dagger(x) (phi(x, x_r) - phi(x_d, x_r)) a_hat (Theorem 1).
 
     x, x_d: reduced states (9); u_d = [f_u, eta_u]; phi_x, phi_xd: the force basis (3 x h)
     at x and x_d; the difference enters the reduced dynamics as [0; (.)/m; 0].
-    R: the weight (4 x 4), or its diagonal.
+    R: the weight (4 x 4), or its diagonal. ``a_plan``: the coefficients the plan was
+    solved with, cancelling phi(x) a_hat - phi(x_d) a_plan instead (the residual of
+    :func:`residual_force`); None: a_hat, Theorem 1's term.
     """
     B = reduced_input_matrix(x, params)
     K = feedback_gain(B, M, R)
     # phi_tilde a_hat lives in the velocity rows only: [0; (phi_x - phi_xd) a_hat / m; 0].
-    matched = reduced_input_pseudoinverse(x, params)[:, 3:6] @ ((phi_x - phi_xd) @ a_hat
-                                                                 / params.mass)
+    force = residual_force(phi_x, phi_xd, a_hat, a_hat if a_plan is None else a_plan)
+    matched = reduced_input_pseudoinverse(x, params)[:, 3:6] @ (force / params.mass)
     return np.asarray(u_d, dtype=float) - K @ (np.asarray(x) - np.asarray(x_d)) - matched
+
+
+def residual_force(phi_x: np.ndarray, phi_xd: np.ndarray, a_hat: np.ndarray,
+                   a_plan: np.ndarray) -> np.ndarray:
+    """phi(x, x_r) a_hat(t) - phi(x_d, x_r) a_plan [N]: the learned force now, less the part
+    the plan predicted at x_d with the coefficients it was solved with. a_plan = a_hat
+    gives Theorem 1's phi_tilde a_hat; a_plan = 0 (a plan that predicted no learned
+    force) the whole phi(x) a_hat. Written as Theorem 1's term plus what the estimate
+    learned since the plan, (phi(x) - phi(x_d)) a_hat + phi(x_d)(a_hat - a_plan)."""
+    return (phi_x - phi_xd) @ a_hat + phi_xd @ (np.asarray(a_hat) - np.asarray(a_plan))
 
 
 def compensated_plan(x_d: np.ndarray, u_d: np.ndarray, force: np.ndarray,
@@ -58,8 +72,11 @@ class Cbac(LeafSystem):
     """Contraction-based adaptive controller at 100 Hz (Theorem 1) below a planner.
 
     Every ``period``: u = [f_u, eta_u] from :func:`cbac_control` with the metric M(x, x_d)
-    (and K = R^-1 B^T M), the estimator's a_hat and the learned basis (with
-    ``cbac.cancellation == "whole"``, around :func:`compensated_plan` instead); the output
+    (and K = R^-1 B^T M), the estimator's a_hat and the learned basis. What is cancelled
+    is :func:`residual_force` phi(x) a_hat - phi(x_d) a_ref with a_ref = a_hat
+    (``cbac.cancellation == "difference"``, Theorem 1), 0 ("whole") or the plan's a_plan
+    ("residual"); it goes through B^dagger(x) in :func:`cbac_control` or through the
+    plan's thrust vector (:func:`compensated_plan`), as ``cbac.route`` says. The output
     holds [f_u, eta + lead * eta_u, eta_u] for the geometric attitude loop until the
     next update (the reduced model's input is an Euler rate; the attitude loop
     realises it).
@@ -73,6 +90,7 @@ class Cbac(LeafSystem):
         - desired_input
         - adaptation
         - surface_state (optional)
+        - plan_adaptation (optional)
         output_ports:
         - attitude_command
         - control
@@ -82,6 +100,9 @@ class Cbac(LeafSystem):
         desired_state (9), desired_input (4): the plan (x_d, u_d).
         adaptation (h): a_hat from the estimator.
         surface_state (6): x_r; unconnected: ground at rest.
+        plan_adaptation (h): a_plan, the coefficients the plan was solved with (an
+            MlMpc's ``plan_adaptation``), read by ``cancellation == "residual"``;
+            unconnected: zero (a plan that predicted no learned force).
         attitude_command (7): [f_u, eta_c, eta_c_dot] for GeometricAttitudeController.
         control (4): the last u = [f_u, eta_u] (after clipping).
     """
@@ -96,6 +117,7 @@ class Cbac(LeafSystem):
         self._desired_input = self.DeclareVectorInputPort("desired_input", 4)
         self._adaptation = self.DeclareVectorInputPort("adaptation", basis.h)
         self._surface = self.DeclareVectorInputPort("surface_state", 6)
+        self._plan_adaptation = self.DeclareVectorInputPort("plan_adaptation", basis.h)
         hover = np.zeros(ATTITUDE_COMMAND_SIZE + 4)
         hover[0] = params.hover_thrust
         hover[ATTITUDE_COMMAND_SIZE] = params.hover_thrust
@@ -113,21 +135,30 @@ class Cbac(LeafSystem):
 
     @property
     def cancellation(self) -> str:
-        """What the controller cancels: "difference" (Theorem 1) or "whole"."""
+        """What the controller cancels: "difference" (Theorem 1), "whole" or "residual"."""
         return self._cbac.cancellation
 
-    def compute(self, x_full, x_d, u_d, a_hat, surface) -> np.ndarray:
-        """The clipped reduced input u for the given signals."""
+    def compute(self, x_full, x_d, u_d, a_hat, surface, a_plan=None) -> np.ndarray:
+        """The clipped reduced input u for the given signals (``a_plan``: the plan's
+        coefficients, for ``cancellation == "residual"``; None reads as zero)."""
         x = reduced_state(x_full)
-        if self._cbac.cancellation == "whole":
-            # The whole force phi(x) a_hat goes into the plan; no difference is left.
+        cancellation = self._cbac.cancellation
+        # The coefficients the plan predicted phi(x_d) with: a_hat itself (Theorem 1),
+        # none (a nominal plan, "whole"), or the plan's own ("residual").
+        if cancellation == "whole":
             phi_x = self._basis.evaluate(x[None], surface)[0]
-            x_d, u_d = compensated_plan(x_d, u_d, phi_x @ a_hat, self._params)
-            phi_xd = phi_x
+            phi_xd, a_ref = phi_x, np.zeros_like(a_hat)  # phi(x_d) enters with 0
         else:
             phi_x, phi_xd = self._basis.evaluate(np.vstack([x, x_d]), surface)
+            a_ref = a_hat if cancellation == "difference" else (
+                np.zeros_like(a_hat) if a_plan is None else a_plan)
+        if self._cbac.route == "thrust":
+            force = (phi_x @ a_hat if cancellation == "whole"
+                     else residual_force(phi_x, phi_xd, a_hat, a_ref))
+            x_d, u_d = compensated_plan(x_d, u_d, force, self._params)
+            a_ref, phi_xd = a_hat, phi_x  # nothing left for the matched term
         M = self._metric.metric(x, x_d, float(u_d[0]), self._params)
-        u = cbac_control(x, x_d, u_d, a_hat, phi_x, phi_xd, M, self._R, self._params)
+        u = cbac_control(x, x_d, u_d, a_hat, phi_x, phi_xd, M, self._R, self._params, a_ref)
         p = self._params
         u[0] = np.clip(u[0], p.min_thrust, p.max_thrust)
         u[1:] = np.clip(u[1:], -self._cbac.max_euler_rate, self._cbac.max_euler_rate)
@@ -139,9 +170,11 @@ class Cbac(LeafSystem):
         u_d = self._desired_input.Eval(context)
         a = self._adaptation.Eval(context)
         s = self._surface.Eval(context) if self._surface.HasValue(context) else np.zeros(6)
-        if not all(np.all(np.isfinite(v)) for v in (x, x_d, u_d, a, s)):
+        a_plan = (self._plan_adaptation.Eval(context) if self._plan_adaptation.HasValue(context)
+                  else np.zeros_like(a))
+        if not all(np.all(np.isfinite(v)) for v in (x, x_d, u_d, a, s, a_plan)):
             return  # keep the last command
-        u = self.compute(x, x_d, u_d, a, s)
+        u = self.compute(x, x_d, u_d, a, s, a_plan)
         command = np.concatenate([[u[0]], x[6:9] + self._cbac.attitude_lead * u[1:], u[1:]])
         discrete_state.set_value(self._index, np.concatenate([command, u]))
 

@@ -29,6 +29,8 @@ class AdaptiveEstimator(LeafSystem):
     (:func:`~drake_mlmpc.adaptation.kalman_predict_with_rate`) and outputs a_dot too.
     A sample with non-finite inputs, or an update that would make a_hat or P
     non-finite, is skipped and counted; a_hat and P keep their last good values.
+    The filter starts at ``estimator.prior`` with P(0) = ``initial_covariance_scale``
+    times the model's p_init, unless ``a_init`` / ``p_init`` are given.
 
     .. pydrake_system::
 
@@ -64,8 +66,10 @@ class AdaptiveEstimator(LeafSystem):
         self._basis, self._params, self._est, self._metric = basis, params, estimator, metric
         h = basis.h
         self._h = h
-        a0 = np.array(basis.a_init if a_init is None else a_init, dtype=float)
-        P0 = np.array(basis.p_init if p_init is None else p_init, dtype=float)
+        prior = basis.a_init if estimator.prior == "trained" else np.zeros(h)
+        a0 = np.array(prior if a_init is None else a_init, dtype=float)
+        P0 = np.array(estimator.initial_covariance_scale * np.asarray(basis.p_init)
+                      if p_init is None else p_init, dtype=float)
         if a0.shape != (h,):
             raise ValueError(f"a_init must have shape ({h},), got {a0.shape}")
         if P0.shape != (h, h) or not np.all(np.isfinite(P0)) or np.linalg.eigvalsh(

@@ -176,7 +176,7 @@ class NominalMpc(LeafSystem):
                 anchor = np.zeros(9)
             flown = Plan.hold(anchor, self._params, self._mpc, t)
         if ok:
-            plan = Plan(t, self._mpc.time_step, X, U)
+            plan = Plan(t, self._mpc.time_step, X, U, self._plan_coefficients())
             if self._faults.planner_delay > 0:
                 new = replace(previous, plan=flown, pending=plan,
                               pending_from=t + self._faults.planner_delay, **counters)
@@ -188,6 +188,11 @@ class NominalMpc(LeafSystem):
 
     def _before_solve(self, context, t: float) -> None:
         """Hook to update the problem's parameters from inputs before a solve (none here)."""
+
+    def _plan_coefficients(self) -> Optional[np.ndarray]:
+        """The learned force's coefficients the last solve predicted with, (N, h), carried
+        with its plan; None here (no learned force)."""
+        return None
 
     def _calc_desired_state(self, context, output: BasicVector) -> None:
         output.SetFromVector(self.planner_state(context).plan.state_at(context.get_time()))
@@ -234,8 +239,14 @@ class MlMpc(NominalMpc):
         - plan_positions
         - solver_stats
         - tube_margins
+        - plan_adaptation
 
     Ports (beyond NominalMpc's):
+        plan_adaptation (h): a_plan(t), the coefficients the current plan predicted the
+            learned force with at time t (held over each step; zeros for a plan that
+            predicted none, such as the first hold): what the controller below subtracts
+            to cancel only what the plan did not predict (``cbac.cancellation ==
+            "residual"``).
         tube_margins (N): the tube e_bar_k [m] that inflates the obstacles at knots 1..N,
             from the present a_hat and P (zeros without a tube or obstacles); for drawing.
         adaptation (h): a_hat; non-finite values keep the previous a_hat.
@@ -274,6 +285,16 @@ class MlMpc(NominalMpc):
             "tube_margins", mpc.horizon, self._calc_tube_margins,
             prerequisites_of_calc={self._adaptation.ticket(), self._covariance.ticket()})
         self._midpoints = mpc.time_step * (np.arange(mpc.horizon) + 0.5)
+        self.DeclareVectorOutputPort(
+            "plan_adaptation", h,
+            lambda c, o: o.SetFromVector(self.planner_state(c).plan.coefficients_at(
+                c.get_time(), h)),
+            prerequisites_of_calc={self.time_ticket(),
+                                   self.abstract_state_ticket(self._plan_index)})
+
+    def _plan_coefficients(self) -> np.ndarray:
+        a = self._problem.disturbance.a
+        return np.array(np.broadcast_to(a, (self._mpc.horizon, self._basis.h)))
 
     def _margins(self, context, a: np.ndarray) -> Optional[np.ndarray]:
         """The tube e_bar_k (N) at a_hat = ``a`` and the input P; None without a tube or

@@ -5,7 +5,7 @@
 #     drake-mlmpc tube test examples/tubes/course.yaml
 name: tube-course
 output: out/tube-course.csv
-configurations: [ml-mpc]
+configurations: [ml-mpc-paper]
 backend: rti
 seeds: {start: 4000, count: 100}
 scenarios:

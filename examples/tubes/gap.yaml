@@ -7,7 +7,7 @@
 #     drake-mlmpc tube test examples/tubes/gap.yaml
 name: tube-gap
 output: out/tube-gap.csv
-configurations: [ml-mpc]
+configurations: [ml-mpc-paper]
 backend: rti
 seeds: {start: 3000, count: 100}
 scenarios:

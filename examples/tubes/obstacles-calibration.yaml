@@ -8,7 +8,7 @@
 #     drake-mlmpc tube calibrate examples/tubes/obstacles-calibration.yaml
 name: tube-obstacles-calibration
 output: out/tube-obstacles-calibration.csv
-configurations: [ml-mpc]
+configurations: [ml-mpc-paper]
 backend: rti
 seeds: {start: 0, count: 460}
 scenarios:

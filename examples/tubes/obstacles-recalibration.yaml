@@ -7,7 +7,7 @@
 #     drake-mlmpc tube calibrate examples/tubes/obstacles-recalibration.yaml
 name: tube-obstacles-test
 output: out/tube-obstacles-test.csv
-configurations: [ml-mpc]
+configurations: [ml-mpc-paper]
 backend: rti
 seeds: {start: 1000, count: 400}
 scenarios:

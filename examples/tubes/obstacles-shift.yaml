@@ -4,7 +4,7 @@
 #     drake-mlmpc tube test examples/tubes/obstacles-shift.yaml
 name: tube-obstacles-shift
 output: out/tube-obstacles-shift.csv
-configurations: [ml-mpc]
+configurations: [ml-mpc-paper]
 backend: rti
 seeds: {start: 2000, count: 30}
 scenarios:

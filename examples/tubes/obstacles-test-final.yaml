@@ -5,7 +5,7 @@
 #     drake-mlmpc tube test examples/tubes/obstacles-test-final.yaml
 name: tube-obstacles-test-final
 output: out/tube-obstacles-test-final.csv
-configurations: [ml-mpc]
+configurations: [ml-mpc-paper]
 backend: rti
 seeds: {start: 5000, count: 400}
 scenarios:
