@@ -122,7 +122,8 @@ def _add_summary(p: argparse.ArgumentParser) -> None:
     p.add_argument("--reference", default=None,
                    help="configuration the paired RMSE ratios are against (default: ml-mpc "
                         "when the table holds it; '' for none)")
-    p.add_argument("--pivot", nargs="*", default=[], choices=["rmse", "max_error", "ratio"],
+    p.add_argument("--pivot", nargs="*", default=[],
+                   choices=["rmse", "max_error", "startup_error", "ratio"],
                    help="also print a configuration x truth table per scenario of these")
 
 

@@ -23,6 +23,8 @@ RUN_TABLE: Dict[str, str] = {
 
 #: The run table's second part: one row per further number of a run.
 RUN_METRICS: Dict[str, str] = {
+    "startup_error": "largest position error to the reference in the first 2 s [m]: the "
+                     "first plans are solved with the estimator's prior",
     "tube_violation_fraction": "fraction of 100 Hz samples with |p - p_d| outside the tube "
                                "the planner claims (configurations with a tube)",
     "min_clearance_<i>": "closest approach of the vehicle's centre to obstacle i's surface [m]; "
@@ -71,7 +73,8 @@ SUMMARY_FAULTS: Dict[str, str] = {
 #: ``summary --pivot``: one table per scenario.
 PIVOT: Dict[str, str] = {
     "rows": "configurations, in registry order",
-    "columns": "truths; each cell the mean [95 % interval] of the value (rmse, max_error) "
+    "columns": "truths; each cell the mean [95 % interval] of the value (rmse, max_error, "
+               "startup_error) "
                "or of the paired ratio to the reference; '-': no runs (or no pairs)",
 }
 
@@ -99,7 +102,7 @@ CAMPAIGN_COLUMNS: Dict[str, str] = {
     "duration": "flight time [s]",
     "crashed, error, nan_state": "1 if the run raised or its state went non-finite; the "
                                  "error's first 300 characters",
-    "rmse, max_error, final_error": "as in the run table [m]",
+    "rmse, max_error, final_error, startup_error": "as in the run table [m]",
     "min_clearance, obstacle_contacts": "the closest approach to any obstacle [m]; "
                                         "obstacles entered",
     "bound_coverage": "1 - tube_violation_fraction (empty: no tube)",

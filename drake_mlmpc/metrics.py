@@ -14,6 +14,9 @@ import numpy as np
 from .scenarios import Scenario
 from .simulation import RunResult
 
+#: The start-up window of ``startup_error``: the first plans predict with the prior [s].
+STARTUP = 2.0
+
 
 def run_metrics(result: RunResult, scenario: Scenario, tube=None,
                 tubes: Optional[Dict[str, object]] = None) -> Dict[str, object]:
@@ -30,8 +33,10 @@ def run_metrics(result: RunResult, scenario: Scenario, tube=None,
     err = np.linalg.norm(result.states[:, 0:3] - result.references[:, 0:3], axis=1)
     last = result.times >= result.times[-1] - 1.0
     ms = 1000 * np.asarray(result.solve_times)
+    start = result.times < STARTUP
     m = {"rmse": result.rmse, "max_error": result.max_error,
          "final_error": float(np.mean(err[last])),
+         "startup_error": float(err[start].max()) if start.any() else float("nan"),
          "solve_time_median_ms": float(np.median(ms)) if len(ms) else float("nan"),
          "solve_time_p90_ms": float(np.percentile(ms, 90)) if len(ms) else float("nan"),
          "fallbacks": int(result.failures), "solves": int(result.solves),

@@ -22,7 +22,7 @@ from .scenario_files import scenario_to_dict
 JSON_SCHEMA = "drake-mlmpc/run/4"
 #: The keys every run carries in the JSON (landing and obstacle runs add their own, and
 #: a configuration whose planner claims a tube adds ``tube_violation_fraction``).
-RUN_KEYS = ("configuration", "scenario", "rmse", "max_error", "final_error",
+RUN_KEYS = ("configuration", "scenario", "rmse", "max_error", "final_error", "startup_error",
             "solve_time_median_ms", "solve_time_p90_ms", "fallbacks", "solves",
             "realtime_factor", "overruns", "saturated_samples", "skipped_estimator_updates")
 

@@ -46,6 +46,26 @@ def test_the_grid_is_scenarios_by_winds_by_seeds_by_configurations():
     assert {r.seed for r in runs} == {0, 1, 2}
 
 
+def test_a_variant_flies_its_configuration_with_its_changes_under_its_own_name():
+    spec = dict(SPEC, configurations=[
+        "ml-mpc", {"name": "stiff", "configuration": "ml-mpc",
+                   "changes": {"mpc": {"position_weight": [90.0, 90.0, 90.0]},
+                               "cbac": {"through": "pseudoinverse"}}}])
+    runs = expand_campaign(spec)
+    assert [r.name for r in runs] == ["ml-mpc", "stiff"] * 2
+    stiff = next(r for r in runs if r.name == "stiff")
+    assert stiff.configuration == "ml-mpc" and "|stiff|" in stiff.run_id
+    from drake_mlmpc.campaign import run_scenario
+    scenario, plain = run_scenario(stiff), run_scenario(runs[0])
+    assert scenario.mpc.position_weight == (90.0, 90.0, 90.0)
+    assert scenario.cbac.through == "pseudoinverse" and plain.cbac.through is None
+    # The rest of the scenario (the seed's wind and noise, the back end) is the same run's.
+    assert scenario.wind == plain.wind and scenario.faults == plain.faults
+    assert scenario.mpc.backend == plain.mpc.backend == "rti"
+    row = execute_run(stiff)
+    assert row["configuration"] == "stiff" and row["crashed"] == 0
+
+
 def test_winds_are_drawn_from_the_seed_only():
     w = {"speed": [2.0, 10.0], "direction": "random", "kind": "constant"}
     a, b = draw_wind(w, 5), draw_wind(w, 5)
@@ -74,6 +94,17 @@ def test_winds_are_drawn_from_the_seed_only():
     ({"winds": [{"speed": [0.0, 45.0]}]}, r"campaign.winds\[0\]"),
     ({"winds": [{"gustiness": 2}]}, r"campaign.winds\[0\]"),
     ({"noise": {"seed": 3}}, "campaign.noise.*'seed'"),
+    ({"configurations": [{"name": "x", "configuration": "ml-magic"}]},
+     r"campaign.configurations\[0\].configuration.*'ml-magic'"),
+    ({"configurations": [{"name": "ml-mpc", "configuration": "nominal"}]},
+     r"configurations\[0\].name: 'ml-mpc' is a registered configuration"),
+    ({"configurations": ["nominal", {"name": "x", "configuration": "ml-mpc",
+                                     "changes": {"cbac": {"through": "tilt"}}}]},
+     r"campaign.configurations\[1\] \('x'\) on 'figure8'.*'tilt'"),
+    ({"configurations": [{"name": "x", "configuration": "ml-mpc", "tweaks": {}}]},
+     r"unknown key\(s\) \['tweaks'\]"),
+    ({"configurations": ["ml-mpc", {"name": "ml-mpc", "configuration": "ml-mpc"}]},
+     "names must differ"),
 ])
 def test_bad_specs_name_the_key(change, match):
     with pytest.raises(CampaignSpecError, match=match):

@@ -55,6 +55,14 @@ def test_obstacle_runs_report_clearances():
     assert all(np.isfinite(run[k]) for k in ("min_clearance_0", "min_clearance_1"))
 
 
+def test_the_startup_error_is_the_largest_error_of_the_first_two_seconds():
+    run = run_experiment("figure8", ("nominal",), duration=2.5, progress=False)[0]
+    r, m = run.result, run.metrics
+    err = np.linalg.norm(r.states[:, 0:3] - r.references[:, 0:3], axis=1)
+    assert m["startup_error"] == pytest.approx(err[r.times < 2.0].max(), rel=1e-12)
+    assert err[r.times >= 2.0].max() > 0 and m["startup_error"] <= m["max_error"]
+
+
 def test_unknown_configuration_is_rejected():
     with pytest.raises(ValueError, match="ml-magic"):
         run_experiment("figure8", ("ml-magic",), duration=0.2)

@@ -3,7 +3,8 @@
 A campaign spec (YAML, or the same dict)::
 
     name: reliability
-    configurations: [ml-mpc]          # names of drake_mlmpc.configurations (--config list)
+    configurations: [ml-mpc]          # names of drake_mlmpc.configurations (--config list),
+                                      # or variants {name, configuration, changes: {...}}
     backend: rti                      # ipopt | sqp | rti (rti re-plans at 50 Hz)
     seeds: 50                         # 0..49, an explicit list, or {start: 100, count: 50}
     scenarios:                        # scenario files' contents (see drake_mlmpc.config)

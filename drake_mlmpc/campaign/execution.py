@@ -36,7 +36,7 @@ def execute_run(run: RunSpec) -> Dict[str, object]:
     """Runs one campaign run and returns its table row; never raises (a crash is a row)."""
     row: Dict[str, object] = {c: float("nan") for c in COLUMNS}
     row.update(run_id=run.run_id, scenario=run.scenario_name, truth=run.truth_name,
-               configuration=run.configuration,
+               configuration=run.name,
                backend=run.backend, wind_index=run.wind_index, seed=run.seed, crashed=0,
                error="", nan_state=0, obstacle_contacts=0, model=run.model or "",
                metric=run.metric or "")
@@ -55,6 +55,7 @@ def execute_run(run: RunSpec) -> Dict[str, object]:
         row.update(nan_state=int(nan_state), crashed=int(nan_state),
                    error="non-finite state" if nan_state else "",
                    rmse=m["rmse"], max_error=m["max_error"], final_error=m["final_error"],
+                   startup_error=m["startup_error"],
                    min_clearance=min(clearances) if clearances else float("nan"),
                    obstacle_contacts=int(sum(c < 0 for c in clearances)),
                    bound_coverage=(1.0 - m["tube_violation_fraction"]

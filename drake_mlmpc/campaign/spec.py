@@ -44,6 +44,14 @@ class RunSpec:
     metric: Optional[str] = None
     truth_name: str = "in-class"
     truth: dict = field(default_factory=dict)
+    label: str = ""
+    changes: dict = field(default_factory=dict)
+
+    @property
+    def name(self) -> str:
+        """The name the results table gives the run's configuration: a variant's label, or
+        the registered configuration's name."""
+        return self.label or self.configuration
 
 
 def _check(condition: bool, message: str) -> None:
@@ -61,10 +69,11 @@ def expand_campaign(spec: Mapping) -> List[RunSpec]:
     configs = spec.get("configurations", ["ml-mpc"])
     _check(isinstance(configs, (list, tuple)) and len(configs) > 0,
            f"campaign.configurations: expected a non-empty list, got {configs!r}")
-    known_configs = configuration_names()
-    for c in configs:
-        _check(c in known_configs, f"campaign.configurations: unknown configuration {c!r}; "
-                                   f"expected one of {list(known_configs)}")
+    variants = [_variant(c, i) for i, c in enumerate(configs)]
+    labels = [v[0] for v in variants]
+    _check(len(set(labels)) == len(labels),
+           f"campaign.configurations: names must differ, got {labels}")
+    configs = labels
     files = {}
     for key in ("model", "metric"):
         value = spec.get(key)
@@ -127,11 +136,12 @@ def expand_campaign(spec: Mapping) -> List[RunSpec]:
             overrides = {k: v for k, v in truth.items() if k != "name"}
             for wi, w in enumerate(sc_winds):
                 for seed in seeds:
-                    for config in configs:
+                    for label, config, changes in variants:
                         runs.append(RunSpec(
-                            f"{name}|{truth['name']}|{config}|{backend}|wind{wi}|seed{seed}",
+                            f"{name}|{truth['name']}|{label}|{backend}|wind{wi}|seed{seed}",
                             sc, name, config, backend, wi, dict(w), int(seed), noise,
-                            truth_name=truth["name"], truth=overrides, **files))
+                            truth_name=truth["name"], truth=overrides,
+                            label=label if label != config else "", changes=changes, **files))
             # Every (scenario, truth, wind) combination must make a valid run for every value
             # its draws can take: each choice, both ends of each range (and the first seed's
             # wind and draws).
@@ -144,7 +154,46 @@ def expand_campaign(spec: Mapping) -> List[RunSpec]:
                         run_scenario(replace(first, truth=variant))
                     except (ScenarioFileError, ValueError, TypeError) as err:
                         raise CampaignSpecError(f"{where} on {name!r}: {err}") from err
+    for i, (label, _, changes) in enumerate(variants):
+        if changes:  # a variant's changes must make a valid scenario of every scenario
+            for name in names:
+                first = next(r for r in runs if r.scenario_name == name and r.name == label)
+                try:
+                    run_scenario(first)
+                except (ScenarioFileError, ValueError, TypeError) as err:
+                    raise CampaignSpecError(f"campaign.configurations[{i}] ({label!r}) on "
+                                            f"{name!r}: {err}") from err
     return runs
+
+
+def _variant(entry, i: int) -> tuple:
+    """(label, registered configuration, scenario changes) of one ``configurations`` entry:
+    a registered name, or a variant ``{name: LABEL, configuration: NAME, changes: {...}}``
+    that flies NAME with the changes merged into every scenario (e.g. ``{cbac: {through:
+    pseudoinverse}}`` or ``{mpc: {position_weight: [50, 50, 50]}}``)."""
+    known = configuration_names()
+    where = f"campaign.configurations[{i}]"
+    if isinstance(entry, str):
+        _check(entry in known, f"campaign.configurations: unknown configuration {entry!r}; "
+                               f"expected one of {list(known)}")
+        return entry, entry, {}
+    _check(isinstance(entry, Mapping), f"{where}: expected a configuration's name or a "
+                                       f"variant mapping, got {entry!r}")
+    extra = set(entry) - {"name", "configuration", "changes"}
+    _check(not extra, f"{where}: unknown key(s) {sorted(extra)}; a variant has name, "
+                      f"configuration and changes")
+    label, config = entry.get("name"), entry.get("configuration")
+    _check(isinstance(label, str) and label and " " not in label,
+           f"{where}.name: expected a label without spaces, got {label!r}")
+    _check(label not in known or label == config,
+           f"{where}.name: {label!r} is a registered configuration; give the variant its own "
+           f"name")
+    _check(config in known, f"{where}.configuration: unknown configuration {config!r}; "
+                            f"expected one of {list(known)}")
+    changes = entry.get("changes", {}) or {}
+    _check(isinstance(changes, Mapping), f"{where}.changes: expected a mapping of scenario "
+                                         f"fields, got {changes!r}")
+    return label, config, dict(changes)
 
 
 def _check_winds(winds, path: str) -> list:
@@ -247,7 +296,7 @@ def draw_wind(wind: Mapping, seed: int, path: str = "wind") -> dict:
 def run_scenario(run: RunSpec):
     """The validated Scenario of a run: its wind, its truth's overrides (drawn from the
     seed), its noise, the seeds of noise and turbulence, and its back end applied."""
-    data = dict(run.scenario)
+    data = _merge(dict(run.scenario), run.changes) if run.changes else dict(run.scenario)
     data["wind"] = _merge(dict(data.get("wind", {}) or {}), draw_wind(run.wind, run.seed))
     if run.truth:
         rng = np.random.default_rng((int(run.seed), 13))
@@ -267,7 +316,8 @@ def campaign_reference(spec: Mapping) -> Optional[str]:
     when the campaign flies it and another configuration."""
     if spec.get("reference"):
         return spec["reference"]
-    configs = spec.get("configurations", ["ml-mpc"])
+    configs = [c if isinstance(c, str) else c.get("name") if isinstance(c, Mapping) else c
+               for c in spec.get("configurations", ["ml-mpc"])]
     return "ml-mpc" if "ml-mpc" in configs and len(configs) > 1 else None
 
 

@@ -83,6 +83,8 @@ def summarize(rows: Iterable[Mapping], reference: Optional[str] = None) -> List[
         }
         entry["rmse_mean"], entry["rmse_lo"], entry["rmse_hi"] = mean_ci(rmse)
         entry["max_error_mean"], entry["max_error_lo"], entry["max_error_hi"] = mean_ci(max_error)
+        entry["startup_error_mean"], entry["startup_error_lo"], entry["startup_error_hi"] = \
+            mean_ci(_finite(group, "startup_error"))
         if reference is not None:
             logs, crashed_pairs = [], 0
             for r in group:

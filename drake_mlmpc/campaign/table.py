@@ -19,7 +19,7 @@ class ResultsTableError(ValueError):
 COLUMNS = ("run_id", "scenario", "truth", "configuration", "backend", "wind_index", "seed",
            "wind_speed", "wind_direction_x", "wind_direction_y", "wind_direction_z",
            "duration", "crashed", "error", "nan_state", "rmse", "max_error", "final_error",
-           "min_clearance", "obstacle_contacts", "bound_coverage", "fallbacks", "overruns",
+           "startup_error", "min_clearance", "obstacle_contacts", "bound_coverage", "fallbacks", "overruns",
            "saturated_samples", "skipped_estimator_updates", "solves",
            "solve_time_median_ms", "wall_time", "realtime_factor", "model", "metric",
            "time_to_goal", "tube", "heuristic_tube_exceeded", "heuristic_tube_width",
