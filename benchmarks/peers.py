@@ -52,7 +52,7 @@ except ImportError:  # the module stays importable; main() says what to install
 
 from drake_mlmpc.learning.features import MAX_HEIGHT
 from drake_mlmpc.params import MpcParams, QuadrotorParams
-from drake_mlmpc.planning import DEFAULT_IPOPT_OPTIONS, NU, NX, MpcProblem
+from drake_mlmpc.planning import NU, NX, MpcProblem, ipopt_options
 from drake_mlmpc.references import Figure8
 from drake_mlmpc.sqp import SqpSolver
 
@@ -331,11 +331,11 @@ def casadi_solver_specs(mpc: MpcParams, ocp: CasadiOcp) -> Dict[str, tuple]:
     ipopt_common = dict(common, **{"ipopt.print_level": 0, "ipopt.sb": "yes",
                                    "ipopt.linear_solver": "mumps"}, **_ipopt_termination(mpc))
     exact = dict(ipopt_common, **{"ipopt.hessian_approximation": "exact"})
-    # The project's options (DEFAULT_IPOPT_OPTIONS, then mpc.ipopt_options) where they
-    # apply: the SPRAL ones do not (MUMPS), print_level is set above.
+    # The project's options (planning.ipopt_options) where they apply: the SPRAL ones do
+    # not (MUMPS), print_level, tol and max_iter are set above.
     project = dict(ipopt_common, **{"ipopt.hessian_approximation": "limited-memory"})
-    for name, value in (*DEFAULT_IPOPT_OPTIONS, *mpc.ipopt_options):
-        if not name.startswith("spral") and name != "print_level":
+    for name, value in ipopt_options(mpc):
+        if not name.startswith("spral") and name not in ("print_level", "tol", "max_iter"):
             project[f"ipopt.{name}"] = value
     fatrop = dict(common, structure_detection="auto", equality=ocp.equality,
                   fatrop={"print_level": 0, "tol": float(mpc.tolerance),

@@ -74,10 +74,11 @@ def colour_of(name: str) -> str:
 
 #: The integral gain of ``nominal-pid`` [1/s^3]. Alone, with K_p = 16 and K_v = 7.2, the
 #: position loop's poles would be -3.4 +- 1.2j and -0.5. Above a planner that re-plans
-#: from the measured state the integrator and the plan act together: measured on the
-#: figure-8 (RTI), 12 1/s^3 oscillated in an 18 m/s wind (RMSE 0.46 m, 60 clipped samples)
-#: and 8 clipped it; 6 is the largest gain that stayed smooth in 12 and 18 m/s and takes a
-#: hover in a steady 12 m/s wind to 2.4 mm in 6 s.
+#: from the measured state the integrator and the plan act together. Retuned in the tuning
+#: search on the shipped planner weights (``benchmarks/tuning.py``, tuning seeds only):
+#: of 3, 6, 12, 24, 48 and 96, 6 had the lowest objective (0.0575 m; 12: 0.0584, 3: 0.0632);
+#: 24 and above oscillated in the swinging wind (0.98 m and more). Earlier, on the figure-8
+#: in an 18 m/s wind, 12 oscillated (RMSE 0.46 m) and 8 clipped.
 PID_INTEGRAL_GAIN = (6.0, 6.0, 6.0)
 
 
@@ -155,7 +156,7 @@ def planner_tubes(scenario, basis, metric, configuration: str = "ml-mpc"):
 def _ml_mpc(scenario, meshcat=None, basis=None, metric=None, disturbance=None,
             configuration: str = "ml-mpc", cancellation: str = "residual"):
     """The ML-MPC above the CBAC; the CBAC cancels what its plan did not predict
-    (``cancellation`` "residual"), or Theorem 1's difference for ``ml-mpc-paper``."""
+    (``cancellation`` "residual"), or the paper's difference term for ``ml-mpc-paper``."""
     from .diagrams import build_ml_mpc
     basis, metric = _shipped(basis, metric)
     scenario = _with_cancellation(scenario, cancellation)

@@ -408,7 +408,10 @@ class MpcParams:
         time_step: planner discretization dt [s].
         period: re-planning period T_mpc [s] (paper: 0.2 s, 5 Hz).
         position_weight, velocity_weight, attitude_weight: diagonal of the
-            stage weight Q_m on p [1/m^2], v [s^2/m^2], eta [1/rad^2].
+            stage weight Q_m on p [1/m^2], v [s^2/m^2], eta [1/rad^2]. The defaults of
+            these and of the input weights are the tuning search's
+            (``benchmarks/tuning.py``, tuning seeds only; docs/evaluation.md): every
+            stiffer planner lost the vehicle with weak actuators.
         terminal_scale: Q_m at step N is ``terminal_scale * Q_m`` [-].
         thrust_weight: weight on (f_u - m g)^2 [1/N^2]; the input cost
             penalises the deviation from hover thrust so that it does not bias
@@ -423,7 +426,7 @@ class MpcParams:
         accept_tolerance: an iterate that stopped at the iteration cap is still
             used when its dynamics defect is below this [-].
         ipopt_options: extra (name, value) Ipopt options, applied after the
-            project's defaults (``drake_mlmpc.planning.DEFAULT_IPOPT_OPTIONS``).
+            project's defaults (``drake_mlmpc.planning.ipopt_options``).
         backend: the planner's back end, a name of :mod:`drake_mlmpc.backends` (the one
             list of them): "ipopt" (the paper's), "sqp" (Gauss-Newton SQP with OSQP) or
             "rti" (its real-time iteration: one QP per period). The name is checked
@@ -454,7 +457,7 @@ class MpcParams:
     velocity_weight: Vector3 = (1.0, 1.0, 1.0)
     attitude_weight: Vector3 = (0.5, 0.5, 0.5)
     terminal_scale: float = 5.0
-    thrust_weight: float = 0.05
+    thrust_weight: float = 0.01
     rate_weight: float = 0.2
     max_tilt: float = math.radians(40.0)
     max_euler_rate: float = 3.0
@@ -539,7 +542,8 @@ class EstimatorParams:
             also estimates a_dot, itself an Ornstein-Uhlenbeck process (a_dot' =
             -a_dot / tau + noise), so that a drifting a is tracked without a lag and the
             ML-MPC predicts a(t + s) = a + a_dot tau (1 - exp(-s / tau)) over its horizon.
-            0 (the default): a is a random walk, the paper's law.
+            0 (the default, as the tuning search chose): a is a random walk, the paper's
+            law.
         rate_process_noise: spectral density of the noise driving a_dot [1/s^3]
             (with rate_time_constant > 0; a_dot's stationary variance is this times
             tau / 2).

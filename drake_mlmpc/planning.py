@@ -30,16 +30,31 @@ NX, NU = REDUCED_STATE_SIZE, REDUCED_INPUT_SIZE
 #: Ipopt options measured to be fastest on this problem (benchmarks/planner_benchmark.py):
 #: Drake's Ipopt has SPRAL and a limited-memory Hessian only. A long L-BFGS history
 #: and a scaled-down objective cut the iteration count; SPRAL's default scaling and
-#: node amalgamation cost more than they save on a KKT system of ~450 rows.
+#: node amalgamation cost more than they save on a KKT system of ~450 rows. The
+#: objective's scaling is relative (:func:`ipopt_options`).
 DEFAULT_IPOPT_OPTIONS = (
     ("print_level", 0),
     ("limited_memory_max_history", 50),
     ("mu_strategy", "adaptive"),
-    ("obj_scaling_factor", 0.03),
     ("nlp_scaling_method", "none"),
     ("spral_scaling", "none"),
     ("spral_nemin", 4),
 )
+
+#: Ipopt's obj_scaling_factor times the largest position weight: 0.03 was measured fastest
+#: at weight 20, and the cost grows with the weight, so the scaled objective Ipopt sees
+#: stays the same whatever the weights (at weight 1000, 0.0006: 380 against 530 ms per
+#: solve with 0.03, which hit the iteration cap).
+OBJECTIVE_SCALING_TIMES_WEIGHT = 0.6
+
+
+def ipopt_options(mpc: MpcParams) -> tuple:
+    """(name, value) of every Ipopt option the planner sets, in order: tol and max_iter,
+    :data:`DEFAULT_IPOPT_OPTIONS`, obj_scaling_factor (:data:`OBJECTIVE_SCALING_TIMES_WEIGHT`
+    over the largest position weight), then ``mpc.ipopt_options``, which override."""
+    scaling = OBJECTIVE_SCALING_TIMES_WEIGHT / max(max(mpc.position_weight), 1e-9)
+    return (("tol", mpc.tolerance), ("max_iter", int(mpc.max_iterations)),
+            *DEFAULT_IPOPT_OPTIONS, ("obj_scaling_factor", scaling), *mpc.ipopt_options)
 
 
 @dataclass(frozen=True)
@@ -363,8 +378,7 @@ class MpcProblem:
         self._solver = IpoptSolver()
         options = SolverOptions()
         sid = IpoptSolver.id()
-        for name, value in (("tol", mpc.tolerance), ("max_iter", int(mpc.max_iterations)),
-                            *DEFAULT_IPOPT_OPTIONS, *mpc.ipopt_options):
+        for name, value in ipopt_options(mpc):
             options.SetOption(sid, name, value)
         if math.isfinite(mpc.max_solve_time):
             options.SetOption(sid, "max_cpu_time", float(mpc.max_solve_time))

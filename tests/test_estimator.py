@@ -24,6 +24,9 @@ from drake_mlmpc.systems.estimator import AdaptiveEstimator
 
 PARAMS = QuadrotorParams()
 E3 = np.array([0.0, 0.0, 1.0])
+#: The paper's law, a random walk of a (the default), and the optional model of a_dot.
+RANDOM_WALK = EstimatorParams(rate_time_constant=0.0, rate_process_noise=0.0)
+RATE_MODEL = EstimatorParams(rate_time_constant=0.25, rate_process_noise=200.0)
 
 
 @pytest.fixture(scope="module")
@@ -116,10 +119,11 @@ def test_hover_with_unconnected_optional_inputs(basis):
     assert np.linalg.eigvalsh(P).min() > 0
 
 
-def test_learns_constant_force_of_held_vehicle(basis):
+@pytest.mark.parametrize("law", ["random walk", "a_dot model"])
+def test_learns_constant_force_of_held_vehicle(basis, law):
     x, u, f = _held_vehicle()
     assert np.linalg.norm(f) > 0.5
-    est = AdaptiveEstimator(basis, PARAMS)
+    est = AdaptiveEstimator(basis, PARAMS, RANDOM_WALK if law == "random walk" else RATE_MODEL)
     simulator = _simulator(est, x, u)
     context = simulator.get_mutable_context()
     initial = _outputs(est, context)
@@ -128,8 +132,11 @@ def test_learns_constant_force_of_held_vehicle(basis):
     out = _outputs(est, context)
     assert out["skipped"] == 0
     assert np.linalg.norm(out["force"] - f) < 0.03 * np.linalg.norm(f)
-    # The information in the data shrinks P from its initial value.
-    assert np.trace(out["P"].reshape(basis.h, basis.h)) < np.trace(basis.p_init)
+    if law == "random walk":
+        # The information in the data shrinks P from its initial value. (With the model of
+        # a_dot, a's covariance takes in the rate's spread, q tau / 2 per direction, and
+        # grows where the data do not reach.)
+        assert np.trace(out["P"].reshape(basis.h, basis.h)) < np.trace(basis.p_init)
 
 
 def test_first_update_is_the_discrete_law_on_the_measured_residual(basis):
@@ -138,7 +145,8 @@ def test_first_update_is_the_discrete_law_on_the_measured_residual(basis):
     current state over the connected surface."""
     params = QuadrotorParams(mass=1.4, max_thrust=40.0)
     est_params = EstimatorParams(period=0.01, sigma=0.3, process_noise=0.2,
-                                 measurement_noise=0.05)
+                                 measurement_noise=0.05, rate_time_constant=0.0,
+                                 rate_process_noise=0.0)  # the paper's law
     est = AdaptiveEstimator(basis, params, est_params)
     x0 = _hover_state(eta=(0.05, 0.02, 0.1), z=0.8)
     x1 = x0.copy()
@@ -237,12 +245,12 @@ def test_tracking_term_needs_metric_and_desired_state(basis):
     # After the first update (t = 0 stores the sample, t = 0.01 updates), the difference is
     # exactly dt times the tracking term at the predicted covariance.
     def first_update(metric_fn):
-        est = AdaptiveEstimator(basis, PARAMS, metric=metric_fn)
+        est = AdaptiveEstimator(basis, PARAMS, RANDOM_WALK, metric=metric_fn)
         simulator = _simulator(est, x, u, desired=x_d)
         simulator.AdvanceTo(0.015)
         return _outputs(est, simulator.get_context())
 
-    est_params = EstimatorParams()
+    est_params = RANDOM_WALK
     dt = est_params.period
     _, P_pred = kalman_predict(basis.a_init, basis.p_init, est_params.sigma,
                                est_params.process_noise * np.eye(basis.h), dt)

@@ -94,10 +94,12 @@ def test_the_estimator_outputs_the_rate_and_the_covariance_of_a(basis):
     rate = est.GetOutputPort("adaptation_rate").Eval(context)
     phi = basis.evaluate(x[None, :9], np.zeros(6))[0]
     assert np.linalg.norm(phi @ rate) < 0.1
-    plain = AdaptiveEstimator(basis, PARAMS)
+    # The paper's law (a random walk of a) has no rate: its output is zero.
+    plain = AdaptiveEstimator(basis, PARAMS, EstimatorParams(rate_time_constant=0.0,
+                                                             rate_process_noise=0.0))
     assert np.all(plain.GetOutputPort("adaptation_rate").Eval(plain.CreateDefaultContext()) == 0)
     with pytest.raises(ValueError, match="rate_process_noise"):
-        EstimatorParams(rate_time_constant=0.5)
+        EstimatorParams(rate_time_constant=0.5, rate_process_noise=0.0)
     with pytest.raises(ValueError, match="rate_time_constant must exceed"):
         EstimatorParams(rate_time_constant=0.005, rate_process_noise=1.0)
 
