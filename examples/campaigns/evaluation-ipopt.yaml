@@ -3,10 +3,10 @@
 #     drake-mlmpc campaign examples/campaigns/evaluation-ipopt.yaml
 name: evaluation-ipopt
 output: out/evaluation-ipopt.csv
-configurations: [nominal, nominal-pid, offset-free, ml-cbac, ml-mpc]
+configurations: [nominal, nominal-pid, offset-free, ml-cbac, ml-mpc-paper, ml-mpc]
 reference: ml-mpc
 backend: ipopt
-seeds: 20
+seeds: 10
 scenarios:
   - preset: figure8
     name: figure8

@@ -1,6 +1,7 @@
 # The evaluation: the baselines a practitioner would fly against the full method, on the
 # figure-8 and both landings, under the law that generated D_meta (in-class) and four
-# truths it never saw, each run with its own wind, truth draw and sensor noise, 20 seeds,
+# truths it never saw, each run with its own wind, truth draw and sensor noise, 12 seeds
+# (0-11: the tuning search flew seeds 1000 on),
 # RTI at 50 Hz. Ratios are paired against ml-mpc on the same seed (same wind and noise).
 #
 #     drake-mlmpc campaign examples/campaigns/evaluation.yaml
@@ -9,7 +10,7 @@ output: out/evaluation.csv
 configurations: [nominal, nominal-pid, offset-free, ml-cbac, ml-mpc]
 reference: ml-mpc
 backend: rti
-seeds: 20
+seeds: 12
 scenarios:
   # One lap; wind speeds anywhere in 4-13 m/s (D_meta flew 0, 3, 6, 9, 12, 14), any direction.
   - preset: figure8
