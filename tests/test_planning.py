@@ -73,8 +73,9 @@ def test_ipopt_starts_from_the_guess_it_is_given():
 @pytest.mark.parametrize("learned", [False, True], ids=["nominal", "ml"])
 def test_a_solve_warm_started_at_its_solution_returns_it_sooner(learned, basis):
     """Re-solving an instance from its own solution returns the same plan in fewer
-    evaluations of the dynamics than the cold solve (measured: 6 against 17 nominal, 15
-    against 19 with phi a_hat; an interior-point method moves off a warm start to its
+    evaluations of the dynamics than the cold solve (measured with the shipped weights: 9
+    against 24 nominal, 9 against 32 with phi a_hat; with 0.5's thrust weight 0.05, 6
+    against 17 and 15 against 19; an interior-point method moves off a warm start to its
     barrier path first). With the guess scrambled into knot order, the nominal re-solve
     took 40 and ended 2.3 m from the plan."""
     from drake_mlmpc.learning import LearnedDisturbance
@@ -89,7 +90,7 @@ def test_a_solve_warm_started_at_its_solution_returns_it_sooner(learned, basis):
     np.testing.assert_allclose(X2, X, atol=5e-3)
     np.testing.assert_allclose(U2, U, atol=2e-2)
     assert warm.evaluations < cold.evaluations, (warm.evaluations, cold.evaluations)
-    assert warm.evaluations <= (8 if not learned else 17)
+    assert warm.evaluations <= (11 if not learned else 17)
 
 
 def test_constraint_jacobian_matches_finite_differences_and_pattern(problem):
