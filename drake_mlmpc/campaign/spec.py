@@ -316,7 +316,7 @@ def campaign_reference(spec: Mapping) -> Optional[str]:
     when the campaign flies it and another configuration."""
     if spec.get("reference"):
         return spec["reference"]
-    configs = [c if isinstance(c, str) else c.get("name") if isinstance(c, Mapping) else c
+    configs = [c.get("name") if isinstance(c, Mapping) else c  # a variant by its name
                for c in spec.get("configurations", ["ml-mpc"])]
     return "ml-mpc" if "ml-mpc" in configs and len(configs) > 1 else None
 

@@ -153,8 +153,7 @@ class Cbac(LeafSystem):
             a_ref = a_hat if cancellation == "difference" else (
                 np.zeros_like(a_hat) if a_plan is None else a_plan)
         if self._cbac.route == "thrust":
-            force = (phi_x @ a_hat if cancellation == "whole"
-                     else residual_force(phi_x, phi_xd, a_hat, a_ref))
+            force = residual_force(phi_x, phi_xd, a_hat, a_ref)
             x_d, u_d = compensated_plan(x_d, u_d, force, self._params)
             a_ref, phi_xd = a_hat, phi_x  # nothing left for the matched term
         M = self._metric.metric(x, x_d, float(u_d[0]), self._params)
@@ -170,8 +169,10 @@ class Cbac(LeafSystem):
         u_d = self._desired_input.Eval(context)
         a = self._adaptation.Eval(context)
         s = self._surface.Eval(context) if self._surface.HasValue(context) else np.zeros(6)
-        a_plan = (self._plan_adaptation.Eval(context) if self._plan_adaptation.HasValue(context)
-                  else np.zeros_like(a))
+        # Only the residual reads the plan's coefficients (unconnected: zero).
+        residual = self._cbac.cancellation == "residual"
+        a_plan = (self._plan_adaptation.Eval(context)
+                  if residual and self._plan_adaptation.HasValue(context) else np.zeros_like(a))
         if not all(np.all(np.isfinite(v)) for v in (x, x_d, u_d, a, s, a_plan)):
             return  # keep the last command
         u = self.compute(x, x_d, u_d, a, s, a_plan)
