@@ -26,6 +26,7 @@ EXPERIMENTS: Dict[str, Tuple[str, ...]] = {
     "figure8": ("figure8",),                                # Fig. 3: the 16 s figure-8, 12 m/s
     "landing": ("landing_ground", "landing_platform"),      # Fig. 4: the soft landings
     "obstacles": ("obstacles",),                            # the transit past two obstacles
+    "binding": ("pillar", "passage"),                       # where the tube binds: a pillar, a passage
 }
 
 

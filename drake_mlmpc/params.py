@@ -89,6 +89,10 @@ class QuadrotorParams:
         min_thrust: smallest collective thrust the rotors can produce [N].
         max_thrust: largest collective thrust [N].
         max_torque: largest body torque magnitude about x, y, z [N m].
+        collision_radius: radius of the sphere about the centre of mass that holds the
+            whole body, arms and rotors [m]; None: arm_length + rotor_radius (0.29 m by
+            default). The planner keeps this body clear of obstacles and every clearance
+            is measured for it (:attr:`body_radius`); 0 treats the vehicle as a point.
     """
 
     mass: float = 1.0
@@ -99,9 +103,12 @@ class QuadrotorParams:
     min_thrust: float = 0.5
     max_thrust: float = 25.0
     max_torque: Vector3 = (1.0, 1.0, 0.2)
+    collision_radius: Optional[float] = None
 
     def __post_init__(self):
         check_positive("mass", self.mass)
+        if self.collision_radius is not None:
+            check_nonnegative("collision_radius", self.collision_radius)
         check_positive("gravity", self.gravity)
         check_positive("arm_length", self.arm_length)
         check_positive("rotor_radius", self.rotor_radius)
@@ -131,6 +138,13 @@ class QuadrotorParams:
                 f"inertia must be positive definite, got {self.inertia!r} "
                 f"(eigenvalues {eig.tolist()})")
         object.__setattr__(self, "inertia", tuple(tuple(float(v) for v in row) for row in J))
+
+    @property
+    def body_radius(self) -> float:
+        """The body's collision radius [m]: ``collision_radius``, or arm + rotor radius."""
+        if self.collision_radius is not None:
+            return float(self.collision_radius)
+        return float(self.arm_length + self.rotor_radius)
 
     @functools.cached_property
     def inertia_matrix(self) -> np.ndarray:

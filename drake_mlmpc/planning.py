@@ -23,6 +23,7 @@ from pydrake.solvers import IpoptSolver, MathematicalProgram, SolverOptions
 from .dynamics import (REDUCED_INPUT_SIZE, REDUCED_STATE_SIZE, DisturbanceModel, hover_input,
                        rk4_step)
 from .params import MpcParams, QuadrotorParams
+from .references import hermite_position
 
 #: The planner's state and input sizes: the reduced model's x = [p, v, eta], u = [f_u, eta_u].
 NX, NU = REDUCED_STATE_SIZE, REDUCED_INPUT_SIZE
@@ -124,13 +125,9 @@ class Plan:
     def _interpolate(self, k, s) -> np.ndarray:
         """state_at on step(s) k at fraction(s) s of the step (scalars or arrays)."""
         x0, x1 = self.states[k], self.states[k + 1]
-        s = np.asarray(s, dtype=float)[..., None]
-        h = self.time_step
-        h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
-        h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
-        out = (1 - s) * x0 + s * x1
-        out[..., 0:3] = (h00 * x0[..., 0:3] + h10 * h * x0[..., 3:6] + h01 * x1[..., 0:3]
-                         + h11 * h * x1[..., 3:6])
+        out = (1 - np.asarray(s, dtype=float)[..., None]) * x0 + np.asarray(s)[..., None] * x1
+        out[..., 0:3] = hermite_position(x0[..., 0:3], x0[..., 3:6], x1[..., 0:3], x1[..., 3:6],
+                                         self.time_step, s)
         return out
 
     def input_at(self, t: float) -> np.ndarray:
@@ -235,6 +232,16 @@ class ProblemDescription:
         return self.mpc.horizon
 
     @property
+    def kept_radii(self) -> np.ndarray:
+        """(J,) r_j + R, each obstacle's radius grown by the body's (eq. ch6_p_2) [m].
+
+        The distance each obstacle's centre keeps the plan's knots from before the tube
+        inflates it further; R is the body's collision radius
+        (:attr:`~drake_mlmpc.params.QuadrotorParams.body_radius`)."""
+        return (np.array([o.radius for o in self.obstacles], dtype=float)
+                + self.params.body_radius)
+
+    @property
     def size(self) -> int:
         """Length of z."""
         return (self.horizon + 1) * NX + self.horizon * NU
@@ -301,8 +308,9 @@ class MpcProblem:
             paper's nominal planner that ignores disturbances. The ML-MPC passes a
             :class:`~drake_mlmpc.learning.LearnedDisturbance` whose a_hat and surface
             it updates before each solve.
-        obstacles: obstacles kept out of the plan, |p_k - o_j| >= r_j + e_bar_k
-            (eq. ch6_p_2); the margins e_bar_k are set with :meth:`set_obstacle_margins`.
+        obstacles: obstacles kept out of the plan, |p_k - o_j| >= r_j + R + e_bar_k with R the
+            body's collision radius (eq. ch6_p_2); the margins e_bar_k are set with
+            :meth:`set_obstacle_margins`.
     """
 
     def __init__(self, params: QuadrotorParams, mpc: MpcParams,
@@ -363,7 +371,7 @@ class MpcProblem:
         self._initial = d.add_bounds(prog, self._X, self._U)
         self._terminal = d.add_terminal_set(prog, self._X)
 
-        # Obstacles inflated by the tube (eq. ch6_p_2): |S_j (p_k - o_j)| >= r_j + e_k (the
+        # Obstacles inflated by the tube (eq. ch6_p_2): |S_j (p_k - o_j)| >= r_j + R + e_k (the
         # distance itself, not its square: unit gradients keep Ipopt well scaled).
         self._obstacle_constraint = None
         self._margins = np.zeros(N)
@@ -461,7 +469,7 @@ class MpcProblem:
             return
         margins = np.asarray(margins, dtype=float).reshape(self._N)
         self._margins = margins.copy()
-        radii = np.array([o.radius for o in self._obstacles])
+        radii = self.description.kept_radii
         lb = (radii[None, :] + np.maximum(margins, 0.0)[:, None]).ravel()
         self._obstacle_constraint.evaluator().UpdateLowerBound(lb)
 

@@ -77,8 +77,13 @@ def _plot_path(plt, group: List[Run], scenario: Scenario, folder: str, title: st
         import matplotlib.patches as patches
         fig, ax = plt.subplots(figsize=(8, 5))
         ax.plot(first.references[:, 0], first.references[:, 1], "k--", lw=1, label="reference")
-        for o in scenario.obstacles:
+        body = scenario.quadrotor.body_radius
+        for i, o in enumerate(scenario.obstacles):
             ax.add_patch(patches.Circle(o.centre[:2], o.radius, color="r", alpha=0.3))
+            if body > 0:  # where the centre may not go: the obstacle grown by the body
+                ax.add_patch(patches.Circle(o.centre[:2], o.radius + body, fill=False,
+                                            color="r", ls=":", lw=1,
+                                            label="grown by the body" if i == 0 else None))
         for r in group:
             ax.plot(r.result.states[:, 0], r.result.states[:, 1],
                     color=colour_of(r.configuration), label=_label(r))

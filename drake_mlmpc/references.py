@@ -26,6 +26,17 @@ def flat_attitude(acceleration: np.ndarray, gravity: float, yaw: float = 0.0) ->
     return euler_from_thrust_direction(a + np.array([0.0, 0.0, gravity]), yaw)
 
 
+def hermite_position(p0, v0, p1, v1, h: float, s) -> np.ndarray:
+    """The cubic Hermite position between two knots (positions p0, p1 [m], velocities v0,
+    v1 [m/s] as slopes, h [s] apart) at fraction(s) ``s`` of the step: the path a plan
+    asks to be flown between its knots (:meth:`~drake_mlmpc.planning.Plan.state_at`) and
+    the one the tube's flown-path score measures against. Broadcasts over leading axes."""
+    s = np.asarray(s, dtype=float)[..., None]
+    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+    h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+    return h00 * p0 + h10 * h * v0 + h01 * p1 + h11 * h * v1
+
+
 @dataclass(frozen=True)
 class Figure8:
     """The paper's rotated figure-8 in the x-z plane (ground at z = 0).

@@ -2,7 +2,7 @@
 
 A scenario file names a preset and overrides any field, at any depth::
 
-    preset: obstacles          # figure8 | landing_ground | landing_platform | obstacles | gap
+    preset: obstacles          # figure8 | landing_ground | landing_platform | obstacles | gap | pillar | passage
     duration: 6.0
     wind: {kind: step, speed: 12.0, start_time: 1.0}
     mpc: {backend: rti, period: 0.02}

@@ -177,6 +177,41 @@ def obstacle_gap(wind_speed: float = 8.0, duration: float = 12.0, **kwargs) -> S
     return _transit_past(f"gap_wind{wind_speed:g}", obstacles, wind_speed, duration, **kwargs)
 
 
+def obstacle_pillar(wind_speed: float = 8.0, duration: float = 12.0, **kwargs) -> Scenario:
+    """The obstacle course's transit with a pillar standing on the straight path: a
+    vertical cylinder of radius 0.2 m whose axis lies 5 cm off the line (so that the plan
+    need not choose a side at a saddle), with the crosswind along +y. Every plan must
+    pass it, and the inflated constraint binds on every flight.
+
+    The estimator's process noise is 0.05 and Ipopt may take up to 150 iterations, as in
+    :func:`obstacle_course`.
+    """
+    obstacles = (Obstacle((0.0, 0.05, 1.0), 0.2, "cylinder"),)
+    return _transit_past(f"pillar_wind{wind_speed:g}", obstacles, wind_speed, duration,
+                         **kwargs)
+
+
+#: The narrow passage's free width between its cylinders [m]: the default body (0.58 m
+#: across) with 6 cm to spare on each side, for the tube.
+PASSAGE_WIDTH = 0.70
+
+
+def obstacle_passage(wind_speed: float = 8.0, duration: float = 12.0, **kwargs) -> Scenario:
+    """The obstacle course's transit through a narrow passage: two vertical cylinders of
+    radius 0.3 m on either side of the straight path, :data:`PASSAGE_WIDTH` apart, so that
+    the default body inflated by a tube of up to 6 cm just fits (a wider tube closes the
+    passage and the plan must go round, 1.3 m off the line). The crosswind is along +y.
+
+    The estimator's process noise is 0.05 and Ipopt may take up to 150 iterations, as in
+    :func:`obstacle_course`.
+    """
+    y = 0.3 + PASSAGE_WIDTH / 2
+    obstacles = (Obstacle((0.0, y, 1.0), 0.3, "cylinder"),
+                 Obstacle((0.0, -y, 1.0), 0.3, "cylinder"))
+    return _transit_past(f"passage_wind{wind_speed:g}", obstacles, wind_speed, duration,
+                         **kwargs)
+
+
 def _direction_words(direction) -> str:
     d = np.asarray(direction, dtype=float)
     for i, axis in enumerate("xyz"):
@@ -229,6 +264,8 @@ PRESETS: Dict[str, Callable[[], Scenario]] = {
     "landing_platform": lambda: landing_on("platform"),
     "obstacles": lambda: obstacle_course(12.0),
     "gap": lambda: obstacle_gap(8.0),
+    "pillar": lambda: obstacle_pillar(8.0),
+    "passage": lambda: obstacle_passage(8.0),
 }
 
 

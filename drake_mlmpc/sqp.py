@@ -316,7 +316,7 @@ class SqpSolver:
         if obstacles:
             centres = np.array([o.centre for o in obstacles])  # (J, 3)
             selectors = np.array([o.selector() for o in obstacles])
-            radii = np.array([o.radius for o in obstacles])
+            radii = self._d.kept_radii
             d = (Xb[1:, None, 0:3] - centres[None]) * selectors[None]  # (N, J, 3)
             n = d / np.maximum(np.linalg.norm(d, axis=2), 1e-9)[..., None]
             lower = (np.einsum("kjc,jc->kj", n, centres) + radii[None]

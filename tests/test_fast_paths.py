@@ -7,6 +7,8 @@ import copy
 import dataclasses
 import math
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -46,7 +48,10 @@ def test_native_and_drake_qp_interfaces_give_the_same_plans(basis, case, rti):
         mpc = MpcParams(terminal_position_tolerance=0.05, terminal_velocity_tolerance=0.1)
         obstacles = (Obstacle((0.6, 0.3, 0.0), 0.15, "cylinder"),
                      Obstacle((-0.5, -0.2, 1.0), 0.2, "sphere"))
-    problem = MpcProblem(PARAMS, mpc, disturbance, obstacles)
+    # A point vehicle (collision radius 0): the figure-8 passes closer to these obstacles
+    # than the default body's 0.29 m, which would make the instances infeasible.
+    params = replace(PARAMS, collision_radius=0.0) if obstacles else PARAMS
+    problem = MpcProblem(params, mpc, disturbance, obstacles)
     problem.set_obstacle_margins(np.linspace(0.0, 0.05, mpc.horizon))
     native = SqpSolver(problem, mpc.sqp_iterations, rti=rti, qp="osqp")
     drake = SqpSolver(problem, mpc.sqp_iterations, rti=rti, qp="drake")

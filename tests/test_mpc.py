@@ -220,10 +220,15 @@ def transit():
     return x0, np.tile(target, (N + 1, 1))
 
 
+#: A point vehicle (collision radius 0): the margins' effect alone, as these numbers were
+#: measured; the body's own inflation is checked in test_tube_body.py.
+POINT = QuadrotorParams(collision_radius=0.0)
+
+
 @pytest.fixture(scope="module", params=list(OBSTACLES))
 def obstacle_problem(request, basis):
     obstacle = OBSTACLES[request.param]
-    return obstacle, MpcProblem(PARAMS, MPC, learned(basis), [obstacle])
+    return obstacle, MpcProblem(POINT, MPC, learned(basis), [obstacle])
 
 
 def test_plans_keep_the_inflated_clearance(obstacle_problem):
@@ -276,7 +281,7 @@ def inside_start():
 
 
 def test_solvers_report_an_infeasible_start_without_raising(basis):
-    problem = MpcProblem(PARAMS, MPC, learned(basis), [CYLINDER])
+    problem = MpcProblem(POINT, MPC, learned(basis), [CYLINDER])
     problem.set_obstacle_margins(np.full(N, MARGIN))
     x0, reference = inside_start()
     # Getting 0.33 m out of the inflated cylinder in 0.1 s from rest needs ~66 m/s^2.
