@@ -45,9 +45,15 @@ import numpy as np
 from .ccm.bounds import force_std
 
 
-#: The shipped tube, ``tube: calibrated``'s default file: the one-margin tube (score
-#: "within") of the full method on RTI over the obstacle course (conditions in its JSON).
+#: The shipped tube, ``tube: calibrated``'s default file on RTI: the flown-path tube
+#: (score "flown") of the full method on RTI at 50 Hz over the binding courses (its
+#: scope and conditions in its JSON).
 SHIPPED_TUBE = os.path.join(os.path.dirname(__file__), "data", "tube_obstacles.npz")
+
+#: The shipped tube of each back end that has one (Ipopt: re-planning at 5 Hz).
+SHIPPED_TUBES = {"rti": SHIPPED_TUBE,
+                 "ipopt": os.path.join(os.path.dirname(__file__), "data",
+                                       "tube_obstacles_ipopt.npz")}
 
 #: Plans solved before this [s] are not scored: the estimator starts from the model's
 #: prior a_init, and the first plans predict with it (k-step errors of metres at 2 s in a
@@ -56,6 +62,9 @@ WARMUP = 0.5
 
 #: The file format's version.
 FORMAT = 1
+
+#: The scores a tube may be calibrated on (see :class:`CalibratedTube`).
+SCORES = ("flown", "horizon", "within")
 
 
 class TubeFileError(ValueError):
@@ -157,6 +166,83 @@ def scored_errors(times: np.ndarray, positions: np.ndarray, desired: np.ndarray,
     return ScoredErrors(starts[keep], errors[keep], times[late], within[late])
 
 
+@dataclass(frozen=True)
+class FlownErrors:
+    """The flown-path score of a run, per scored log sample (:func:`flown_path_errors`).
+
+    Fields: times (T,) [s]; distance (T,) |p(t) - gamma_j(t)| [m], the true position's
+    distance from the guarding plan's path; sag (T,) [m], how far that path point lies
+    inside the obstacles inflated as the plan's knots were (body and tube); score (T,)
+    their sum [m]; plan_times (T,) t_j, the guarding plan's solve time [s]."""
+
+    times: np.ndarray
+    distance: np.ndarray
+    sag: np.ndarray
+    score: np.ndarray
+    plan_times: np.ndarray
+
+    def largest(self) -> float:
+        """The run's score: the largest over its samples (NaN with none scored)."""
+        return float(np.max(self.score)) if len(self.score) else float("nan")
+
+
+def flown_path_errors(times: np.ndarray, positions: np.ndarray, plans: np.ndarray,
+                      velocities: np.ndarray, time_step: float, obstacles=(),
+                      body_radius: float = 0.0, margins: Optional[np.ndarray] = None,
+                      warmup: float = WARMUP) -> FlownErrors:
+    """The score of ``score: flown`` tubes: how far the *true* position strays from the
+    path the planner kept clear, at every logged instant t from ``warmup`` on.
+
+    Knot 0 of a plan is the measured state and is not constrained (the obstacle rows start
+    at knot 1), so the path that guards t is that of the latest plan j solved at or before
+    t - dt: at offset t - t_j >= dt the path lies between two constrained knots. Its
+    point gamma_j(t) is the cubic Hermite between the knots
+    (:func:`~drake_mlmpc.references.hermite_position`, the path x_d(t) the controller is
+    given), and
+
+        score(t) = |p(t) - gamma_j(t)| + max_o max(0, e_j - c_o(gamma_j(t))),
+
+    with c_o the body's clearance from obstacle o (surface distance minus ``body_radius``)
+    and e_j the tube margin the plan's knots were inflated by (the smaller of the two
+    knots'). The second term is the path's sag between knots (or a knot the solve left
+    inside), measured, not bounded. Since clearance is 1-Lipschitz, c_o(p(t)) >=
+    e_j - score(t): a flight whose score stays <= e everywhere, flying margins >= e,
+    touches no obstacle at any logged instant.
+
+    Args:
+        times, positions: (T,), (T, 3) the log's times [s] and true positions [m].
+        plans, velocities: the logged ``plan_positions`` (S, 1 + 3 (N+1)) and
+            ``plan_velocities`` (S, 3 (N+1)) rows (a repeated row counts once).
+        obstacles: the scenario's :class:`~drake_mlmpc.obstacles.Obstacle` s.
+        margins: the logged ``tube_margins`` rows (S, N), e_bar_k at knots 1..N, on the
+            plans' rows; None: no tube (zero).
+    """
+    from .references import hermite_position
+    times, positions = np.asarray(times, dtype=float), np.asarray(positions, dtype=float)
+    plans, velocities = np.asarray(plans, dtype=float), np.asarray(velocities, dtype=float)
+    starts, first = np.unique(plans[:, 0], return_index=True)
+    knots = plans[first, 1:].reshape(len(first), -1, 3)
+    slopes = velocities[first].reshape(len(first), -1, 3)
+    N = knots.shape[1] - 1
+    tube = (np.zeros((len(first), N)) if margins is None
+            else np.asarray(margins, dtype=float)[first].reshape(len(first), N))
+    late = times >= warmup - 1e-9
+    j = np.searchsorted(starts, times - time_step + 1e-9, side="right") - 1
+    keep = late & (j >= 0)
+    t, p, j = times[keep], positions[keep], j[keep]
+    offset = np.clip((t - starts[j]) / time_step, 0.0, N)
+    k = np.minimum(np.floor(offset).astype(int), N - 1)
+    frac = offset - k
+    gamma = hermite_position(knots[j, k], slopes[j, k], knots[j, k + 1], slopes[j, k + 1],
+                             time_step, frac)
+    distance = np.linalg.norm(p - gamma, axis=1)
+    e = np.minimum(tube[j, np.maximum(k - 1, 0)], tube[j, np.minimum(k, N - 1)])
+    sag = np.zeros(len(t))
+    for o in obstacles:
+        sag = np.maximum(sag, e - (o.clearance(gamma) - body_radius))
+    return FlownErrors(t, distance, sag, distance + sag, starts[j])
+
+
 def run_plan_errors(times: np.ndarray, positions: np.ndarray, desired: np.ndarray,
                     plans: np.ndarray, time_step: float,
                     scale: Optional[np.ndarray] = None, warmup: float = WARMUP) -> np.ndarray:
@@ -203,10 +289,13 @@ class CalibratedTube:
         n: calibration runs [-]; quantile: q, the conformal quantile of their scores [-].
         scale: (N+1,) the normalisation s_k from the shape runs [m].
         normalisation: "none" or "covariance".
-        score: "horizon": the tube claims every k (the score is the largest normalised
-            e_k over k = 0..N); "within": it claims only the error to the flown plan
-            (k = 0, the score is m_0) and inflates every knot by that one margin, for a
-            planner that re-plans before its plan's later knots are reached.
+        score: "flown" (the shipped kind): the score is the run's largest flown-path
+            error (:func:`flown_path_errors`: the true position against the path of the
+            plan whose constrained knots guard each instant, plus that path's sag) and
+            every knot is inflated by the one margin q [m]; "horizon": the tube claims
+            every k (the score is the largest normalised e_k over k = 0..N); "within":
+            it claims only the error to the flown plan (k = 0, the score is m_0, which
+            at knot 0 is the sensor noise) with one margin.
         metadata: the calibration's conditions (spec, seeds, version, wall time, ...).
     """
 
@@ -228,8 +317,11 @@ class CalibratedTube:
         if self.normalisation not in ("none", "covariance"):
             raise ValueError(f"normalisation must be 'none' or 'covariance', "
                              f"got {self.normalisation!r}")
-        if self.score not in ("horizon", "within"):
-            raise ValueError(f"score must be 'horizon' or 'within', got {self.score!r}")
+        if self.score not in SCORES:
+            raise ValueError(f"score must be one of {SCORES}, got {self.score!r}")
+        if self.score == "flown" and self.normalisation != "none":
+            raise ValueError(f"a 'flown' tube is in metres: normalisation must be 'none', "
+                             f"got {self.normalisation!r}")
         if not self.time_step > 0:
             raise ValueError(f"time_step must be positive [s], got {self.time_step!r}")
 
@@ -298,12 +390,27 @@ def load_tube(path: Optional[str] = None) -> CalibratedTube:
 def calibrate(shape_maxima: Optional[np.ndarray], maxima: np.ndarray, delta: float,
               time_step: float, normalisation: str = "none",
               metadata: Optional[Mapping] = None, score: str = "horizon",
-              scale: Optional[np.ndarray] = None) -> CalibratedTube:
+              scale: Optional[np.ndarray] = None,
+              horizon: Optional[int] = None) -> CalibratedTube:
     """The tube from the shape runs' and the calibration runs' m_k ((runs, N+1) each):
     s_k = the shape runs' mean m_k, q = the conformal quantile of the calibration scores,
     e_k = q s_k. With ``score="within"`` only m_0 is scored and every knot gets q s_0.
     ``scale``: a given s_k instead of the shape runs' (e.g. an earlier tube's, to
-    recalibrate on flights flown with that tube; ``shape_maxima`` is then None)."""
+    recalibrate on flights flown with that tube; ``shape_maxima`` is then None).
+
+    With ``score="flown"`` ``maxima`` is each run's flown-path score (runs,) [m], no shape
+    runs are needed (None), and the tube is q at every knot 0..``horizon``."""
+    if score == "flown":
+        if horizon is None or horizon < 1:
+            raise ValueError(f"a 'flown' tube needs the plan's horizon N >= 1, got {horizon!r}")
+        scores = np.asarray(maxima, dtype=float).ravel()
+        q = conformal_quantile(np.where(np.isfinite(scores), scores, np.inf), delta)
+        if not math.isfinite(q):
+            raise ValueError(f"the conformal quantile is infinite: more than a fraction "
+                             f"{delta:g} of the calibration runs crashed or logged no plan")
+        ones = np.ones(int(horizon) + 1)
+        return CalibratedTube(q * ones, float(time_step), float(delta), int(len(scores)), q,
+                              ones, normalisation, dict(metadata or {}), score=score)
     maxima = np.atleast_2d(np.asarray(maxima, dtype=float))
     if scale is None:
         shape_maxima = np.atleast_2d(np.asarray(shape_maxima, dtype=float))
@@ -331,9 +438,12 @@ def calibrate(shape_maxima: Optional[np.ndarray], maxima: np.ndarray, delta: flo
 
 def exceeded(tube: CalibratedTube, maxima: np.ndarray) -> np.ndarray:
     """Per run, whether any m_k left the tube (0/1); NaN m_k (past the log) are skipped,
-    a run with none finite counts as exceeded."""
+    a run with none finite counts as exceeded. ``maxima``: (runs, N+1) m_k, of which a
+    "within" tube reads m_0 only; for a "flown" tube the runs' flown-path scores (runs,)."""
     maxima = np.atleast_2d(np.asarray(maxima, dtype=float))
-    if tube.score == "within":
+    if tube.score == "flown":
+        maxima = maxima.reshape(-1, 1)
+    if tube.score in ("within", "flown"):
         maxima = maxima[:, :1]
     return (run_scores(maxima, tube.margins[:maxima.shape[1]]) > 1.0).astype(int)
 
@@ -346,6 +456,19 @@ def binomial_interval(n: int, delta: float, confidence: float = 0.95) -> tuple:
     return float(lo) / n, float(hi) / n
 
 
+def beta_binomial_interval(n_test: int, n: int, delta: float,
+                           confidence: float = 0.95) -> tuple:
+    """The central ``confidence`` range of the held-out miscoverage fraction of ``n_test``
+    runs for *one* tube calibrated on n exchangeable runs: its miscoverage is
+    Beta(n + 1 - k, k) with k = ceil((n + 1)(1 - delta)) (the quantile's rank), so the
+    number of held-out runs outside it is Beta-Binomial(n_test, n + 1 - k, k), wider than
+    Binomial(n_test, delta), which ignores that the tube itself was drawn."""
+    from scipy.stats import betabinom
+    k = conformal_rank(n, delta)
+    lo, hi = betabinom.interval(confidence, int(n_test), n + 1 - k, k)
+    return float(lo) / n_test, float(hi) / n_test
+
+
 def proportion_ci(k: int, n: int, confidence: float = 0.95) -> tuple:
     """Clopper-Pearson interval of a fraction k / n."""
     from scipy.stats import binomtest
@@ -355,7 +478,17 @@ def proportion_ci(k: int, n: int, confidence: float = 0.95) -> tuple:
 
 # -- from a campaign's table ------------------------------------------------------------------
 
-def _column(rows: Sequence[Mapping], normalisation: str) -> list:
+def _column(rows: Sequence[Mapping], normalisation: str, score: str = "horizon") -> np.ndarray:
+    if score == "flown":  # one number per run; a crashed run (or none logged) scores inf
+        out = []
+        for row in rows:
+            value = row.get("flown_error")
+            ok = value not in (None, "") and not int(row.get("crashed", 0) or 0)
+            out.append(float(value) if ok else np.inf)
+        if not any(np.isfinite(out)):
+            raise ValueError("no run of the table logged 'flown_error' (an ML-MPC campaign "
+                             "with obstacles?)")
+        return np.where(np.isnan(out), np.inf, out)
     key = "plan_errors_cov" if normalisation == "covariance" else "plan_errors"
     out = []
     for row in rows:
@@ -385,35 +518,40 @@ def split_rows(rows: Sequence[Mapping], seeds: Sequence[int], shape_runs: int):
 def calibrate_rows(rows: Sequence[Mapping], seeds: Sequence[int], delta: float,
                    time_step: float, shape_runs: int, normalisation: str = "none",
                    metadata: Optional[Mapping] = None, score: str = "horizon",
-                   scale: Optional[np.ndarray] = None) -> CalibratedTube:
+                   scale: Optional[np.ndarray] = None,
+                   horizon: Optional[int] = None) -> CalibratedTube:
     """:func:`calibrate` on a campaign's rows (one configuration, one back end); with a
-    given ``scale`` every row is a calibration score (``shape_runs`` is ignored)."""
+    given ``scale``, or ``score="flown"``, every row is a calibration score
+    (``shape_runs`` is ignored)."""
     for key in ("configuration", "backend"):
         values = sorted({str(r[key]) for r in rows})
         if len(values) != 1:
             raise ValueError(f"a tube is calibrated for one {key}; the table holds {values}")
-    shape, rest = split_rows(rows, seeds, shape_runs) if scale is None else ([], list(rows))
+    whole = scale is not None or score == "flown"
+    shape, rest = ([], list(rows)) if whole else split_rows(rows, seeds, shape_runs)
     meta = dict(metadata or {}, configuration=str(rows[0]["configuration"]),
                 backend=str(rows[0]["backend"]), warmup_s=WARMUP,
                 shape_runs=len(shape), crashed_runs=int(sum(int(r.get("crashed", 0) or 0)
                                                            for r in rows)))
-    return calibrate(_column(shape, normalisation) if scale is None else None,
-                     _column(rest, normalisation), delta, time_step, normalisation, meta, score,
-                     scale)
+    return calibrate(None if whole else _column(shape, normalisation),
+                     _column(rest, normalisation, score), delta, time_step, normalisation, meta,
+                     score, scale, horizon)
 
 
 def coverage_lines(rows: Sequence[Mapping], tubes: Mapping[str, CalibratedTube]) -> list:
     """A table of each tube's miscoverage on ``rows`` (the fraction of runs with any error
     outside the tube, with its Clopper-Pearson 95 % interval and the Binomial(n, delta)
-    interval a valid tube's fraction lies in) and the heuristic tube's on the same runs."""
+    range a valid tube's fraction lies in: Beta-Binomial for a tube that knows its n,
+    :func:`beta_binomial_interval`) and the heuristic tube's on the same runs."""
     n = len(rows)
     lines = [f"{'tube':<28}{'delta':>7}{'runs':>6}{'left it':>9}{'fraction [95% CI]':>24}"
              f"{'valid range':>16}{'width 0 / 1 s / 2 s [m]':>26}"]
     for name, tube in tubes.items():
-        out = exceeded(tube, _column(rows, tube.normalisation))
+        out = exceeded(tube, _column(rows, tube.normalisation, tube.score))
         k = int(out.sum())
         lo, hi = proportion_ci(k, n)
-        blo, bhi = binomial_interval(n, tube.delta)
+        blo, bhi = (beta_binomial_interval(n, tube.n, tube.delta) if tube.n >= 1
+                    else binomial_interval(n, tube.delta))
         m = tube.margins
         mid = m[min(len(m) - 1, int(round(1.0 / tube.time_step)))]
         width = (f"{m[0]:.3f} / {mid:.3f} / {m[-1]:.3f}" if tube.normalisation == "none"

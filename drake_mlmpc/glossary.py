@@ -27,14 +27,25 @@ RUN_METRICS: Dict[str, str] = {
                      "first plans are solved with the estimator's prior",
     "tube_violation_fraction": "fraction of 100 Hz samples with |p - p_d| outside the tube "
                                "the planner claims (configurations with a tube)",
-    "min_clearance_<i>": "closest approach of the vehicle's centre to obstacle i's surface [m]; "
-                         "below zero: inside it, marked COLLISION",
+    "min_clearance_<i>": "closest approach of the vehicle's body (a sphere of the collision "
+                         "radius about the true centre) to obstacle i's surface [m]; below "
+                         "zero: a contact, marked COLLISION",
+    "path_length": "length of the true position's path over the flight [m]",
+    "flown_error": "the run's flown-path score [m]: the largest distance of the true position "
+                   "from the path of the plan whose constrained knots guard that instant, "
+                   "plus that path's sag into the inflated obstacles ('flown' tubes' score)",
+    "flown_sag": "the sag part of flown_error: how far the guarding path dipped inside the "
+                 "obstacles inflated as its knots were [m]",
+    "tube_clearance": "least body clearance minus the tube margin flown at that instant [m], "
+                      "from 0.5 s on: within 0.02 m the inflated constraint binds",
+    "tube_note": "why the planner flew the heuristic tube with tube: auto (the calibrated "
+                 "tube's scope did not cover the run); empty otherwise",
     "time_to_goal": "first time within 0.1 m of a transit's goal [s] (n/a: never)",
     "final_height_error": "a landing's mean |z - z_r| over the last second [m]",
     "touchdown_vertical_speed": "a landing's vertical speed relative to the surface when the "
                                 "reference touches down [m/s]",
-    "<tube>_tube_exceeded": "1 if any plan error of the run left that tube (heuristic, "
-                            "calibrated), else 0",
+    "<tube>_tube_exceeded": "1 if the run's score left that tube (calibrated: the score it "
+                            "was calibrated on; heuristic: any plan error), else 0",
     "<tube>_tube_width": "that tube's mean radius at the horizon's end [m]",
     "saturated_samples": "100 Hz samples at which the attitude loop's output was clipped to "
                          "the actuator limits (shown when not zero)",
@@ -62,7 +73,7 @@ SUMMARY_FAULTS: Dict[str, str] = {
     "max err mean [95% CI]": "mean of the runs' largest position error with its 95 % "
                              "interval [m]",
     "crash": "runs that crashed (an exception or a non-finite state); listed below the table",
-    "cont": "runs in which the vehicle's centre entered an obstacle; listed below the table",
+    "cont": "runs in which the vehicle's body touched an obstacle; listed below the table",
     "fallb": "mean fallbacks per run (solves that failed; the previous plan was flown)",
     "sat": "mean saturated 100 Hz samples per run",
     "cover": "mean fraction of samples inside the planner's tube; '-': the configuration "
@@ -86,8 +97,9 @@ TUBE_TABLE: Dict[str, str] = {
     "runs": "runs scored",
     "left it": "runs with any error outside the tube",
     "fraction [95% CI]": "left it / runs, with its Clopper-Pearson 95 % interval",
-    "valid range": "the central 95 % range of that fraction for a valid tube "
-                   "(Binomial(runs, delta) / runs)",
+    "valid range": "the central 95 % range of that fraction for a valid tube: "
+                   "Beta-Binomial(runs, n + 1 - k, k) / runs for one tube calibrated on n "
+                   "runs, k = ceil((n + 1)(1 - delta))",
     "width 0 / 1 s / 2 s [m]": "the tube's radius at the plan's start, 1 s and 2 s ahead "
                                "('x sigma_F': scaled by the estimated force's deviation)",
 }
@@ -103,8 +115,9 @@ CAMPAIGN_COLUMNS: Dict[str, str] = {
     "crashed, error, nan_state": "1 if the run raised or its state went non-finite; the "
                                  "error's first 300 characters",
     "rmse, max_error, final_error, startup_error": "as in the run table [m]",
-    "min_clearance, obstacle_contacts": "the closest approach to any obstacle [m]; "
-                                        "obstacles entered",
+    "min_clearance, obstacle_contacts": "the body's closest approach to any obstacle [m]; "
+                                        "obstacles touched by the body",
+    "path_length, flown_error, flown_sag, tube_clearance, tube_note": "as in the run table",
     "bound_coverage": "1 - tube_violation_fraction (empty: no tube)",
     "fallbacks, overruns, saturated_samples, skipped_estimator_updates, solves": "the fault "
                                                                                 "counters",

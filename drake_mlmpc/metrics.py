@@ -56,9 +56,12 @@ def run_metrics(result: RunResult, scenario: Scenario, tube=None,
     if goal is not None:  # a transit: the first time within 0.1 m of the goal [s]
         near = np.linalg.norm(result.states[:, 0:3] - np.asarray(goal), axis=1) < 0.1
         m["time_to_goal"] = float(result.times[np.argmax(near)]) if near.any() else float("nan")
+    positions = result.states[:, 0:3]  # the true state's, not the measured one
+    m["path_length"] = float(np.linalg.norm(np.diff(positions, axis=0), axis=1).sum())
     if scenario.obstacles:
+        body = scenario.simulated_quadrotor.body_radius
         for i, o in enumerate(scenario.obstacles):
-            m[f"min_clearance_{i}"] = float(o.clearance(result.states[:, 0:3]).min())
+            m[f"min_clearance_{i}"] = float(body_clearance(o, positions, body).min())
     if tube is not None and "desired_state" in result.signals:
         h = int(round(np.sqrt(result.signals["covariance"].shape[1])))
         tau = np.mod(result.times, scenario.mpc.period)
@@ -74,17 +77,49 @@ def run_metrics(result: RunResult, scenario: Scenario, tube=None,
     return m
 
 
+def body_clearance(obstacle, positions: np.ndarray, body_radius: float) -> np.ndarray:
+    """The body's clearance from ``obstacle`` at ``positions`` (K, 3) [m]: the centre's
+    distance to the surface minus the body's collision radius (negative: a contact)."""
+    return obstacle.clearance(positions) - body_radius
+
+
 def plan_error_metrics(result: RunResult, scenario: Scenario,
                        tubes: Dict[str, object]) -> Dict[str, object]:
-    """The tube metrics of :func:`run_metrics` (see there)."""
+    """The tube metrics of :func:`run_metrics`: ``plan_errors`` (and ``plan_errors_cov``),
+    with logged plan velocities ``flown_error`` (the run's flown-path score,
+    :func:`~drake_mlmpc.conformal.flown_path_errors`) and ``flown_sag`` (its sag part), on
+    obstacles ``tube_clearance`` (the least body clearance minus the margin flown at that
+    instant: near 0 where the inflated constraint binds), and each tube's
+    ``{name}_tube_exceeded`` and ``{name}_tube_width``."""
     # Imported here: conformal brings scipy.stats (over a second), which a run without a
     # logged plan never needs.
-    from .conformal import WARMUP, force_std, format_errors, scored_errors
+    from .conformal import (WARMUP, CalibratedTube, exceeded, flown_path_errors, force_std,
+                            format_errors, scored_errors)
     sig = result.signals
     dt, period = scenario.mpc.time_step, scenario.mpc.period
     scored = scored_errors(result.times, result.states[:, 0:3], sig["desired_state"],
                            sig["plan_positions"], dt)
-    out: Dict[str, object] = {"plan_errors": format_errors(scored.largest())}
+    maxima = scored.largest()
+    out: Dict[str, object] = {"plan_errors": format_errors(maxima)}
+    body = scenario.simulated_quadrotor.body_radius
+    margins = sig.get("tube_margins")
+    flown = None
+    if "plan_velocities" in sig:
+        flown = flown_path_errors(result.times, result.states[:, 0:3], sig["plan_positions"],
+                                  sig["plan_velocities"], dt, scenario.obstacles, body,
+                                  margins)
+        out["flown_error"] = flown.largest()
+        out["flown_sag"] = float(np.max(flown.sag)) if len(flown.sag) else float("nan")
+    if scenario.obstacles:
+        # The margin flown at each instant: the last re-plan's knot-1 margin.
+        at = result.signal_times.get("tube_margins", result.solve_log_times)
+        row = np.searchsorted(at, result.times, side="right") - 1
+        e = (np.zeros(len(result.times)) if margins is None
+             else np.where(row >= 0, margins[np.maximum(row, 0), 0], 0.0))
+        clear = np.min([body_clearance(o, result.states[:, 0:3], body)
+                        for o in scenario.obstacles], axis=0)
+        late = result.times >= WARMUP - 1e-9
+        out["tube_clearance"] = float(np.min((clear - e)[late]))
     if "covariance" not in sig or "adaptation" not in sig:
         return out
     late = result.times >= WARMUP - 1e-9
@@ -103,9 +138,18 @@ def plan_error_metrics(result: RunResult, scenario: Scenario,
     for name, t in tubes.items():
         radii = np.array([t(offsets, a_hats[i], Ps[i]) for i in at_start]
                          ).reshape(len(at_start), len(offsets))
-        beyond = bool(np.any((errors > radii[:, 1:]) & np.isfinite(errors)))
-        r0 = np.array([t(np.array([tt]), a, P)[0] for tt, a, P in zip(tau, a_hats, Ps)])
-        beyond = beyond or bool(np.any(scored.within > r0))
+        if isinstance(t, CalibratedTube):  # what its calibration scored, as it scored it
+            if t.score == "flown":
+                runs = np.array([flown.largest() if flown is not None else np.inf])
+            elif t.normalisation == "covariance":
+                runs = scored.largest(np.array([force_std(phi, P) for P in Ps]))
+            else:
+                runs = maxima
+            beyond = bool(exceeded(t, runs)[0])
+        else:  # the heuristic tube claims every knot and the error to the flown plan
+            beyond = bool(np.any((errors > radii[:, 1:]) & np.isfinite(errors)))
+            r0 = np.array([t(np.array([tt]), a, P)[0] for tt, a, P in zip(tau, a_hats, Ps)])
+            beyond = beyond or bool(np.any(scored.within > r0))
         out[f"{name}_tube_exceeded"] = int(beyond)
         out[f"{name}_tube_width"] = float(np.mean(radii[:, -1])) if len(radii) else float("nan")
     return out

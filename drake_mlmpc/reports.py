@@ -19,12 +19,13 @@ from .runner import Run
 from .scenario_files import scenario_to_dict
 
 #: Identifier of the JSON layout written by :func:`results_json`; bump on any change.
-JSON_SCHEMA = "drake-mlmpc/run/4"
+JSON_SCHEMA = "drake-mlmpc/run/5"
 #: The keys every run carries in the JSON (landing and obstacle runs add their own, and
 #: a configuration whose planner claims a tube adds ``tube_violation_fraction``).
 RUN_KEYS = ("configuration", "scenario", "rmse", "max_error", "final_error", "startup_error",
             "solve_time_median_ms", "solve_time_p90_ms", "fallbacks", "solves",
-            "realtime_factor", "overruns", "saturated_samples", "skipped_estimator_updates")
+            "realtime_factor", "overruns", "saturated_samples", "skipped_estimator_updates",
+            "path_length")
 
 
 def results_json(runs: List[Run], experiment: str, backend: str) -> dict:
@@ -108,7 +109,8 @@ def format_table(runs: List[Run]) -> str:
     number (what landings, obstacles and tubes add; saturated samples and skipped estimator
     updates when there are any) follows in a second table, one row per run and metric. A
     number that is not finite reads "n/a"; an obstacle clearance below zero (the vehicle's
-    centre inside the obstacle) is marked "COLLISION" and listed below the tables."""
+    body touching the obstacle) is marked "COLLISION" and listed below the tables, and a
+    run whose calibrated tube was out of scope says so below them."""
     head = (f"{'configuration':<14}{'scenario':<18}{'RMSE m':>8}{'max m':>7}{'final m':>8}"
             f"{'solve ms':>9}{'p90 ms':>8}{'fallbacks':>10}{'overruns':>9}{'RTF':>7}")
     lines = [head]
@@ -132,9 +134,11 @@ def format_table(runs: List[Run]) -> str:
             if k.startswith("min_clearance_") and float(v) < 0:
                 line += "  COLLISION"
                 collisions.append(f"collision: {r.configuration} on {r.scenario.name}: its "
-                                  f"centre entered obstacle {k.rsplit('_', 1)[1]} "
+                                  f"body entered obstacle {k.rsplit('_', 1)[1]} "
                                   f"({-float(v):.3f} m deep)")
             lines.append(line)
-    if collisions:
-        lines += [""] + collisions
+    notes = [f"tube: {r.configuration} on {r.scenario.name}: {r.metrics['tube_note']}"
+             for r in runs if r.metrics.get("tube_note")]
+    if collisions or notes:
+        lines += [""] + collisions + notes
     return "\n".join(lines)

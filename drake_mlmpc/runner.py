@@ -47,5 +47,7 @@ def fly(configuration: str, scenario: Scenario, basis=None, metric=None, meshcat
     built = build(configuration, scenario, meshcat, basis, metric, disturbance)
     result = simulate(built, meshcat=meshcat, progress=progress,
                       label=f"{configuration} {scenario.name}")
-    return Run(configuration, scenario, result,
-               run_metrics(result, scenario, built.tube, getattr(built, "tubes", None)))
+    metrics = run_metrics(result, scenario, built.tube, getattr(built, "tubes", None))
+    if getattr(built, "tube_note", ""):
+        metrics["tube_note"] = built.tube_note
+    return Run(configuration, scenario, result, metrics)

@@ -70,6 +70,10 @@ def _layout(name: str, width: int) -> Tuple[List[str], List[str], str]:
         return (["t0"] + [f"p{k}_{c}" for k in range(knots) for c in _XYZ],
                 ["s"] + ["m"] * (3 * knots),
                 "each plan's solve time t0 and its knots' positions p_0..p_N")
+    if name == "plan_velocities":
+        knots = width // 3
+        return ([f"v{k}_{c}" for k in range(knots) for c in _XYZ], ["m/s"] * width,
+                "each plan's knot velocities v_0..v_N (rows as plan_positions')")
     if name == "tube_margins":
         return ([f"e{k + 1}" for k in range(width)], ["m"] * width,
                 "the tube e_bar_k inflating the obstacles at knots 1..N")

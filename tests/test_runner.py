@@ -17,8 +17,8 @@ def test_json_schema_is_stable(tmp_path, capsys):
     assert main(["run", "landing", "--config", "nominal", "--duration", "0.6",
                  "--json", str(path), "--plots", str(tmp_path / "plots")]) == 0
     data = json.loads(path.read_text())
-    # The layout of drake-mlmpc/run/4: changing it must change JSON_SCHEMA.
-    assert JSON_SCHEMA == "drake-mlmpc/run/4"
+    # The layout of drake-mlmpc/run/5: changing it must change JSON_SCHEMA.
+    assert JSON_SCHEMA == "drake-mlmpc/run/5"
     assert set(data) == {"schema", "version", "experiment", "backend", "runs"}
     from drake_mlmpc import __version__
     assert data["version"] == __version__
@@ -131,5 +131,9 @@ def test_run_tables_mark_collisions_and_numbers_that_are_not(capsys):
     assert next(line for line in lines if "min_clearance_0" in line).endswith("-0.0140  COLLISION")
     assert next(line for line in lines if "min_clearance_1" in line).endswith("0.5000")
     assert next(line for line in lines if "time_to_goal" in line).endswith("n/a")
-    assert lines[-1] == "collision: nominal on obstacles: its centre entered obstacle 0 (0.014 m deep)"
+    assert lines[-1] == "collision: nominal on obstacles: its body entered obstacle 0 (0.014 m deep)"
+    metrics["tube_note"] = "flew the heuristic tube: t.npz is out of scope (...)"
+    lines = format_table(runs).splitlines()
+    assert lines[-1] == ("tube: nominal on obstacles: flew the heuristic tube: t.npz is out of "
+                         "scope (...)")
     assert "nan" not in "\n".join(lines) and max(len(line) for line in lines) <= 100

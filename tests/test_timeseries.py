@@ -23,7 +23,7 @@ def test_every_signal_is_written_with_its_time_base_and_units(runs, tmp_path):
     full = series["ml-mpc/obstacles_wind12"]
     run = runs[1]
     assert set(full) == {"state", "reference", "true_force", "estimate", "desired_state",
-                         "adaptation", "covariance", "control", "plan_positions",
+                         "adaptation", "covariance", "control", "plan_positions", "plan_velocities",
                          "tube_margins", "solver_stats"}
     np.testing.assert_array_equal(full["state"].values, run.result.states)
     np.testing.assert_array_equal(full["state"].times, run.result.times)

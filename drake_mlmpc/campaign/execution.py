@@ -66,10 +66,14 @@ def execute_run(run: RunSpec) -> Dict[str, object]:
                    solves=m["solves"], solve_time_median_ms=m["solve_time_median_ms"],
                    realtime_factor=m["realtime_factor"],
                    time_to_goal=m.get("time_to_goal", float("nan")),
+                   path_length=m["path_length"],
+                   **{k: m[k] for k in ("flown_error", "flown_sag", "tube_clearance")
+                      if k in m},
                    **{k: m[k] for k in COLUMNS if k in m and (k.endswith("_tube_exceeded")
                                                                or k.endswith("_tube_width")
                                                                or k.startswith("plan_errors"))})
         row["tube"] = m.get("tube", "")
+        row["tube_note"] = m.get("tube_note", "")
     except Exception as err:  # a crash is a result, not the end of the campaign
         row.update(crashed=1, error=f"{type(err).__name__}: {err}".replace("\n", " ")[:300])
         traceback.print_exc(file=sys.stderr)

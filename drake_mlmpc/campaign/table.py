@@ -24,10 +24,11 @@ COLUMNS = ("run_id", "scenario", "truth", "configuration", "backend", "wind_inde
            "solve_time_median_ms", "wall_time", "realtime_factor", "model", "metric",
            "time_to_goal", "tube", "heuristic_tube_exceeded", "heuristic_tube_width",
            "calibrated_tube_exceeded", "calibrated_tube_width", "plan_errors",
-           "plan_errors_cov")
+           "plan_errors_cov", "flown_error", "flown_sag", "tube_clearance", "path_length",
+           "tube_note")
 #: Text columns (the rest are numbers).
 TEXT_COLUMNS = ("run_id", "scenario", "truth", "configuration", "backend", "error", "model",
-                "metric", "tube", "plan_errors", "plan_errors_cov")
+                "metric", "tube", "plan_errors", "plan_errors_cov", "tube_note")
 #: Columns that depend on the machine, not on the run's inputs.
 TIMING_COLUMNS = ("solve_time_median_ms", "wall_time", "realtime_factor")
 

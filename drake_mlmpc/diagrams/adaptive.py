@@ -39,7 +39,7 @@ def build_adaptive_configuration(scenario: Scenario, planner, basis, metric, lab
     planner plans from the NominalEquivalentState ("nominal_state") of the measured state.
     An MlMpc's plan_adaptation (the coefficients each plan was solved with) feeds the
     Cbac's, for ``cancellation == "residual"``.
-    Logs desired_state, adaptation, covariance, control and plan_positions (and
+    Logs desired_state, adaptation, covariance, control, plan_positions and plan_velocities (and
     tube_margins where a tube inflates obstacles). ``tube``: the planner's tube, recorded in
     the result for scoring."""
     builder = DiagramBuilder()
@@ -106,10 +106,10 @@ def build_adaptive_configuration(scenario: Scenario, planner, basis, metric, lab
                        ("control", cbac.GetOutputPort("control"))):
         extra[name] = LogVectorOutput(port, builder, scenario.log_period)
         extra[name].set_name(f"{name}_logger")
-    # Every plan's start time and knot positions, for the tube's scores (see conformal.py).
-    extra["plan_positions"] = LogVectorOutput(planner.GetOutputPort("plan_positions"), builder,
-                                              scenario.mpc.period)
-    extra["plan_positions"].set_name("plan_positions_logger")
+    # Every plan's start time, knot positions and velocities, for the tube's scores (see conformal.py).
+    for name in ("plan_positions", "plan_velocities"):
+        extra[name] = LogVectorOutput(planner.GetOutputPort(name), builder, scenario.mpc.period)
+        extra[name].set_name(f"{name}_logger")
     if tube is not None and scenario.obstacles and planner.HasOutputPort("tube_margins"):
         # The tube that inflates the obstacles, at every re-plan (for the plots and exports).
         extra["tube_margins"] = LogVectorOutput(planner.GetOutputPort("tube_margins"), builder,

@@ -74,6 +74,7 @@ class NominalMpc(LeafSystem):
         - desired_input
         - plan
         - plan_positions
+        - plan_velocities
         - solver_stats
 
     Ports:
@@ -84,6 +85,8 @@ class NominalMpc(LeafSystem):
         plan (abstract :class:`~drake_mlmpc.planning.Plan`): the current plan.
         plan_positions (1 + 3 (N+1)): [t_0, p_0, ..., p_N], the current plan's start time
             [s] and knot positions [m], for logging (the tube's calibration scores it).
+        plan_velocities (3 (N+1)): [v_0, ..., v_N], the same plan's knot velocities [m/s]
+            (with plan_positions, the path x_d(t) between knots: the tube's flown score).
         solver_stats (5): [solves, failures, last_solve_time [s], last_defect, overruns].
 
     The outputs depend only on time and the plan: no direct feedthrough.
@@ -120,6 +123,9 @@ class NominalMpc(LeafSystem):
             prerequisites_of_calc={self.abstract_state_ticket(self._plan_index)})
         self.DeclareVectorOutputPort(
             "plan_positions", 1 + 3 * (N + 1), self._calc_plan_positions,
+            prerequisites_of_calc={self.abstract_state_ticket(self._plan_index)})
+        self.DeclareVectorOutputPort(
+            "plan_velocities", 3 * (N + 1), self._calc_plan_velocities,
             prerequisites_of_calc={self.abstract_state_ticket(self._plan_index)})
         self.DeclareVectorOutputPort(
             "solver_stats", len(SOLVER_STATS), self._calc_stats,
@@ -209,6 +215,9 @@ class NominalMpc(LeafSystem):
         out[0] = plan.start_time
         out[1:] = plan.states[:, 0:3].ravel()
 
+    def _calc_plan_velocities(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self.planner_state(context).plan.states[:, 3:6].ravel())
+
     def _calc_stats(self, context, output: BasicVector) -> None:
         s = self.planner_state(context)
         output.SetFromVector([s.solves, s.failures, s.last_solve_time, s.last_defect, s.overruns])
@@ -237,6 +246,7 @@ class MlMpc(NominalMpc):
         - desired_input
         - plan
         - plan_positions
+        - plan_velocities
         - solver_stats
         - tube_margins
         - plan_adaptation
