@@ -52,33 +52,20 @@ model: $(STAMP)
 metric: $(STAMP)
 	$(PY) -m drake_mlmpc.cli ccm --output drake_mlmpc/data/contraction_metric.npz
 
-# Recalibrates the obstacle course's tubes shipped in the package and tests them on held-out
-# flights (1260 flights, about 75 min on 2 cores; every step resumes): from 460 flights that
-# fly the heuristic tube, the one-margin tube (the default) and the k-step tube v1; v1 tested
-# on 400 held-out flights that fly it, and recalibrated on them (the shipped k-step tube);
-# the default tested on 400 more that fly it. `make tube-eval`: the courses and the shifts.
-TUBE_CAL := examples/tubes/obstacles-calibration.yaml
-TUBE_RECAL := examples/tubes/obstacles-recalibration.yaml
+# Recalibrates the tubes shipped in the package and tests them on held-out flights (about
+# 80 min on 2 cores; every step resumes). The RTI tube: a fixed point on the binding courses
+# (100-run steps, then 400 runs flying the last margin), 400 held-out flights flying it and
+# the same seeds flying the heuristic tube; the Ipopt 5 Hz tube likewise on 60 + 60.
+# `make tube-eval`: every course, and the shifts the calibration did not include.
 tube: $(STAMP)
-	$(PY) -m drake_mlmpc.cli tube calibrate $(TUBE_CAL)
-	$(PY) -m drake_mlmpc.cli tube calibrate $(TUBE_CAL) --delta 0.1 \
-		--output $(OUT)/tube-obstacles-v1-delta0.1.npz
-	$(PY) -m drake_mlmpc.cli tube calibrate $(TUBE_CAL) --normalisation covariance \
-		--output $(OUT)/tube-obstacles-cov.npz
-	$(PY) -m drake_mlmpc.cli tube calibrate $(TUBE_CAL) --score within \
-		--output drake_mlmpc/data/tube_obstacles.npz
-	$(PY) -m drake_mlmpc.cli tube calibrate $(TUBE_CAL) --score within --delta 0.1 \
-		--output $(OUT)/tube-obstacles-within-delta0.1.npz
-	$(PY) -m drake_mlmpc.cli tube test examples/tubes/obstacles-test.yaml
-	$(PY) -m drake_mlmpc.cli tube calibrate $(TUBE_RECAL)
-	$(PY) -m drake_mlmpc.cli tube calibrate $(TUBE_RECAL) --delta 0.1 \
-		--output $(OUT)/tube-obstacles-horizon-delta0.1.npz
-	$(PY) -m drake_mlmpc.cli tube test examples/tubes/obstacles-test-final.yaml
+	$(PY) -m drake_mlmpc.cli tube calibrate examples/tubes/binding-calibration.yaml
+	$(PY) -m drake_mlmpc.cli tube test examples/tubes/binding-test.yaml
+	$(PY) -m drake_mlmpc.cli tube calibrate examples/tubes/binding-calibration-ipopt.yaml
+	$(PY) -m drake_mlmpc.cli tube test examples/tubes/binding-test-ipopt.yaml
 
 tube-eval: $(STAMP)
-	$(PY) -m drake_mlmpc.cli tube test examples/tubes/obstacles-shift.yaml
-	$(PY) -m drake_mlmpc.cli tube test examples/tubes/course.yaml
-	$(PY) -m drake_mlmpc.cli tube test examples/tubes/gap.yaml
+	$(PY) -m drake_mlmpc.cli tube test examples/tubes/courses.yaml
+	$(PY) -m drake_mlmpc.cli tube test examples/tubes/binding-shift.yaml
 
 clean:
 	rm -rf $(OUT) .pytest_cache

@@ -58,7 +58,7 @@ def _add_run(p: argparse.ArgumentParser) -> None:
                    help="contraction metric (.npz from 'drake-mlmpc ccm'; default: the "
                         "shipped one)")
     p.add_argument("--json", default=None, metavar="FILE",
-                   help="write the results as JSON here (layout drake-mlmpc/run/4)")
+                   help="write the results as JSON here (layout drake-mlmpc/run/5)")
     p.add_argument("--html", default=None, metavar="FILE",
                    help="write a standalone Meshcat replay of the first scenario, every "
                         "configuration in its colour, with a legend and the time")
@@ -110,10 +110,10 @@ def _add_tube(p: argparse.ArgumentParser) -> None:
     p.add_argument("--normalisation", choices=["none", "covariance"], default=None,
                    help="calibrate: divide the errors by the estimated force's standard "
                         "deviation sigma_F before scoring (overrides tube.normalisation)")
-    p.add_argument("--score", choices=["horizon", "within"], default=None,
-                   help="calibrate: claim every knot's k-step error (horizon) or only the "
-                        "error to the flown plan, one margin for every knot (within; "
-                        "overrides tube.score)")
+    p.add_argument("--score", choices=["flown", "horizon", "within"], default=None,
+                   help="calibrate: the flown path's error, one margin for every knot "
+                        "(flown), every knot's k-step error (horizon) or only the error to "
+                        "the flown plan at knot 0 (within); overrides tube.score")
     _add_executor(p)
 
 
@@ -307,7 +307,8 @@ class Command:
 
 #: The subcommands, in the order --help lists them.
 COMMANDS = (
-    Command("run", "the paper's experiments: figure8, landing, obstacles", _add_run, _cmd_run,
+    Command("run", "the paper's experiments (figure8, landing, obstacles) and the binding "
+                   "courses (binding)", _add_run, _cmd_run,
             (glossary.RUN_TABLE, glossary.RUN_METRICS)),
     Command("campaign", "a Monte-Carlo campaign from a YAML spec (scenarios x truths x winds x "
             "seeds x configurations)", _add_campaign, _cmd_campaign,

@@ -131,11 +131,16 @@ def test_a_configuration_flies_the_tube_it_is_asked_for(tmp_path, basis, metric)
     tube.save(path)
     sc = obstacle_course(12.0)
     rti = replace(sc, mpc=replace(sc.mpc, backend="rti", period=0.02, tube_file=path))
-    flown, tubes = planner_tubes(rti, basis, metric)
-    assert isinstance(flown, CalibratedTube) and set(tubes) == {"heuristic", "calibrated"}
+    # "auto" with a file that records no scope: the heuristic tube, and the note says why.
+    flown, tubes, note = planner_tubes(rti, basis, metric)
+    assert not isinstance(flown, CalibratedTube) and set(tubes) == {"heuristic", "calibrated"}
+    assert "records no scope" in note
+    flown, _, _ = planner_tubes(replace(rti, mpc=replace(rti.mpc, tube="calibrated")), basis,
+                                metric)
+    assert isinstance(flown, CalibratedTube)
     # "auto" on another back end: the heuristic tube (the file's claim is for RTI only).
     ipopt = replace(rti, mpc=replace(rti.mpc, backend="ipopt"))
-    flown, _ = planner_tubes(ipopt, basis, metric)
+    flown, _, _ = planner_tubes(ipopt, basis, metric)
     assert flown is not None and not isinstance(flown, CalibratedTube)
     assert hasattr(flown, "position_factor")  # planning_tube's
     with pytest.raises(ValueError, match="calibrated for configuration 'ml-mpc' on back end "
@@ -144,7 +149,7 @@ def test_a_configuration_flies_the_tube_it_is_asked_for(tmp_path, basis, metric)
     with pytest.raises(ValueError, match="not 'offset-free'"):
         planner_tubes(replace(rti, mpc=replace(rti.mpc, tube="calibrated")), basis, metric,
                       "offset-free")
-    flown, _ = planner_tubes(replace(rti, mpc=replace(rti.mpc, tube="none")), basis, metric)
+    flown, _, _ = planner_tubes(replace(rti, mpc=replace(rti.mpc, tube="none")), basis, metric)
     assert flown is None
 
 
