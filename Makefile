@@ -53,13 +53,15 @@ metric: $(STAMP)
 	$(PY) -m drake_mlmpc.cli ccm --output drake_mlmpc/data/contraction_metric.npz
 
 # Recalibrates the tubes shipped in the package and tests them on held-out flights (about
-# 80 min on 2 cores; every step resumes). The RTI tube: a fixed point on the binding courses
-# (100-run steps, then 400 runs flying the last margin), 400 held-out flights flying it and
-# the same seeds flying the heuristic tube; the Ipopt 5 Hz tube likewise on 60 + 60.
+# 110 min on 2 cores; every step resumes). The RTI tube: a fixed point on the binding
+# courses (100-run steps, then 400 runs flying the last margin), 400 held-out flights
+# flying it, 200 of them flown again with the heuristic tube; the Ipopt 5 Hz tube likewise
+# on 40 + 40.
 # `make tube-eval`: every course, and the shifts the calibration did not include.
 tube: $(STAMP)
 	$(PY) -m drake_mlmpc.cli tube calibrate examples/tubes/binding-calibration.yaml
 	$(PY) -m drake_mlmpc.cli tube test examples/tubes/binding-test.yaml
+	$(PY) -m drake_mlmpc.cli tube test examples/tubes/binding-heuristic.yaml
 	$(PY) -m drake_mlmpc.cli tube calibrate examples/tubes/binding-calibration-ipopt.yaml
 	$(PY) -m drake_mlmpc.cli tube test examples/tubes/binding-test-ipopt.yaml
 

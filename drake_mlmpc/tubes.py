@@ -141,7 +141,7 @@ def _fixed_point(spec, block, runs, delta, workers, scheduler, meta):
         steps.append({"step": step, "flown_margin_m": round(margin, 6), "runs": len(rows),
                       "quantile_m": round(tube.quantile, 6)})
         lines.append(f"step {step}: flew margin {margin:.4f} m on {len(rows)} runs -> "
-                     f"q = {tube.quantile:.4f} m")
+                     f"q = {tube.quantile:.4f} m; {flight_line(rows)}")
         if last:
             break
         converged = abs(tube.quantile - margin) <= tolerance
@@ -240,7 +240,8 @@ def calibrate_campaign(spec: Mapping, spec_file: str, delta: Optional[float] = N
 def test_campaign(spec: Mapping, spec_file: str, files: Sequence[str] = (), workers=None,
                   scheduler=None) -> List[str]:
     """Flies the tube campaign ``spec`` and scores each tube of ``files`` (default: the spec's
-    ``tube.files``) on it, per scenario and truth. Returns the report's lines."""
+    ``tube.files``) on it, per scenario and truth and over all runs. Returns the report's
+    lines."""
     block = tube_block(spec, spec_file)
     expand_campaign(spec)  # a bad spec fails before any tube is read or run flown
     files = list(files) or list(block.get("files") or [])
@@ -257,6 +258,9 @@ def test_campaign(spec: Mapping, spec_file: str, files: Sequence[str] = (), work
     for (scenario, truth), group in groups.items():
         lines += ["", f"{scenario} / {truth}: {flight_line(group)}"]
         lines += coverage_lines(group, tubes)
+    if len(groups) > 1:  # the spec's whole distribution, the one a tube is claimed for
+        lines += ["", f"all {len(rows)} runs: {flight_line(rows)}"]
+        lines += coverage_lines(rows, tubes)
     return lines
 
 
@@ -265,7 +269,7 @@ BINDING = 0.02
 
 
 def _values(rows, key) -> np.ndarray:
-    return np.array([float(r.get(key, "nan") if r.get(key, "") != "" else "nan")
+    return np.array([float(r[key]) if r.get(key) not in (None, "") else np.nan
                      for r in rows], dtype=float)
 
 
@@ -276,16 +280,17 @@ def flight_line(rows) -> str:
     goal = _values(rows, "time_to_goal")
     length = _values(rows, "path_length")
     binding = _values(rows, "tube_clearance")
-    contacts = sum(int(float(r["obstacle_contacts"] or 0)) > 0 for r in rows)
-    crashed = sum(int(float(r["crashed"] or 0)) for r in rows)
+    contacts = int(np.sum(np.nan_to_num(_values(rows, "obstacle_contacts")) > 0))
+    crashed = int(np.nansum(_values(rows, "crashed")))
     flown = sorted({str(r.get("tube", "")) for r in rows})
     reached = np.isfinite(goal)
     bind = (f"; binding (within {BINDING:g} m of the inflated surface) "
             f"{int(np.sum(binding <= BINDING))}/{int(np.isfinite(binding).sum())}"
             if np.isfinite(binding).any() else "")
+    closest = (f"; body clearance min {np.nanmin(clear):.3f} m, median "
+               f"{np.nanmedian(clear):.3f} m" if np.isfinite(clear).any() else "")
     return (f"{len(rows)} runs, flown tube {'/'.join(flown)}; crashed {crashed}, runs with a "
-            f"body contact {contacts}; body clearance min {np.nanmin(clear):.3f} m, median "
-            f"{np.nanmedian(clear):.3f} m{bind}; reached the goal {int(reached.sum())}"
+            f"body contact {contacts}{closest}{bind}; reached the goal {int(reached.sum())}"
             + (f", time to goal mean {goal[reached].mean():.2f} s" if reached.any() else "")
             + (f", path length mean {np.nanmean(length):.2f} m"
                if np.isfinite(length).any() else ""))
