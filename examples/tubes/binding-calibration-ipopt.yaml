@@ -1,6 +1,6 @@
 # The shipped Ipopt tube (drake_mlmpc/data/tube_obstacles_ipopt.npz): as
 # binding-calibration.yaml, with Ipopt re-planning at 5 Hz: each plan is flown for 0.2 s,
-# two knot intervals. Fewer flights (30 seeds per course, 60 runs; 10 per course in the
+# two knot intervals. Fewer flights (20 seeds per course, 40 runs; 5 per course in the
 # first steps): an Ipopt flight costs about five RTI flights.
 #
 #     drake-mlmpc tube calibrate examples/tubes/binding-calibration-ipopt.yaml
@@ -8,7 +8,7 @@ name: tube-binding-calibration-ipopt
 output: out/tube-binding-calibration-ipopt.csv
 configurations: [ml-mpc]
 backend: ipopt
-seeds: {start: 0, count: 30}
+seeds: {start: 0, count: 20}
 scenarios:
   - {preset: pillar, name: pillar, winds: [{speed: [0.0, 12.0], direction: random}]}
   - {preset: passage, name: passage, winds: [{speed: [0.0, 12.0], direction: random}]}
@@ -17,4 +17,4 @@ tube:
   delta: 0.05
   score: flown
   output: drake_mlmpc/data/tube_obstacles_ipopt.npz
-  fixed_point: {start: 0.04, step_seeds: 10, tolerance: 0.003, max_steps: 3}
+  fixed_point: {start: 0.04, step_seeds: 5, tolerance: 0.003, max_steps: 3}

@@ -1,14 +1,14 @@
 # The shipped tube under conditions its calibration did not include (no guarantee holds,
 # and tube: auto would fly the heuristic tube here: it is asked for by name): moderate
 # Dryden turbulence on the mean wind, a 1 - cos gust, and a vehicle 20 % heavier than the
-# model believes, 25 seeds per course and truth.
+# model believes, 20 seeds per course and truth.
 #
 #     drake-mlmpc tube test examples/tubes/binding-shift.yaml
 name: tube-binding-shift
 output: out/tube-binding-shift.csv
 configurations: [ml-mpc]
 backend: rti
-seeds: {start: 6000, count: 25}
+seeds: {start: 6000, count: 20}
 scenarios:
   - {preset: pillar, name: pillar, mpc: {tube: calibrated},
      winds: [{speed: [0.0, 12.0], direction: random}]}

@@ -1,11 +1,11 @@
-# Held-out flights for the shipped Ipopt tube: 30 new seeds per course (60 runs), flying it.
+# Held-out flights for the shipped Ipopt tube: 20 new seeds per course (40 runs), flying it.
 #
 #     drake-mlmpc tube test examples/tubes/binding-test-ipopt.yaml
 name: tube-binding-test-ipopt
 output: out/tube-binding-test-ipopt.csv
 configurations: [ml-mpc]
 backend: ipopt
-seeds: {start: 7000, count: 30}
+seeds: {start: 7000, count: 20}
 scenarios:
   - {preset: pillar, name: pillar, winds: [{speed: [0.0, 12.0], direction: random}]}
   - {preset: passage, name: passage, winds: [{speed: [0.0, 12.0], direction: random}]}

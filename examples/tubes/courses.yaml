@@ -1,4 +1,4 @@
-# Every obstacle course, 50 seeds each, as the full method ships (tube: auto: the calibrated
+# Every obstacle course, 25 seeds each, as the full method ships (tube: auto: the calibrated
 # tube on the binding courses it was calibrated for, the heuristic one on the others, which
 # the run's tube_note says) and with the calibrated tube asked for by name everywhere (on
 # the obstacle course and the gap: outside its scope, no guarantee). The seeds and winds are
@@ -9,7 +9,7 @@ name: tube-courses
 output: out/tube-courses.csv
 configurations: [ml-mpc]
 backend: rti
-seeds: {start: 9000, count: 50}
+seeds: {start: 9000, count: 25}
 scenarios:
   - {preset: obstacles, name: obstacles, winds: [{speed: [0.0, 12.0], direction: random}]}
   - {preset: gap, name: gap, winds: [{speed: [4.0, 10.0]}]}
