@@ -268,8 +268,10 @@ def camera_pose(scenario: Scenario):
 
 
 def draw_static_scene(meshcat: Meshcat, scenario: Scenario) -> None:
-    """Obstacles (red, translucent) and a wind arrow (blue, 0.1 m per m/s) in Meshcat, the
-    arrow ending beside the vehicle's start so that it reads as the wind it flies in."""
+    """Obstacles (red, translucent), each with the shell of the body's collision radius
+    around it (faint: where the vehicle's centre may not go), and a wind arrow (blue,
+    0.1 m per m/s) in Meshcat, the arrow ending beside the vehicle's start so that it
+    reads as the wind it flies in."""
     from pydrake.geometry import Cylinder, Rgba, Sphere
     from pydrake.math import RigidTransform
     from ..disturbances import wind_velocity
@@ -279,6 +281,10 @@ def draw_static_scene(meshcat: Meshcat, scenario: Scenario) -> None:
         path = f"/drake/mlmpc/obstacles/{i}"
         meshcat.SetObject(path, shape, Rgba(0.85, 0.2, 0.2, 0.5))
         meshcat.SetTransform(path, RigidTransform(centre))
+        grown = o.radius + scenario.quadrotor.body_radius
+        if grown > o.radius:
+            shell = Sphere(grown) if o.kind == "sphere" else Cylinder(grown, 3.0)
+            meshcat.SetObject(f"{path}/grown_by_body", shell, Rgba(0.85, 0.2, 0.2, 0.12))
     w = wind_velocity(scenario.wind, scenario.duration)
     if np.linalg.norm(w) > 0:
         start = np.asarray(scenario.start_state()[0:3], dtype=float)
