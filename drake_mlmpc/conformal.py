@@ -1,28 +1,27 @@
-"""A calibrated tube: split conformal prediction of the plan's position error, per flight.
+"""A calibrated tube: split conformal prediction of the planner's error, per flight.
 
-The planner inflates obstacles at knot k of a plan solved at t by a margin e_k (eq.
-ch6_p_2). What the margin must bound is the plan's k-step position error
+The planner keeps knot k = 1..N of a plan outside every obstacle grown by the body's
+radius R and a margin e_k (eq. ch6_p_2). Split conformal prediction (Vovk et al. 2005;
+Angelopoulos & Bates 2021; for trajectories Lindemann et al. 2023) turns flights into a
+margin with a finite-sample guarantee: each of n calibration flights scores one number,
+q is the ceil((n + 1)(1 - delta))-th smallest (:func:`conformal_quantile`), and a new
+flight exchangeable with them (drawn from the same distribution of courses, winds,
+truths and noise, on the same configuration and back end, flying the same tube) scores
+above q with probability <= delta (and >= delta - 1 / (n + 1) for continuous scores).
+The guarantee is per flight, not per sample, and holds for no other distribution.
 
-    e_k(t) = |p(t + k dt) - p_k(plan solved at t)|,  k = 1..N,
+The score of the shipped tubes, ``score="flown"`` (:func:`flown_path_errors`), is the
+largest distance of the *true* position from the path of the plan whose constrained
+knots guard each instant, plus that path's sag into the grown obstacles; since
+clearance is 1-Lipschitz, a flight that stays inside margin q, flying margins >= q,
+touches no obstacle (docs/tube.md states the guarantee). The number of held-out flights
+outside one calibrated tube is Beta-Binomial (:func:`beta_binomial_interval`).
 
-and, between re-plans, the error to the plan being flown, e_0(t) = |p(t) - p_d(t)|.
-Split conformal prediction (Vovk et al. 2005; Angelopoulos & Bates 2021; for
-trajectories Lindemann et al. 2023) turns flights into a margin with a finite-sample
-guarantee:
-
-1. *shape*: a first, disjoint set of runs fixes the normalisation s_k, the mean over
-   those runs of each run's largest e_k (so the score weighs every k alike);
-2. *score*: each of the n calibration runs scores r = max_k max_t e_k(t) / s_k, the
-   largest normalised error of the whole flight;
-3. *quantile*: q is the ceil((n + 1)(1 - delta))-th smallest score
-   (:func:`conformal_quantile`) and the tube is e_k = q s_k.
-
-If a new flight is exchangeable with the calibration flights (drawn from the same
-distribution of winds, truths and noise, on the same configuration and back end),
-then P(every error of the flight lies inside the tube) >= 1 - delta, and for continuous
-scores <= 1 - delta + 1 / (n + 1). The guarantee is per flight, not per sample, and
-holds for no other distribution: a shift (turbulence, a gust) the calibration did not
-include voids it (the README reports how far it degrades).
+Two older scores remain for comparison. ``score="horizon"``: the plan's k-step errors
+e_k(t) = |p(t + k dt) - p_k(plan solved at t)|, normalised by s_k, the mean largest e_k
+of a first, disjoint set of shape runs, the flight scoring max_k max_t e_k / s_k and the
+tube being e_k = q s_k. ``score="within"``: the error to the plan being flown,
+|p(t) - p_d(t)| (k = 0), which at knot 0 is the measured state's noise.
 
 With ``normalisation="covariance"`` the errors are divided by the estimated force's
 standard deviation sigma_F = sqrt(lambda_max(phi P phi^T)) (phi at hover) at the plan's

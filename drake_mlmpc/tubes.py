@@ -126,6 +126,12 @@ def _fixed_point(spec, block, runs, delta, workers, scheduler, meta):
     max_steps = int(options.get("max_steps", 4))
     scenario = run_scenario(runs[0])
     dt, N = float(scenario.mpc.time_step), int(scenario.mpc.horizon)
+    per_seed = len(runs) // max(1, len({r.seed for r in runs}))
+    from .conformal import conformal_rank
+    try:  # a step too small for delta fails here, before any flight
+        conformal_rank(min(step_seeds, len(runs) // per_seed) * per_seed, delta)
+    except ValueError as err:
+        raise CampaignSpecError(f"tube.fixed_point.step_seeds = {step_seeds}: {err}") from err
     root, _ = os.path.splitext(table_path(spec))  # the steps' tubes and tables: beside it
     seeds = sorted({r.seed for r in runs})
     lines, steps, last, converged = [], [], False, False

@@ -270,6 +270,19 @@ def test_the_fixed_point_iterates_to_the_margin_its_flights_give(tmp_path, monke
     assert tube.metadata["scope"]["courses"] == [[[0.0, 0.05, 1.0, 0.2, "cylinder"]]]
 
 
+def test_a_fixed_point_step_too_small_for_delta_fails_before_any_flight(tmp_path, monkeypatch):
+    from drake_mlmpc import tubes
+    from drake_mlmpc.campaign import CampaignSpecError
+    monkeypatch.setattr(tubes, "_fly", lambda *a, **k: pytest.fail("flew"))
+    spec = {"name": "fp", "output": str(tmp_path / "fp.csv"), "configurations": ["ml-mpc"],
+            "backend": "rti", "seeds": {"start": 0, "count": 40},
+            "scenarios": [{"preset": "pillar", "name": "a"}, {"preset": "passage", "name": "b"}],
+            "tube": {"delta": 0.05, "score": "flown", "output": str(tmp_path / "t.npz"),
+                     "fixed_point": {"step_seeds": 5}}}
+    with pytest.raises(CampaignSpecError, match="step_seeds = 5: 10 calibration scores"):
+        tubes.calibrate_campaign(spec, "fp.yaml")
+
+
 def test_auto_flies_a_calibrated_tube_only_inside_its_scope(tmp_path, basis, metric):
     from drake_mlmpc.configurations import planner_tubes, scenario_scope
     from drake_mlmpc.scenarios import obstacle_passage, obstacle_pillar

@@ -1,6 +1,6 @@
 # The shipped Ipopt tube (drake_mlmpc/data/tube_obstacles_ipopt.npz): as
 # binding-calibration.yaml, with Ipopt re-planning at 5 Hz: each plan is flown for 0.2 s,
-# two knot intervals. Fewer flights (20 seeds per course, 40 runs; 5 per course in the
+# two knot intervals. Fewer flights (20 seeds per course, 40 runs; 10 per course in the
 # first steps): an Ipopt flight costs about five RTI flights.
 #
 #     drake-mlmpc tube calibrate examples/tubes/binding-calibration-ipopt.yaml
@@ -17,4 +17,4 @@ tube:
   delta: 0.05
   score: flown
   output: drake_mlmpc/data/tube_obstacles_ipopt.npz
-  fixed_point: {start: 0.04, step_seeds: 5, tolerance: 0.003, max_steps: 3}
+  fixed_point: {start: 0.04, step_seeds: 10, tolerance: 0.003, max_steps: 3}
