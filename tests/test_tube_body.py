@@ -341,3 +341,20 @@ def test_the_pillar_binds_and_the_body_stays_clear(tmp_path, basis, metric):
     assert np.isfinite(m["time_to_goal"])
     assert 1e-3 < m["flown_error"] < 0.04, m["flown_error"]
     assert float(m["plan_errors"].split()[0]) < 1e-3  # m_0: the knot-0 error, noise-free
+
+
+def test_every_shipped_tube_spec_reads():
+    """Each spec of examples/tubes expands to its runs and its tube block is known (a typo
+    in a key would fail here, not an hour into `make tube`)."""
+    import glob
+    import os
+    from drake_mlmpc.campaign import expand_campaign
+    from drake_mlmpc.campaign.spec import load_campaign
+    from drake_mlmpc.tubes import tube_block
+    folder = os.path.join(os.path.dirname(__file__), "..", "examples", "tubes")
+    specs = sorted(glob.glob(os.path.join(folder, "*.yaml")))
+    assert len(specs) >= 8
+    for path in specs:
+        spec = load_campaign(path)
+        assert expand_campaign(spec), path
+        tube_block(spec, path)
