@@ -358,3 +358,27 @@ def test_every_shipped_tube_spec_reads():
         spec = load_campaign(path)
         assert expand_campaign(spec), path
         tube_block(spec, path)
+
+
+def test_each_back_end_flies_its_own_shipped_tube_inside_its_scope(basis, metric):
+    """The shipped files: 'flown' tubes for ml-mpc, each recording its back end and a
+    converged fixed point; a pillar flight with the campaigns' noise flies RTI's tube on
+    RTI and Ipopt's on Ipopt, and the noise-free one flies the heuristic tube, saying so."""
+    from drake_mlmpc.campaign.spec import with_backend
+    from drake_mlmpc.conformal import SHIPPED_TUBES, load_tube
+    from drake_mlmpc.configurations import planner_tubes
+    from drake_mlmpc.params import FaultParams
+    from drake_mlmpc.scenarios import obstacle_pillar
+    noise = FaultParams(position_noise=0.005, velocity_noise=0.02, attitude_noise=0.003,
+                        rate_noise=0.02)
+    for backend, path in SHIPPED_TUBES.items():
+        tube = load_tube(path)
+        assert tube.score == "flown" and tube.n >= 40 and tube.metadata["converged"]
+        assert tube.metadata["scope"]["backend"] == backend
+        assert tube.metadata["configuration"] == "ml-mpc"
+        sc = replace(with_backend(obstacle_pillar(8.0), backend), faults=noise)
+        flown, _, note = planner_tubes(sc, basis, metric)
+        assert isinstance(flown, CalibratedTube) and note == "", (backend, note)
+        assert flown.quantile == tube.quantile
+        flown, _, note = planner_tubes(replace(sc, faults=FaultParams()), basis, metric)
+        assert not isinstance(flown, CalibratedTube) and "sensor noise" in note
