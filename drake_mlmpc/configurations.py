@@ -141,9 +141,11 @@ def out_of_scope(scope: Optional[dict], run: dict) -> str:
     if not scope:
         return "the tube file records no scope (calibrated before scopes were recorded)"
     for key in ("configuration", "backend", "period", "body_radius"):
-        if run[key] != scope.get(key) and not (
-                isinstance(run[key], float) and abs(run[key] - float(scope.get(key, -1))) < 1e-9):
-            return f"{key} {run[key]!r} is not the calibration's {scope.get(key)!r}"
+        mine, theirs = run[key], scope.get(key)
+        same = (np.isclose(mine, theirs, rtol=0, atol=1e-9) if isinstance(mine, float)
+                and isinstance(theirs, (int, float)) else mine == theirs)
+        if not same:
+            return f"{key} {mine!r} is not the calibration's {theirs!r}"
     if not any(_same_course(run["course"], c) for c in scope.get("courses", [])):
         return "this course was not among the calibration's courses"
     for key, many in (("wind_kind", "wind_kinds"), ("truth", "truths")):

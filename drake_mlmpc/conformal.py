@@ -238,7 +238,7 @@ def flown_path_errors(times: np.ndarray, positions: np.ndarray, plans: np.ndarra
     e = np.minimum(tube[j, np.maximum(k - 1, 0)], tube[j, np.minimum(k, N - 1)])
     sag = np.zeros(len(t))
     for o in obstacles:
-        sag = np.maximum(sag, e - (o.clearance(gamma) - body_radius))
+        sag = np.maximum(sag, e - o.clearance(gamma, body_radius))
     return FlownErrors(t, distance, sag, distance + sag, starts[j])
 
 

@@ -61,7 +61,7 @@ def run_metrics(result: RunResult, scenario: Scenario, tube=None,
     if scenario.obstacles:
         body = scenario.simulated_quadrotor.body_radius
         for i, o in enumerate(scenario.obstacles):
-            m[f"min_clearance_{i}"] = float(body_clearance(o, positions, body).min())
+            m[f"min_clearance_{i}"] = float(o.clearance(positions, body).min())
     if tube is not None and "desired_state" in result.signals:
         h = int(round(np.sqrt(result.signals["covariance"].shape[1])))
         tau = np.mod(result.times, scenario.mpc.period)
@@ -75,12 +75,6 @@ def run_metrics(result: RunResult, scenario: Scenario, tube=None,
             m["tube"] = next((name for name, t in tubes.items() if t is tube),
                              "none" if tube is None else "other")
     return m
-
-
-def body_clearance(obstacle, positions: np.ndarray, body_radius: float) -> np.ndarray:
-    """The body's clearance from ``obstacle`` at ``positions`` (K, 3) [m]: the centre's
-    distance to the surface minus the body's collision radius (negative: a contact)."""
-    return obstacle.clearance(positions) - body_radius
 
 
 def plan_error_metrics(result: RunResult, scenario: Scenario,
@@ -110,19 +104,18 @@ def plan_error_metrics(result: RunResult, scenario: Scenario,
                                   margins)
         out["flown_error"] = flown.largest()
         out["flown_sag"] = float(np.max(flown.sag)) if len(flown.sag) else float("nan")
+    late = result.times >= WARMUP - 1e-9
     if scenario.obstacles:
         # The margin flown at each instant: the last re-plan's knot-1 margin.
         at = result.signal_times.get("tube_margins", result.solve_log_times)
         row = np.searchsorted(at, result.times, side="right") - 1
         e = (np.zeros(len(result.times)) if margins is None
              else np.where(row >= 0, margins[np.maximum(row, 0), 0], 0.0))
-        clear = np.min([body_clearance(o, result.states[:, 0:3], body)
-                        for o in scenario.obstacles], axis=0)
-        late = result.times >= WARMUP - 1e-9
+        clear = np.min([o.clearance(result.states[:, 0:3], body) for o in scenario.obstacles],
+                       axis=0)
         out["tube_clearance"] = float(np.min((clear - e)[late]))
     if "covariance" not in sig or "adaptation" not in sig:
         return out
-    late = result.times >= WARMUP - 1e-9
     h = int(round(np.sqrt(sig["covariance"].shape[1])))
     Ps, a_hats = sig["covariance"][late].reshape(-1, h, h), sig["adaptation"][late]
     phi = next((t.phi_hover for t in tubes.values()

@@ -40,7 +40,9 @@ class Obstacle:
         """The components of p - centre that count: all (sphere) or x, y (cylinder)."""
         return np.array([1.0, 1.0, 1.0 if self.kind == "sphere" else 0.0])
 
-    def clearance(self, positions: np.ndarray) -> np.ndarray:
-        """Distance from ``positions`` (K, 3) to the obstacle's surface [m] (negative inside)."""
+    def clearance(self, positions: np.ndarray, body_radius: float = 0.0) -> np.ndarray:
+        """The clearance [m] of a body of ``body_radius`` centred at ``positions`` (K, 3):
+        the distance from the centre to the obstacle's surface minus the body's radius
+        (negative: a contact; 0, the default: a point)."""
         d = (np.atleast_2d(positions) - np.asarray(self.centre)) * self.selector()
-        return np.linalg.norm(d, axis=1) - self.radius
+        return np.linalg.norm(d, axis=1) - self.radius - body_radius

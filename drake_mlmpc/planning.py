@@ -125,7 +125,8 @@ class Plan:
     def _interpolate(self, k, s) -> np.ndarray:
         """state_at on step(s) k at fraction(s) s of the step (scalars or arrays)."""
         x0, x1 = self.states[k], self.states[k + 1]
-        out = (1 - np.asarray(s, dtype=float)[..., None]) * x0 + np.asarray(s)[..., None] * x1
+        w = np.asarray(s, dtype=float)[..., None]
+        out = (1 - w) * x0 + w * x1
         out[..., 0:3] = hermite_position(x0[..., 0:3], x0[..., 3:6], x1[..., 0:3], x1[..., 3:6],
                                          self.time_step, s)
         return out

@@ -30,13 +30,15 @@ from __future__ import annotations
 
 import os
 import time
+from dataclasses import replace
 from typing import List, Mapping, Optional, Sequence
 
 import numpy as np
 
 from .campaign import (CampaignSpecError, expand_campaign, make_executor, row_truth,
                        run_campaign, run_scenario)
-from .conformal import calibrate_rows, coverage_lines, load_tube
+from .conformal import (CalibratedTube, calibrate_rows, conformal_rank, coverage_lines,
+                        load_tube)
 from .outputs import check_writable
 
 #: The keys of a spec's ``tube`` block.
@@ -105,7 +107,6 @@ def with_seeds(spec: Mapping, count: int) -> dict:
 def constant_tube(margin: float, time_step: float, horizon: int, delta: float,
                   metadata: Mapping):
     """A 'flown' tube of one given margin [m] at every knot (a fixed-point step's)."""
-    from .conformal import CalibratedTube
     ones = np.ones(int(horizon) + 1)
     return CalibratedTube(float(margin) * ones, float(time_step), float(delta), 1,
                           float(margin), ones, "none", dict(metadata), score="flown")
@@ -114,7 +115,6 @@ def constant_tube(margin: float, time_step: float, horizon: int, delta: float,
 def _fixed_point(spec, block, runs, delta, workers, scheduler, meta):
     """The fixed-point calibration of a 'flown' tube (see the module's docstring);
     returns (the tube, the last step's rows, the report's lines)."""
-    from .conformal import calibrate_rows
     options = dict(block.get("fixed_point") or {})
     for key in options:
         if key not in FIXED_POINT_KEYS:
@@ -127,7 +127,6 @@ def _fixed_point(spec, block, runs, delta, workers, scheduler, meta):
     scenario = run_scenario(runs[0])
     dt, N = float(scenario.mpc.time_step), int(scenario.mpc.horizon)
     per_seed = len(runs) // max(1, len({r.seed for r in runs}))
-    from .conformal import conformal_rank
     try:  # a step too small for delta fails here, before any flight
         conformal_rank(min(step_seeds, len(runs) // per_seed) * per_seed, delta)
     except ValueError as err:
@@ -156,7 +155,6 @@ def _fixed_point(spec, block, runs, delta, workers, scheduler, meta):
     if not converged:
         lines.append(f"not converged: |q_next - q| > {tolerance:g} m after {max_steps - 1} "
                      f"steps; the last step flew the last quantile all the same")
-    from dataclasses import replace
     tube = replace(tube, metadata=dict(tube.metadata, fixed_point=steps, converged=converged,
                                        flown_margin_m=steps[-1]["flown_margin_m"]))
     return tube, rows, lines
@@ -204,14 +202,11 @@ def calibrate_campaign(spec: Mapping, spec_file: str, delta: Optional[float] = N
         raise CampaignSpecError(f"{spec_file}: a tube is calibrated for one configuration, "
                                 f"the spec flies {sorted(configs)}")
     scope = campaign_scope(runs, runs[0].configuration)
+    meta = {"spec": dict(spec), "spec_file": os.path.basename(spec_file), "version": __version__,
+            "seeds": [seeds[0], seeds[-1]], "scope": scope}
     if block.get("fixed_point"):
-        from . import __version__ as version
-        meta = {"spec": dict(spec), "spec_file": os.path.basename(spec_file),
-                "version": version, "seeds": [seeds[0], seeds[-1]], "scope": scope,
-                "configuration": scope["configuration"], "backend": scope["backend"]}
-        tube, rows, lines = _fixed_point(spec, block, runs, delta, workers,
-                                         scheduler, meta)
-        from dataclasses import replace
+        meta.update(configuration=scope["configuration"], backend=scope["backend"])
+        tube, rows, lines = _fixed_point(spec, block, runs, delta, workers, scheduler, meta)
         tube = replace(tube, metadata=dict(
             tube.metadata, runs=len(rows),
             wall_time_s=round(sum(float(r["wall_time"]) for r in rows), 1)))
@@ -221,18 +216,16 @@ def calibrate_campaign(spec: Mapping, spec_file: str, delta: Optional[float] = N
                 + coverage_lines(rows, {"calibrated (in-sample)": tube}) + [f"wrote {target}"])
     rows = _fly(spec, table, workers, scheduler)
     shape_runs = int(block.get("shape_runs", max(1, len(seeds) // 5)))
-    time_step = run_scenario(runs[0]).mpc.time_step
-    meta = {"spec": dict(spec), "spec_file": os.path.basename(spec_file), "version": __version__,
-            "seeds": [seeds[0], seeds[-1]], "runs": len(rows), "scope": scope,
-            "wall_time_s": round(sum(float(r["wall_time"]) for r in rows), 1)}
+    mpc = run_scenario(runs[0]).mpc
+    meta.update(runs=len(rows), wall_time_s=round(sum(float(r["wall_time"]) for r in rows), 1))
     scale = None
     if block.get("shape_from"):  # recalibrate with an earlier tube's normalisation
         scale = load_tube(str(block["shape_from"])).scale
         shape_runs = 0
         meta["shape_from"] = str(block["shape_from"])
-    tube = calibrate_rows(rows, seeds, delta, float(time_step), shape_runs,
+    tube = calibrate_rows(rows, seeds, delta, float(mpc.time_step), shape_runs,
                           str(normalisation or block.get("normalisation", "none")), meta,
-                          score, scale, run_scenario(runs[0]).mpc.horizon)
+                          score, scale, mpc.horizon)
     tube.save(target)
     shape_seeds = set(seeds[:shape_runs])
     return ([f"n = {tube.n} calibration runs (+ {shape_runs} shape runs), delta = {delta:g}: "

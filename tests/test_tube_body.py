@@ -49,7 +49,7 @@ def test_the_planner_keeps_the_body_clear(basis):
         problem.set_obstacle_margins(np.full(mpc.horizon, 0.03))
         for name, solver in (("ipopt", problem), ("rti", SqpSolver(problem, rti=True))):
             X, _, info = solver.solve(x0, reference)
-            clear = pillar.clearance(X[1:, 0:3]) - params.body_radius
+            clear = pillar.clearance(X[1:, 0:3], params.body_radius)
             assert clear.min() >= 0.03 - 1e-3, (name, radius, clear.min())
             closest[name, radius] = pillar.clearance(X[1:, 0:3]).min()
     assert closest["ipopt", None] == pytest.approx(0.29 + 0.03, abs=2e-3)
@@ -147,7 +147,7 @@ def test_a_score_inside_the_margin_implies_no_contact():
         out = flown_path_errors(times, positions, plans, vels, DT, obstacles, body,
                                 np.full((len(plans), N), e))
         at = np.searchsorted(times, out.times)
-        clear = np.min([o.clearance(positions[at]) - body for o in obstacles], axis=0)
+        clear = np.min([o.clearance(positions[at], body) for o in obstacles], axis=0)
         assert np.all(clear >= e - out.score - 1e-9), trial
 
 
