@@ -190,11 +190,13 @@ def _euler_rate_matrix_derivatives(eta: np.ndarray) -> Tuple[np.ndarray, np.ndar
 
 
 def euler_from_rotation(R: np.ndarray) -> np.ndarray:
-    """ZYX Euler angles [roll, pitch, yaw] of a rotation matrix (inverse of :func:`rotation`)."""
-    pitch = -np.arcsin(np.clip(R[2, 0], -1.0, 1.0))
-    roll = np.arctan2(R[2, 1], R[2, 2])
-    yaw = np.arctan2(R[1, 0], R[0, 0])
-    return np.array([roll, pitch, yaw])
+    """ZYX Euler angles [roll, pitch, yaw] of rotation matrices (..., 3, 3) (inverse of
+    :func:`rotation`), shape (..., 3)."""
+    R = np.asarray(R, dtype=float)
+    pitch = -np.arcsin(np.clip(R[..., 2, 0], -1.0, 1.0))
+    roll = np.arctan2(R[..., 2, 1], R[..., 2, 2])
+    yaw = np.arctan2(R[..., 1, 0], R[..., 0, 0])
+    return np.stack([roll, pitch, yaw], axis=-1)
 
 
 def euler_from_thrust_direction(direction: np.ndarray, yaw) -> np.ndarray:

@@ -21,8 +21,8 @@ over the same window. The true disturbance force is stored for evaluation only.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
-from typing import Dict, List, Tuple
+from dataclasses import asdict, dataclass, field
+from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -32,8 +32,9 @@ from ..npzfile import load_npz, save_npz
 from ..params import QuadrotorParams, WindProfile
 
 FIELDS = ("state", "input", "surface", "residual", "true_force", "condition", "segment", "time")
-#: Layout of a data-set file; bump on any change.
-FORMAT_VERSION = 1
+#: Layout of a data-set file; bump on any change (2: conditions without a configuration,
+#: from flight logs: labels, held-out conditions, provenance).
+FORMAT_VERSION = 2
 
 
 class DatasetFileError(ValueError):
@@ -96,34 +97,68 @@ class DatasetConfig:
 
 @dataclass(frozen=True)
 class MetaDataset:
-    """D_meta as arrays (one row per sample) plus the configuration that generated it."""
+    """D_meta as arrays (one row per sample) plus where it came from.
+
+    A simulated D_meta (:func:`drake_mlmpc.datagen.generate_dataset`) carries the
+    configuration that generated it and each condition's wind; one read from flight logs
+    (:mod:`drake_mlmpc.flightlogs`) has no configuration, unknown winds (None) and
+    ``true_force`` NaN unless the log recorded it, and names its conditions in ``labels``.
+    """
 
     state: np.ndarray        # (N, 12) measured state
     input: np.ndarray        # (N, 4) applied [f_u, tau_u]
     surface: np.ndarray      # (N, 6) x_r: surface position and velocity
     residual: np.ndarray     # (N, 3) y [N]
-    true_force: np.ndarray   # (N, 3) the true disturbance [N], evaluation only
+    true_force: np.ndarray   # (N, 3) the true disturbance [N], evaluation only (NaN: unknown)
     condition: np.ndarray    # (N,) condition index
-    segment: np.ndarray      # (N,) 0 ground, 1 platform
+    segment: np.ndarray      # (N,) simulated: 0 ground, 1 platform; logs: airborne segment
     time: np.ndarray         # (N,) time within the segment [s]
-    config: DatasetConfig
-    winds: Tuple[WindProfile, ...]
+    config: Optional[DatasetConfig]
+    winds: Tuple[Optional[WindProfile], ...]
+    #: Each condition's name (default: its wind speed).
+    labels: Tuple[str, ...] = ()
+    #: Conditions kept out of training for evaluation (None: the configuration's test speeds).
+    held_out: Optional[Tuple[int, ...]] = None
+    #: Where the samples came from (files, vehicle mass, ...), as recorded in the file.
+    provenance: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.config is None and self.held_out is None:
+            object.__setattr__(self, "held_out", ())
+        if not self.labels:
+            object.__setattr__(self, "labels", tuple(
+                f"wind {w.speed:g} m/s" if w is not None else f"condition {i}"
+                for i, w in enumerate(self.winds)))
+        if len(self.labels) != len(self.winds):
+            raise ValueError(f"{len(self.labels)} labels for {len(self.winds)} conditions")
+
+    @property
+    def num_conditions(self) -> int:
+        return len(self.winds)
 
     @property
     def train_conditions(self) -> List[int]:
-        return list(range(self.config.num_train))
+        if self.held_out is None:
+            return list(range(self.config.num_train))
+        return [c for c in range(self.num_conditions) if c not in self.held_out]
 
     @property
     def test_conditions(self) -> List[int]:
-        return list(range(self.config.num_train, len(self.winds)))
+        if self.held_out is None:
+            return list(range(self.config.num_train, self.num_conditions))
+        return sorted(self.held_out)
 
     def rows(self, condition: int) -> np.ndarray:
         return np.flatnonzero(self.condition == condition)
 
     def save(self, path: str) -> None:
         """Writes the data set (npz arrays + JSON metadata, atomically)."""
-        meta = {"format_version": FORMAT_VERSION, "config": asdict(self.config),
-                "winds": [asdict(w) for w in self.winds]}
+        meta = {"format_version": FORMAT_VERSION,
+                "config": None if self.config is None else asdict(self.config),
+                "winds": [None if w is None else asdict(w) for w in self.winds],
+                "labels": list(self.labels),
+                "held_out": None if self.held_out is None else list(self.held_out),
+                "provenance": self.provenance}
         save_npz(path, {k: getattr(self, k) for k in FIELDS}, meta)
 
     @staticmethod
@@ -139,33 +174,64 @@ class MetaDataset:
         if bad:
             raise DatasetFileError(f"{path}: arrays {bad} do not have the {n} rows of 'time'")
         try:
-            cfg = dict(meta["config"])
-            for key in ("train_speeds", "test_speeds", "lowest_pass"):
-                cfg[key] = tuple(cfg[key])
-            winds = tuple(WindProfile(**{**w, "direction": tuple(w["direction"])})
+            config = None
+            if meta["config"] is not None:
+                cfg = dict(meta["config"])
+                for key in ("train_speeds", "test_speeds", "lowest_pass"):
+                    cfg[key] = tuple(cfg[key])
+                config = DatasetConfig(**cfg)
+            winds = tuple(None if w is None else
+                          WindProfile(**{**w, "direction": tuple(w["direction"])})
                           for w in meta["winds"])
-            config = DatasetConfig(**cfg)
+            held = meta.get("held_out")
+            dataset = MetaDataset(**{k: arrays[k] for k in FIELDS}, config=config, winds=winds,
+                                  labels=tuple(meta.get("labels", ())),
+                                  held_out=None if held is None else tuple(held),
+                                  provenance=dict(meta.get("provenance", {})))
         except (KeyError, TypeError, ValueError) as err:
             raise DatasetFileError(f"{path}: bad metadata ({type(err).__name__}: {err})") from err
-        return MetaDataset(**{k: arrays[k] for k in FIELDS}, config=config, winds=winds)
+        conditions = np.unique(dataset.condition)
+        if len(conditions) and (conditions.min() < 0 or conditions.max() >= len(winds)):
+            raise DatasetFileError(f"{path}: condition indices {conditions.tolist()} for "
+                                   f"{len(winds)} conditions")
+        return dataset
 
 
 def measure(signals: Dict[str, np.ndarray], params: QuadrotorParams, config: DatasetConfig,
             rng: np.random.Generator) -> Dict[str, np.ndarray]:
     """Adds sensor noise and computes the residual y from the measured state only."""
     x = signals["state"]
-    n = len(x)
     noise = np.concatenate([np.full(3, config.position_noise), np.full(3, config.velocity_noise),
                             np.full(3, config.attitude_noise), np.full(3, config.rate_noise)])
     measured = x + rng.standard_normal(x.shape) * noise
-    w = config.fd_half_window
-    dt = config.sample_period
+    return residual_samples({**signals, "state": measured}, params, config.sample_period,
+                            config.fd_half_window)
+
+
+def residual_samples(signals: Dict[str, np.ndarray], params: QuadrotorParams,
+                     sample_period: float, fd_half_window: int) -> Dict[str, np.ndarray]:
+    """The samples of one segment with their residual y
+    (:func:`~drake_mlmpc.adaptation.measured_residual`), from the measured state
+    (``signals["state"]``, (n, 12) on a uniform time base of ``sample_period``) and the
+    applied input: the velocity central-differenced over +-``fd_half_window`` samples,
+    the thrust vector R(eta) e3 f_u averaged over the same window. The first and last
+    ``fd_half_window`` samples, which have no full window, are dropped from every array.
+
+    The simulator's D_meta (:func:`measure`) and flight logs
+    (:mod:`drake_mlmpc.flightlogs`) both make their samples here.
+    """
+    measured = signals["state"]
+    n = len(measured)
+    w = fd_half_window
+    if n <= 2 * w:
+        raise ValueError(f"a segment of {n} samples is too short for a window of "
+                         f"+-{w} samples")
     thrust_vec = thrust_direction(measured[:, 6:9]) * signals["input"][:, 0:1]
     kernel = np.ones(2 * w + 1) / (2 * w + 1)
     mean_thrust = np.column_stack([np.convolve(thrust_vec[:, i], kernel, mode="valid")
                                    for i in range(3)])
     dv = measured[2 * w:, 3:6] - measured[:-2 * w, 3:6]
-    y = measured_residual(dv, 2 * w * dt, mean_thrust, params)
+    y = measured_residual(dv, 2 * w * sample_period, mean_thrust, params)
     keep = slice(w, n - w)
     return {"state": measured[keep], "input": signals["input"][keep],
             "surface": signals["surface"][keep], "residual": y,

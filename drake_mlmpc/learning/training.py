@@ -17,6 +17,7 @@ ground and the platform segments.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import asdict, dataclass
 from typing import List, Optional
@@ -124,6 +125,9 @@ def train_daiml(dataset: MetaDataset, config: TrainingConfig = TrainingConfig(),
     z_t = torch.tensor(z_all, dtype=torch.float64)
     y_t = torch.tensor(dataset.residual, dtype=torch.float64)
     conditions = dataset.train_conditions
+    if len(conditions) < 2:
+        raise ValueError(f"DAIML needs at least two training conditions, got "
+                         f"{[dataset.labels[c] for c in conditions]} (the rest are held out)")
     rows = [dataset.rows(c) for c in conditions]
     net = PhiNetwork([config.hidden_width] * config.hidden_layers, config.h_net,
                      config.gamma).double()
@@ -178,7 +182,10 @@ def train_daiml(dataset: MetaDataset, config: TrainingConfig = TrainingConfig(),
                                        dataset.residual[r], config.ridge) for r in rows])
     a_init = a_train.mean(axis=0)
     p_init = np.cov(a_train.T) + 0.05 * np.eye(net.h)
-    meta = {"training": asdict(config), "dataset": asdict(dataset.config),
+    meta = {"training": asdict(config),
+            "dataset": asdict(dataset.config) if dataset.config is not None
+            else {"flight_logs": dataset.provenance, "labels": list(dataset.labels),
+                  "trained_on": [dataset.labels[c] for c in conditions]},
             "training_wall_time": wall}
     basis = net.export(a_init, p_init, meta)
     return TrainingResult(basis, np.array(losses), wall, a_train)
@@ -187,7 +194,7 @@ def train_daiml(dataset: MetaDataset, config: TrainingConfig = TrainingConfig(),
 @dataclass(frozen=True)
 class EvaluationRow:
     condition: int
-    wind_speed: float
+    wind_speed: float        # NaN where the wind is unknown (flight logs)
     held_out: bool
     no_learning: float
     mean_predictor: float
@@ -195,6 +202,7 @@ class EvaluationRow:
     no_learning_true: float
     mean_predictor_true: float
     adapted_true: float
+    label: str = ""
 
 
 def evaluate(basis: DisturbanceBasis, dataset: MetaDataset, ridge: float = 1e-2) -> List[EvaluationRow]:
@@ -204,7 +212,7 @@ def evaluate(basis: DisturbanceBasis, dataset: MetaDataset, ridge: float = 1e-2)
     same predictions against the true force (y carries the finite-difference
     noise, whose MSE floor is about 3 sigma_a^2)."""
     rows = []
-    for c in range(len(dataset.winds)):
+    for c in range(dataset.num_conditions):
         r = dataset.rows(c)
         adapt, test = chunk_split(dataset.time[r], dataset.segment[r])
         ra, rt = r[adapt], r[test]
@@ -214,9 +222,12 @@ def evaluate(basis: DisturbanceBasis, dataset: MetaDataset, ridge: float = 1e-2)
         mean = y_a.mean(axis=0)
         f_t = dataset.true_force[rt]
         mse = lambda e: float(np.mean(np.sum(e * e, axis=1)))
-        rows.append(EvaluationRow(c, dataset.winds[c].speed, c in dataset.test_conditions,
+        wind = dataset.winds[c]
+        rows.append(EvaluationRow(c, math.nan if wind is None else wind.speed,
+                                  c in dataset.test_conditions,
                                   mse(y_t), mse(y_t - mean), mse(y_t - pred),
-                                  mse(f_t), mse(f_t - mean), mse(f_t - pred)))
+                                  mse(f_t), mse(f_t - mean), mse(f_t - pred),
+                                  dataset.labels[c]))
     return rows
 
 
@@ -232,11 +243,15 @@ def format_evaluation(rows: List[EvaluationRow]) -> str:
     keys = ("no_learning", "mean_predictor", "adapted", "no_learning_true",
             "mean_predictor_true", "adapted_true")
     for r in rows:
-        lines.append(fmt(str(r.condition), f"{r.wind_speed:.1f}",
-                         "held-out" if r.held_out else "train", [getattr(r, k) for k in keys]))
+        known = math.isfinite(r.wind_speed)
+        lines.append(fmt(str(r.condition), f"{r.wind_speed:.1f}" if known else "?",
+                         "held-out" if r.held_out else "train", [getattr(r, k) for k in keys])
+                     + ("" if known else f"   {r.label}"))
     held = [r for r in rows if r.held_out]
     if held:
         lines.append(fmt("mean", "", "held-out", [np.mean([getattr(r, k) for r in held]) for k in keys]))
     lines.append("none: no learning (f = 0); mean: mean predictor (the adaptation chunks' mean y); "
-                 "phi a: the learned basis with a fitted on the adaptation chunks.")
+                 "phi a: the learned basis with a fitted on the adaptation chunks"
+                 + ("; nan: the log recorded no true force." if any(
+                     not math.isfinite(r.no_learning_true) for r in rows) else "."))
     return "\n".join(lines)
