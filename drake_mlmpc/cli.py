@@ -143,6 +143,49 @@ def _add_train(p: argparse.ArgumentParser) -> None:
                    help="train without DAIML's adversarial condition discriminator")
 
 
+def _add_dataset(p: argparse.ArgumentParser) -> None:
+    from .datagen import ESTIMATOR_LAG, LOG_NOISE
+    from .flightlogs.records import GAP_POLICIES, MAX_GAP, RATE, TRIM
+    p.add_argument("source", choices=["ulog", "csv", "simulate"],
+                   help="ulog: PX4 logs (.ulg); csv: motion-capture CSV (the columns are in "
+                        "docs/flight-logs.md); simulate: fly D_meta's conditions and write "
+                        "each as a PX4 log into --output (a folder)")
+    p.add_argument("files", nargs="*", metavar="FILE", help="the flight logs (ulog, csv)")
+    p.add_argument("--output", required=True,
+                   help="the D_meta file (.npz) that 'train --dataset' reads; simulate: the "
+                        "folder of the logs")
+    p.add_argument("--mass", type=float, default=None, metavar="KG",
+                   help="the vehicle's mass, which scales PX4's normalised thrust to newtons "
+                        "and y (default: the library's vehicle, 1.0 kg)")
+    p.add_argument("--condition", nargs="+", default=None, metavar="NAME",
+                   help="one condition name per file, in order; files may share one "
+                        "(default: each file its own, named after it)")
+    p.add_argument("--held-out", nargs="+", default=[], metavar="NAME",
+                   help="conditions kept out of training, to evaluate on")
+    p.add_argument("--rate", type=float, default=RATE, metavar="HZ",
+                   help=f"the uniform time base the signals are resampled to (default {RATE:g})")
+    p.add_argument("--max-gap", type=float, default=MAX_GAP, metavar="S",
+                   help=f"longest interval between two samples of a signal inside an airborne "
+                        f"segment (default {MAX_GAP:g} s)")
+    p.add_argument("--on-gap", choices=GAP_POLICIES, default="refuse",
+                   help="a longer gap: refuse the file (default) or split the segment there")
+    p.add_argument("--trim", type=float, default=TRIM, metavar="S",
+                   help=f"time cut from each end of an airborne segment (default {TRIM:g} s)")
+    p.add_argument("--noise", choices=sorted(LOG_NOISE), default="dataset",
+                   help="simulate: the sensor noise (none; dataset: D_meta's own, the "
+                        "default; campaign: the campaigns')")
+    p.add_argument("--lag", type=float, default=ESTIMATOR_LAG, metavar="S",
+                   help=f"simulate: the estimator's lag (default {ESTIMATOR_LAG:g} s)")
+    p.add_argument("--seed", type=int, default=0,
+                   help="simulate: D_meta's seed (default 0, the shipped model's)")
+
+
+def _add_export(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--onnx", nargs=2, required=True, metavar=("MODEL", "OUTPUT"),
+                   help="write the model's phi(x, x_r) as an ONNX graph (needs the onnx "
+                        "extra); the layout is in docs/flight-logs.md")
+
+
 def _add_ccm(p: argparse.ArgumentParser) -> None:
     p.add_argument("--output", default="out/contraction_metric.npz",
                    help="metric file (drake_mlmpc/data/contraction_metric.npz regenerates the "
@@ -273,6 +316,55 @@ def _cmd_train(args) -> int:
     return 0
 
 
+def _cmd_dataset(args) -> int:
+    from .params import QuadrotorParams
+    params = QuadrotorParams() if args.mass is None else QuadrotorParams(mass=args.mass)
+    if args.source == "simulate":
+        from .datagen import write_flight_logs
+        from .learning.dataset import DatasetConfig
+        if args.files:
+            raise ValueError(f"simulate takes no files, got {args.files}")
+        _check_outputs((args.output, "--output", True))
+        logs = write_flight_logs(args.output, DatasetConfig(seed=args.seed), params,
+                                 args.noise, args.lag)
+        for log in logs:
+            print(f"wrote {log.path}" + ("   (held out in D_meta)" if log.held_out else ""))
+        held = [log.label for log in logs if log.held_out]
+        print("D_meta of them: drake-mlmpc dataset ulog "
+              + " ".join(log.path for log in logs) + " --condition "
+              + " ".join(log.label for log in logs) + " --held-out " + " ".join(held)
+              + " --output D.npz")
+        return 0
+    from .flightlogs import dataset_from_logs
+    from .flightlogs.records import LogOptions
+    from .flightlogs.report import format_dataset
+    if not args.files:
+        raise ValueError(f"dataset {args.source}: no flight log given")
+    _check_outputs((args.output, "--output", False))
+    options = LogOptions(rate=args.rate, max_gap=args.max_gap, on_gap=args.on_gap,
+                         trim=args.trim)
+    dataset, notes = dataset_from_logs(args.files, args.source, args.condition, args.held_out,
+                                       params, options)
+    dataset.save(args.output)
+    print(format_dataset(dataset, notes, mass_given=args.mass is not None))
+    print(f"wrote {args.output}")
+    return 0
+
+
+def _cmd_export(args) -> int:
+    from .learning.basis import load_model
+    from .learning.onnx_export import export_onnx
+    model, output = args.onnx
+    basis = load_model(model)
+    _check_outputs((output, "--onnx OUTPUT", False))
+    try:
+        export_onnx(basis, output)
+    except ImportError as err:  # the optional extra is not installed
+        raise ValueError(str(err)) from err
+    print(f"wrote {output}: phi(state (K, 9), surface (K, 6)) -> (K, 3, {basis.h}), float64")
+    return 0
+
+
 def _cmd_ccm(args) -> int:
     from .ccm.command import synthesize_and_report
     from .ccm.synthesis import SynthesisConfig
@@ -320,6 +412,11 @@ COMMANDS = (
             (glossary.SUMMARY_ACCURACY, glossary.SUMMARY_FAULTS, glossary.PIVOT)),
     Command("train", "generate D_meta, train phi with DAIML, save the model", _add_train,
             _cmd_train),
+    Command("dataset", "D_meta from flight logs (PX4 ULog or CSV), or D_meta's conditions "
+            "flown and written as PX4 logs", _add_dataset, _cmd_dataset,
+            (glossary.DATASET_TABLE,)),
+    Command("export", "write a trained model's phi for the vehicle (ONNX)", _add_export,
+            _cmd_export),
     Command("ccm", "synthesize and verify the contraction metric (Problem 1)", _add_ccm,
             _cmd_ccm),
     Command("benchmark", "planner solve times and closed-loop real-time factor", _add_benchmark,

@@ -12,7 +12,7 @@ import math
 import os
 import time
 from dataclasses import dataclass
-from typing import Dict, List, Optional
+from typing import Dict, Iterator, List, Optional, Tuple
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
@@ -70,16 +70,16 @@ def fly_segment(trajectory, wind: WindProfile, duration: float, params: Quadroto
     return out
 
 
-def generate_dataset(config: DatasetConfig = DatasetConfig(),
-                     params: QuadrotorParams = QuadrotorParams(),
-                     progress: bool = True) -> MetaDataset:
-    """Flies every condition's two segments and assembles D_meta."""
-    winds = config.conditions()
-    rng = np.random.default_rng(config.seed)
-    parts = {k: [] for k in FIELDS}
-    from .progress import Progress
-    bar = Progress(2 * len(winds), "D_meta", "segment", enabled=progress)
-    for i, wind in enumerate(winds):
+def flights(config: DatasetConfig, params: QuadrotorParams, rng: np.random.Generator,
+            sample_period: Optional[float] = None
+            ) -> Iterator[Tuple[int, WindProfile, int, Dict[str, np.ndarray]]]:
+    """D_meta's flights in order: (condition, wind, segment, true logged signals) of each
+    condition's two segments, their trajectories and platforms drawn from ``rng``.
+
+    Lazy: a consumer that draws from ``rng`` between two flights (as :func:`measure` draws
+    the sensor noise) draws exactly where :func:`generate_dataset` does, so every consumer
+    that draws the same flies the same trajectories."""
+    for i, wind in enumerate(config.conditions()):
         lowest = rng.uniform(*config.lowest_pass)
         segments = [
             (0, random_sum_of_sines(rng, lowest, lowest + rng.uniform(0.8, 1.4),
@@ -96,16 +96,84 @@ def generate_dataset(config: DatasetConfig = DatasetConfig(),
             final_height=rng.uniform(0.07, 0.12), gravity=params.gravity)
         segments.append((1, platform, platform, config.platform_duration))
         for seg, trajectory, plat, duration in segments:
-            signals = fly_segment(trajectory, wind, duration, params, plat, config.sample_period)
-            m = measure(signals, params, config, rng)
-            for k in ("state", "input", "surface", "residual", "true_force", "time"):
-                parts[k].append(m[k])
-            parts["condition"].append(np.full(len(m["time"]), i))
-            parts["segment"].append(np.full(len(m["time"]), seg))
-            bar.update(1, wind=f"{wind.speed:g} m/s")
+            yield i, wind, seg, fly_segment(trajectory, wind, duration, params, plat,
+                                            sample_period or config.sample_period)
+
+
+def generate_dataset(config: DatasetConfig = DatasetConfig(),
+                     params: QuadrotorParams = QuadrotorParams(),
+                     progress: bool = True) -> MetaDataset:
+    """Flies every condition's two segments and assembles D_meta."""
+    winds = config.conditions()
+    rng = np.random.default_rng(config.seed)
+    parts = {k: [] for k in FIELDS}
+    from .progress import Progress
+    bar = Progress(2 * len(winds), "D_meta", "segment", enabled=progress)
+    for i, wind, seg, signals in flights(config, params, rng):
+        m = measure(signals, params, config, rng)
+        for k in ("state", "input", "surface", "residual", "true_force", "time"):
+            parts[k].append(m[k])
+        parts["condition"].append(np.full(len(m["time"]), i))
+        parts["segment"].append(np.full(len(m["time"]), seg))
+        bar.update(1, wind=f"{wind.speed:g} m/s")
     bar.close()
     arrays = {k: np.concatenate(v) for k, v in parts.items()}
     return MetaDataset(**arrays, config=config, winds=tuple(winds))
+
+
+# -- D_meta's flights as PX4 logs -------------------------------------------------------
+
+#: Sensor noise of simulated logs, std per state block [p (m), v (m/s), eta (rad), omega
+#: (rad/s)]: none, D_meta's own, and the campaigns' (a motion-capture-grade estimate).
+LOG_NOISE = {"none": (0.0, 0.0, 0.0, 0.0), "dataset": None,
+             "campaign": (0.005, 0.02, 0.003, 0.02)}
+#: The simulated estimator's lag: its outputs are the state this long before [s].
+ESTIMATOR_LAG = 0.01
+
+
+@dataclass(frozen=True)
+class SimulatedLog:
+    path: str
+    label: str
+    held_out: bool
+
+
+def write_flight_logs(directory: str, config: DatasetConfig = DatasetConfig(),
+                      params: QuadrotorParams = QuadrotorParams(), noise: str = "dataset",
+                      lag: float = ESTIMATOR_LAG, progress: bool = True) -> List[SimulatedLog]:
+    """Flies D_meta's conditions (the very trajectories, platforms and winds of
+    :func:`generate_dataset` with ``config``) and writes each condition's two segments as one
+    PX4 ULog (``condition-<i>-wind-<speed>.ulg``), with sensor noise (``noise``: a key of
+    :data:`LOG_NOISE`) and the estimator's ``lag`` [s]."""
+    from .flightlogs.px4 import simulated_topics, write_simulated_ulog
+    if noise not in LOG_NOISE:
+        raise ValueError(f"noise must be one of {sorted(LOG_NOISE)}, got {noise!r}")
+    if not lag >= 0:
+        raise ValueError(f"lag must be non-negative, got {lag!r}")
+    levels = LOG_NOISE[noise] or (config.position_noise, config.velocity_noise,
+                                  config.attitude_noise, config.rate_noise)
+    std = np.repeat(levels, 3)
+    rng = np.random.default_rng(config.seed)
+    sampling = np.random.default_rng(config.seed + 104729)  # topics' phases and drops
+    os.makedirs(directory, exist_ok=True)
+    from .progress import Progress
+    winds = config.conditions()
+    bar = Progress(2 * len(winds), "flight logs", "segment", enabled=progress)
+    pending, out = [], []
+    for i, wind, seg, signals in flights(config, params, rng):
+        # the same draws as measure(): the next condition flies D_meta's trajectories
+        pending.append({**signals, "noise": rng.standard_normal(signals["state"].shape)})
+        bar.update(1, wind=f"{wind.speed:g} m/s")
+        if seg == 1:
+            label = f"wind-{wind.speed:g}"
+            path = os.path.join(directory, f"condition-{i}-{label}.ulg")
+            write_simulated_ulog(path, simulated_topics(pending, params, std, lag, sampling),
+                                 info={"sim_wind_speed": f"{wind.speed:g}",
+                                       "sim_noise": noise, "sim_estimator_lag": f"{lag:g}"})
+            out.append(SimulatedLog(path, label, i >= config.num_train))
+            pending = []
+    bar.close()
+    return out
 
 
 # -- what `drake-mlmpc train` runs ------------------------------------------------------

@@ -104,6 +104,18 @@ TUBE_TABLE: Dict[str, str] = {
                                "('x sigma_F': scaled by the estimated force's deviation)",
 }
 
+#: ``drake-mlmpc dataset ulog|csv``: what the flight logs gave, per condition.
+DATASET_TABLE: Dict[str, str] = {
+    "condition": "the condition's name (--condition; default: the file's name)",
+    "split": "train, or held-out (--held-out: kept out of training, evaluated on)",
+    "segments": "airborne segments kept (after --trim, gaps and the 1 s minimum)",
+    "samples": "samples on the uniform time base (--rate)",
+    "time s": "their duration [s]",
+    "|y| rms N": "root mean square of |y|, the residual of eq. (D_i_dataset) [N]",
+    "y-f rmse N": "RMSE of y against the true force the log recorded (simulated logs; "
+                  "'unknown' otherwise) [N]",
+}
+
 #: The campaign's results table (CSV): one row per run.
 CAMPAIGN_COLUMNS: Dict[str, str] = {
     "run_id": "scenario|truth|configuration|backend|wind<i>|seed<s>: what identifies a run",
@@ -138,6 +150,7 @@ TABLES: Tuple[Tuple[str, Mapping[str, str]], ...] = (
     ("drake-mlmpc campaign / summary: worst case and faults", SUMMARY_FAULTS),
     ("drake-mlmpc summary --pivot", PIVOT),
     ("drake-mlmpc tube calibrate / test: coverage", TUBE_TABLE),
+    ("drake-mlmpc dataset ulog / csv: the flight logs' conditions", DATASET_TABLE),
     ("The campaign's results table (CSV)", CAMPAIGN_COLUMNS),
 )
 

@@ -196,7 +196,8 @@ def test_progress_is_drawn_on_a_terminal_only(monkeypatch):
 
 
 @pytest.mark.parametrize("command", [[], ["run"], ["campaign"], ["tube"], ["summary"],
-                                     ["train"], ["ccm"], ["benchmark"]])
+                                     ["train"], ["dataset"], ["export"], ["ccm"],
+                                     ["benchmark"]])
 def test_every_help_page_prints(command, capsys):
     with pytest.raises(SystemExit) as exit_:
         main(command + ["--help"])
@@ -300,6 +301,8 @@ def test_every_column_a_user_sees_is_explained():
         assert name in pages["summary"] and name in pages["campaign"], name
     for name in glossary.TUBE_TABLE:
         assert name in pages["tube"], name
+    for name in glossary.DATASET_TABLE:
+        assert name in pages["dataset"], name
     explained = {c.strip() for key in glossary.CAMPAIGN_COLUMNS for c in key.split(",")}
     for column in COLUMNS:
         base = column.replace("heuristic_", "<tube>_").replace("calibrated_", "<tube>_")
