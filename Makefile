@@ -7,11 +7,11 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 OUT ?= out
 
-.PHONY: demo test test-fast bench benchmark docs model metric tube tube-eval clean
+.PHONY: demo test test-fast bench benchmark docs model metric tube tube-eval flight-logs clean
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check -c constraints.txt -e '.[test,bench,docs]'
+	$(PY) -m pip install --quiet --disable-pip-version-check -c constraints.txt -e '.[test,bench,docs,onnx]'
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -68,6 +68,14 @@ tube: $(STAMP)
 tube-eval: $(STAMP)
 	$(PY) -m drake_mlmpc.cli tube test examples/tubes/courses.yaml
 	$(PY) -m drake_mlmpc.cli tube test examples/tubes/binding-shift.yaml
+
+# The flight-log round trip (about 25 min on 2 cores): D_meta's conditions written as PX4
+# logs and read back (residual RMSE against the known force, three noise levels), phi
+# trained on the logs, then flown against the shipped phi and offset-free on the
+# evaluation's courses, paired on the same seeds.
+flight-logs: $(STAMP)
+	$(PY) examples/flight_logs.py --out $(OUT)/flight-logs
+	$(PY) -m drake_mlmpc.cli campaign examples/campaigns/flight-logs.yaml
 
 clean:
 	rm -rf $(OUT) .pytest_cache
