@@ -201,6 +201,24 @@ def test_a_campaign_flies_the_model_its_spec_names(tmp_path, capsys, basis):
     assert "bad.npz" in capsys.readouterr().err and len(read_table(str(out))) == 2
 
 
+def test_a_variant_flies_its_own_model_beside_the_campaigns(tmp_path, basis):
+    import yaml
+    basis.save(str(tmp_path / "mine.npz"))
+    spec = dict(SPEC, seeds=1, configurations=[
+        "ml-mpc", {"name": "ml-mpc-mine", "configuration": "ml-mpc", "model": "mine.npz"}],
+        scenarios=[{"preset": "figure8", "name": "figure8", "duration": 0.3}])
+    path = tmp_path / "spec.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    out = tmp_path / "table.csv"
+    assert main(["campaign", str(path), "--output", str(out), "--workers", "1"]) == 0
+    rows = {r["configuration"]: r for r in read_table(str(out))}
+    assert rows["ml-mpc"]["model"] == "" and rows["ml-mpc-mine"]["model"] == str(tmp_path / "mine.npz")
+    assert rows["ml-mpc"]["seed"] == rows["ml-mpc-mine"]["seed"]
+    with pytest.raises(CampaignSpecError, match=r"configurations\[1\].model"):
+        expand_campaign(dict(spec, configurations=[
+            "ml-mpc", {"name": "x", "configuration": "ml-mpc", "model": 3}]))
+
+
 # -- truths, draws and the evaluation summary ---------------------------------------------
 
 def test_truth_values_are_drawn_per_seed_at_any_depth():

@@ -136,12 +136,13 @@ def expand_campaign(spec: Mapping) -> List[RunSpec]:
             overrides = {k: v for k, v in truth.items() if k != "name"}
             for wi, w in enumerate(sc_winds):
                 for seed in seeds:
-                    for label, config, changes in variants:
+                    for label, config, changes, model in variants:
                         runs.append(RunSpec(
                             f"{name}|{truth['name']}|{label}|{backend}|wind{wi}|seed{seed}",
                             sc, name, config, backend, wi, dict(w), int(seed), noise,
                             truth_name=truth["name"], truth=overrides,
-                            label=label if label != config else "", changes=changes, **files))
+                            label=label if label != config else "", changes=changes,
+                            **{**files, **({"model": model} if model else {})}))
             # Every (scenario, truth, wind) combination must make a valid run for every value
             # its draws can take: each choice, both ends of each range (and the first seed's
             # wind and draws).
@@ -154,7 +155,7 @@ def expand_campaign(spec: Mapping) -> List[RunSpec]:
                         run_scenario(replace(first, truth=variant))
                     except (ScenarioFileError, ValueError, TypeError) as err:
                         raise CampaignSpecError(f"{where} on {name!r}: {err}") from err
-    for i, (label, _, changes) in enumerate(variants):
+    for i, (label, _, changes, _) in enumerate(variants):
         if changes:  # a variant's changes must make a valid scenario of every scenario
             for name in names:
                 first = next(r for r in runs if r.scenario_name == name and r.name == label)
@@ -167,21 +168,23 @@ def expand_campaign(spec: Mapping) -> List[RunSpec]:
 
 
 def _variant(entry, i: int) -> tuple:
-    """(label, registered configuration, scenario changes) of one ``configurations`` entry:
-    a registered name, or a variant ``{name: LABEL, configuration: NAME, changes: {...}}``
-    that flies NAME with the changes merged into every scenario (e.g. ``{cbac: {through:
-    pseudoinverse}}`` or ``{mpc: {position_weight: [50, 50, 50]}}``)."""
+    """(label, registered configuration, scenario changes, model file or None) of one
+    ``configurations`` entry: a registered name, or a variant ``{name: LABEL, configuration:
+    NAME, changes: {...}, model: FILE}`` that flies NAME with the changes merged into every
+    scenario (e.g. ``{cbac: {through: pseudoinverse}}`` or ``{mpc: {position_weight: [50,
+    50, 50]}}``) and, if given, its own disturbance model instead of the campaign's (two
+    models flown side by side on the same seeds)."""
     known = configuration_names()
     where = f"campaign.configurations[{i}]"
     if isinstance(entry, str):
         _check(entry in known, f"campaign.configurations: unknown configuration {entry!r}; "
                                f"expected one of {list(known)}")
-        return entry, entry, {}
+        return entry, entry, {}, None
     _check(isinstance(entry, Mapping), f"{where}: expected a configuration's name or a "
                                        f"variant mapping, got {entry!r}")
-    extra = set(entry) - {"name", "configuration", "changes"}
+    extra = set(entry) - {"name", "configuration", "changes", "model"}
     _check(not extra, f"{where}: unknown key(s) {sorted(extra)}; a variant has name, "
-                      f"configuration and changes")
+                      f"configuration, changes and model")
     label, config = entry.get("name"), entry.get("configuration")
     _check(isinstance(label, str) and label and " " not in label,
            f"{where}.name: expected a label without spaces, got {label!r}")
@@ -193,7 +196,10 @@ def _variant(entry, i: int) -> tuple:
     changes = entry.get("changes", {}) or {}
     _check(isinstance(changes, Mapping), f"{where}.changes: expected a mapping of scenario "
                                          f"fields, got {changes!r}")
-    return label, config, dict(changes)
+    model = entry.get("model")
+    _check(model is None or (isinstance(model, str) and model != ""),
+           f"{where}.model: expected a file path, got {model!r}")
+    return label, config, dict(changes), model
 
 
 def _check_winds(winds, path: str) -> list:
@@ -328,7 +334,13 @@ def load_campaign(path: str) -> dict:
     if not isinstance(data, Mapping):
         raise CampaignSpecError(f"{path}: expected a mapping, got {data!r}")
     data = dict(data)
+    here = os.path.dirname(os.path.abspath(path))
     for key in ("model", "metric"):
         if isinstance(data.get(key), str) and not os.path.isabs(data[key]):
-            data[key] = os.path.join(os.path.dirname(os.path.abspath(path)), data[key])
+            data[key] = os.path.join(here, data[key])
+    if isinstance(data.get("configurations"), list):  # a variant's own model, likewise
+        data["configurations"] = [
+            {**c, "model": os.path.join(here, c["model"])}
+            if isinstance(c, Mapping) and isinstance(c.get("model"), str) and c["model"]
+            and not os.path.isabs(c["model"]) else c for c in data["configurations"]]
     return data
