@@ -354,6 +354,14 @@ def test_paired_ratios_are_geometric_never_pool_models_and_count_crashes():
     nominal = [s for s in summarize(rows, "ml-mpc") if s["configuration"] == "nominal"]
     assert sorted(s["ratio_mean"] for s in nominal) == pytest.approx([0.5, 2.0])
     assert all(s["runs"] == 1 for s in summarize(rows, "ml-mpc"))
+    # A variant's own model pairs with the reference's one model on the same seed, ...
+    rows = [_row("ml-mpc", 0, 0.10), _row("mine", 0, 0.05, model="mine.npz")]
+    mine = next(s for s in summarize(rows, "ml-mpc") if s["configuration"] == "mine")
+    assert mine["ratio_mean"] == pytest.approx(0.5) and mine["ratio_pairs"] == 1
+    # ... and with none where the reference flew two models there (which one is unclear).
+    rows += [_row("ml-mpc", 0, 0.20, model="new")]
+    mine = next(s for s in summarize(rows, "ml-mpc") if s["configuration"] == "mine")
+    assert mine["ratio_pairs"] == 0
     # A crash is not a pair: it is counted, and the crashes column has it.
     rows = [_row("ml-mpc", k, 0.02) for k in range(4)] + \
         [_row("other", k, 0.03, crashed=int(k > 0)) for k in range(4)]

@@ -53,7 +53,9 @@ def summarize(rows: Iterable[Mapping], reference: Optional[str] = None) -> List[
     wind: its geometric mean (the mean of the log-ratios, so that 0.5 and 2 average to 1)
     with a 95 % interval, how often this configuration's RMSE was the lower, and the pairs
     left out because one side crashed (``ratio_crashed_pairs``; the crashes themselves
-    are counted in ``crashes``)."""
+    are counted in ``crashes``). A run pairs with the reference flown with the same model;
+    one flown with a model the reference never flew (a variant's own) pairs with the
+    reference's run on its seed where the reference flew one model there."""
     rows = list(rows)
     groups: Dict[tuple, List[Mapping]] = {}
     for row in rows:
@@ -61,6 +63,11 @@ def summarize(rows: Iterable[Mapping], reference: Optional[str] = None) -> List[
                            _flown_with(row)), []).append(row)
     by_pair = {(r["scenario"], row_truth(r), _flown_with(r), r["wind_index"], r["seed"]): r
                for r in rows if r["configuration"] == reference}
+    # A variant flying its own model has no reference row with that model: it pairs with
+    # the reference's run on the same seed when there is exactly one (one model flown).
+    by_seed: Dict[tuple, List[Mapping]] = {}
+    for (scenario, truth, (backend, _, metric), wind, seed), r in by_pair.items():
+        by_seed.setdefault((scenario, truth, backend, metric, wind, seed), []).append(r)
     out = []
     for (scenario, truth, config, flown_with), group in sorted(groups.items()):
         rmse, max_error = _finite(group, "rmse"), _finite(group, "max_error")
@@ -90,7 +97,11 @@ def summarize(rows: Iterable[Mapping], reference: Optional[str] = None) -> List[
             for r in group:
                 ref = by_pair.get((scenario, truth, flown_with, r["wind_index"], r["seed"]))
                 if ref is None:
-                    continue
+                    refs = by_seed.get((scenario, truth, flown_with[0], flown_with[2],
+                                        r["wind_index"], r["seed"]), [])
+                    if len(refs) != 1:
+                        continue
+                    ref = refs[0]
                 if _number(r["crashed"]) or _number(ref["crashed"]):
                     crashed_pairs += 1
                 elif _number(ref["rmse"]) > 0 and _number(r["rmse"]) > 0:

@@ -79,8 +79,9 @@ def read_results(path: str, problems: Optional[List[str]] = None,
     """:func:`read_table` of a file that must be a results table of this version: a missing
     file, a file that is not a results table (another CSV, any other file) or one written
     with other columns raises naming it (FileNotFoundError, ResultsTableError); with
-    ``one_model``, so does a table of runs flown with several model or metric files (whose
-    summaries would mix what must not be pooled)."""
+    ``one_model``, so does a table in which one configuration was flown with several model
+    or metric files (two campaigns' runs in one table; a variant flying its own model is
+    one configuration with one model, and is summarised beside the others)."""
     if not os.path.exists(path):
         raise FileNotFoundError(f"{path}: no such results table")
     try:
@@ -95,10 +96,15 @@ def read_results(path: str, problems: Optional[List[str]] = None,
                                 f"{', '.join(COLUMNS[:4])}, ...)")
     check_header(path)
     rows = read_table(path, problems)
-    files = {(r.get("model") or "", r.get("metric") or "") for r in rows}
-    if one_model and len(files) > 1:
-        raise ResultsTableError(f"{path}: holds runs flown with several model and metric files "
-                                f"{sorted(files)}; summarise each campaign's own table")
+    files: Dict[str, set] = {}
+    for r in rows:
+        files.setdefault(str(r["configuration"]), set()).add((r.get("model") or "",
+                                                              r.get("metric") or ""))
+    mixed = {c: sorted(f) for c, f in files.items() if len(f) > 1}
+    if one_model and mixed:
+        config, flown = next(iter(sorted(mixed.items())))
+        raise ResultsTableError(f"{path}: holds runs of {config} flown with several model and "
+                                f"metric files {flown}; summarise each campaign's own table")
     return rows
 
 
