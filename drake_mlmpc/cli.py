@@ -157,6 +157,9 @@ def _add_dataset(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mass", type=float, default=None, metavar="KG",
                    help="the vehicle's mass, which scales PX4's normalised thrust to newtons "
                         "and y (default: the library's vehicle, 1.0 kg)")
+    p.add_argument("--hover-thrust", type=float, default=None, metavar="T",
+                   help="ulog: the normalised thrust that hovers the vehicle, instead of the "
+                        "log's hover_thrust_estimate (or MPC_THR_HOVER in older logs)")
     p.add_argument("--condition", nargs="+", default=None, metavar="NAME",
                    help="one condition name per file, in order; files may share one "
                         "(default: each file its own, named after it)")
@@ -171,6 +174,9 @@ def _add_dataset(p: argparse.ArgumentParser) -> None:
                    help="a longer gap: refuse the file (default) or split the segment there")
     p.add_argument("--trim", type=float, default=TRIM, metavar="S",
                    help=f"time cut from each end of an airborne segment (default {TRIM:g} s)")
+    p.add_argument("--fd-half-window", type=int, default=2, metavar="N",
+                   help="samples each side of y's central velocity difference (default 2: "
+                        "+-20 ms at 100 Hz)")
     p.add_argument("--noise", choices=sorted(LOG_NOISE), default="dataset",
                    help="simulate: the sensor noise (none; dataset: D_meta's own, the "
                         "default; campaign: the campaigns')")
@@ -342,9 +348,9 @@ def _cmd_dataset(args) -> int:
         raise ValueError(f"dataset {args.source}: no flight log given")
     _check_outputs((args.output, "--output", False))
     options = LogOptions(rate=args.rate, max_gap=args.max_gap, on_gap=args.on_gap,
-                         trim=args.trim)
+                         trim=args.trim, fd_half_window=args.fd_half_window)
     dataset, notes = dataset_from_logs(args.files, args.source, args.condition, args.held_out,
-                                       params, options)
+                                       params, options, args.hover_thrust)
     dataset.save(args.output)
     print(format_dataset(dataset, notes, mass_given=args.mass is not None))
     print(f"wrote {args.output}")

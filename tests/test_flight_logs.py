@@ -23,7 +23,7 @@ from drake_mlmpc.flightlogs.frames import (ned_from_world, normalized_from_thrus
 from drake_mlmpc.flightlogs.px4 import (GROUND_TIME, read_ulog, simulated_topics,
                                         write_simulated_ulog)
 from drake_mlmpc.flightlogs.records import (FlightLogError, FlightRecord, LogOptions, Signal,
-                                            resample, to_dataset)
+                                            airborne_intervals, resample, to_dataset)
 from drake_mlmpc.flightlogs.report import residual_rmse
 from drake_mlmpc.flightlogs.ulog_format import Topic, write_ulog
 from drake_mlmpc.learning.dataset import DatasetConfig, MetaDataset
@@ -128,7 +128,9 @@ ONE_FLIGHT = _one_flight()
 def test_simulated_logs_give_back_the_known_force(logs):
     paths = [log.path for log in logs["none"]]
     labels = [log.label for log in logs["none"]]
-    dataset, notes = dataset_from_logs(paths, "ulog", labels, ["wind-4"], PARAMS)
+    # no trim: the segments' very ends count too (no sample on the ground leaks in)
+    dataset, notes = dataset_from_logs(paths, "ulog", labels, ["wind-4"], PARAMS,
+                                       LogOptions(trim=0.0))
     assert notes == []
     assert dataset.labels == ("wind-0", "wind-8", "wind-4")
     assert dataset.train_conditions == [0, 1] and dataset.test_conditions == [2]
@@ -313,6 +315,51 @@ def test_a_gap_can_be_split_instead(topics, tmp_path):
     assert len(np.unique(dataset.segment)) == 3
     with pytest.raises(FlightLogError, match="refused"):
         dataset_from_logs([path], "ulog")
+
+
+def _every(topics, name, k):
+    """``name`` kept at every k-th sample (a sparser logging rate)."""
+    return [Topic(t.name, t.fields, {f: np.asarray(v)[::k] for f, v in t.data.items()})
+            if t.name == name else t for t in topics]
+
+
+def test_the_hover_thrust_can_be_given_and_sparse_signals_are_noted(topics, tmp_path, capsys):
+    path = str(tmp_path / "flight.ulg")
+    write_simulated_ulog(path, topics)
+    base = read_ulog(path, PARAMS)
+    given = read_ulog(path, PARAMS, hover_thrust=0.9)
+    np.testing.assert_allclose(given.thrust.values, base.thrust.values * 0.45 / 0.9, rtol=1e-6)
+    with pytest.raises(ValueError, match="hover thrust must be in"):
+        read_ulog(path, PARAMS, hover_thrust=1.5)
+    # PX4's default profile logs the local position at 10 Hz: y then averages over 0.1 s
+    sparse = str(tmp_path / "sparse.ulg")
+    write_simulated_ulog(sparse, _every(topics, "vehicle_local_position", 5))
+    _, notes = dataset_from_logs([sparse], "ulog")
+    assert any("vehicle_local_position is logged every 100 ms" in n for n in notes), notes
+    _, notes = dataset_from_logs([sparse], "ulog", options=LogOptions(fd_half_window=5))
+    assert notes == []
+    rc = main(["dataset", "csv", path, "--hover-thrust", "0.5", "--output",
+               str(tmp_path / "D.npz")])
+    assert rc == 1 and "--hover-thrust is for PX4 logs" in capsys.readouterr().err
+
+
+def test_the_land_detectors_first_stage_ends_a_segment(topics, tmp_path):
+    """Ground contact (stage 1) already ends the airborne interval: at touch-down the
+    residual carries the ground's reaction, which no disturbance model should learn."""
+    out = []
+    for t in topics:
+        if t.name == "vehicle_land_detected":
+            stamp = t.data["timestamp"].astype(float) * 1e-6
+            contact = (stamp > 4.0) & ~np.asarray(t.data["landed"], bool)
+            t = Topic(t.name, t.fields, {**t.data, "ground_contact": contact})
+        out.append(t)
+    path = str(tmp_path / "contact.ulg")
+    write_simulated_ulog(path, out)
+    intervals = airborne_intervals(read_ulog(path, PARAMS), trim=0.0)
+    # from the first sample of every signal after take-off (topics at 50-100 Hz) ...
+    assert GROUND_TIME <= intervals[0][0] <= GROUND_TIME + 0.03
+    # ... to the contact, at the land detector's next sample after 4 s (it runs at 2 Hz)
+    assert intervals[0][1] < 4.0 + 0.5
 
 
 def test_older_logs_read_through_their_own_topics(topics, tmp_path):

@@ -21,12 +21,13 @@ from .records import FlightLogError, FlightRecord, LogOptions, to_dataset
 KINDS = ("ulog", "csv")
 
 
-def read_flight(path: str, kind: str, params: QuadrotorParams = QuadrotorParams()
-                ) -> FlightRecord:
-    """One flight log of ``kind`` ("ulog" or "csv")."""
+def read_flight(path: str, kind: str, params: QuadrotorParams = QuadrotorParams(),
+                hover_thrust: Optional[float] = None) -> FlightRecord:
+    """One flight log of ``kind`` ("ulog" or "csv"; ``hover_thrust`` is a ULog's, see
+    :func:`~.px4.read_ulog`)."""
     if kind == "ulog":
         from .px4 import read_ulog
-        return read_ulog(path, params)
+        return read_ulog(path, params, hover_thrust)
     if kind == "csv":
         from .csvlog import read_csv
         return read_csv(path)
@@ -35,7 +36,8 @@ def read_flight(path: str, kind: str, params: QuadrotorParams = QuadrotorParams(
 
 def dataset_from_logs(paths: Sequence[str], kind: str, labels: Optional[Sequence[str]] = None,
                       held_out: Sequence[str] = (), params: QuadrotorParams = QuadrotorParams(),
-                      options: LogOptions = LogOptions()) -> Tuple[MetaDataset, List[str]]:
+                      options: LogOptions = LogOptions(), hover_thrust: Optional[float] = None
+                      ) -> Tuple[MetaDataset, List[str]]:
     """D_meta from flight logs (one condition per file, named after it, unless ``labels``
     names one per file) and the notes of what was dropped. Every file is read before
     anything is returned; the first that cannot be used raises :class:`FlightLogError`."""
@@ -46,9 +48,12 @@ def dataset_from_logs(paths: Sequence[str], kind: str, labels: Optional[Sequence
     elif len(labels) != len(paths):
         raise ValueError(f"--condition names {len(labels)} conditions for {len(paths)} files: "
                          "give one per file (files may share a name)")
-    records = [read_flight(p, kind, params) for p in paths]
+    if hover_thrust is not None and kind != "ulog":
+        raise ValueError(f"--hover-thrust is for PX4 logs (a CSV's thrust is in newtons), "
+                         f"got it with {kind}")
+    records = [read_flight(p, kind, params, hover_thrust) for p in paths]
     return to_dataset(records, labels, params, options, held_out,
-                      provenance={"kind": kind})
+                      provenance={"kind": kind, "hover_thrust": hover_thrust})
 
 
 __all__ = ["FlightLogError", "FlightRecord", "LogOptions", "KINDS", "read_flight",

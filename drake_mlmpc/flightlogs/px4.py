@@ -13,7 +13,8 @@ Topics read (uORB message definitions of PX4's ``msg/``); each sample's time is 
                                (older logs: ``actuator_controls_0.control[3]``, positive up)
 ``hover_thrust_estimate``      hover_thrust: the normalised thrust that hovers (else the
                                ``MPC_THR_HOVER`` parameter); f_u = thrust / hover * m g
-``vehicle_land_detected``      landed, maybe_landed: airborne while both are false (else
+``vehicle_land_detected``      landed, maybe_landed, ground_contact: airborne while all are
+                               false (else
                                ``vehicle_status.arming_state`` armed and 0.2 m above the start)
 =============================  =============================================================
 
@@ -169,9 +170,11 @@ def vehicle_type(ulog, path: str) -> int:
     return mav_type
 
 
-def read_ulog(path: str, params: QuadrotorParams = QuadrotorParams()) -> FlightRecord:
-    """One PX4 log as a flight in the library's frames; ``params.mass`` scales the thrust.
-    Raises :class:`FlightLogError` (one line, naming the file) for a log that cannot be used."""
+def read_ulog(path: str, params: QuadrotorParams = QuadrotorParams(),
+              hover_thrust: Optional[float] = None) -> FlightRecord:
+    """One PX4 log as a flight in the library's frames; ``params.mass`` scales the thrust,
+    by the log's hover-thrust estimate, or ``hover_thrust`` (normalised) when given (an old
+    log's ``MPC_THR_HOVER`` is often not the vehicle's). Raises :class:`FlightLogError` (one line, naming the file) for a log that cannot be used."""
     path = os.fspath(path)
     ulog = _open(path)
     vehicle_type(ulog, path)
@@ -201,7 +204,7 @@ def read_ulog(path: str, params: QuadrotorParams = QuadrotorParams()) -> FlightR
         sc = topics["sensor_combined"]
         t_w, rates = _ordered(_time(sc), _columns(sc, [f"gyro_rad[{i}]" for i in range(3)],
                                                   path, "sensor_combined"))
-    t_thrust, thrust = _thrust(topics, ulog, path, params)
+    t_thrust, thrust = _thrust(topics, ulog, path, params, hover_thrust)
     thrust_origin = ("vehicle_thrust_setpoint" if "vehicle_thrust_setpoint" in topics
                      else "actuator_controls_0")
 
@@ -228,8 +231,10 @@ def read_ulog(path: str, params: QuadrotorParams = QuadrotorParams()) -> FlightR
                         airborne, **extra, origins=origins)
 
 
-def _thrust(topics, ulog, path: str, params: QuadrotorParams):
-    """(times, f_u [N]) from the thrust setpoint and the hover-thrust estimate."""
+def _thrust(topics, ulog, path: str, params: QuadrotorParams,
+            hover_thrust: Optional[float] = None):
+    """(times, f_u [N]) from the thrust setpoint and the hover-thrust estimate (or the
+    given ``hover_thrust``)."""
     if "vehicle_thrust_setpoint" in topics:
         ts = topics["vehicle_thrust_setpoint"]
         t, tz = _ordered(_time(ts), _columns(ts, ["xyz[2]"], path, "vehicle_thrust_setpoint"))
@@ -239,14 +244,20 @@ def _thrust(topics, ulog, path: str, params: QuadrotorParams):
     else:
         raise FlightLogError(f"{path}: the log has no vehicle_thrust_setpoint topic (nor "
                              "actuator_controls_0)")
-    if "hover_thrust_estimate" in topics:
+    good = np.zeros(0, bool)
+    if hover_thrust is not None:
+        if not 0 < hover_thrust <= 1:
+            raise ValueError(f"hover thrust must be in (0, 1], got {hover_thrust!r}")
+    elif "hover_thrust_estimate" in topics:
         he = topics["hover_thrust_estimate"]
         t_h, hover = _ordered(_time(he), _columns(he, ["hover_thrust"], path,
                                                   "hover_thrust_estimate"))
         good = np.isfinite(hover[:, 0]) & (hover[:, 0] > 0)
         if "valid" in he:  # the estimate before it converged (e.g. on the ground)
             good &= _ordered(_time(he), np.asarray(he["valid"], dtype=bool))[1]
-    if "hover_thrust_estimate" in topics and np.any(good):
+    if hover_thrust is not None:
+        hover_at = np.full(len(t), float(hover_thrust))
+    elif np.any(good):
         hover_at = np.interp(t, t_h[good], hover[good, 0])
     elif "MPC_THR_HOVER" in ulog.initial_parameters:
         hover_at = np.full(len(t), float(ulog.initial_parameters["MPC_THR_HOVER"]))
@@ -264,8 +275,9 @@ def _airborne(topics, t_lp: np.ndarray, p: np.ndarray, path: str) -> Signal:
         ld = topics["vehicle_land_detected"]
         t = _time(ld)
         landed = np.asarray(ld["landed"], dtype=bool)
-        if "maybe_landed" in ld:
-            landed = landed | np.asarray(ld["maybe_landed"], dtype=bool)
+        for stage in ("maybe_landed", "ground_contact"):  # the detector's earlier stages
+            if stage in ld:
+                landed = landed | np.asarray(ld[stage], dtype=bool)
         t, up = _ordered(t, (~landed).astype(float))
         return Signal(t, up)
     if "vehicle_status" in topics and "arming_state" in topics["vehicle_status"]:
@@ -336,12 +348,19 @@ def simulated_topics(segments, params: QuadrotorParams, noise: np.ndarray, lag: 
     chunks, t0 = [], GROUND_TIME
     for seg in segments:
         t = seg["time"] - seg["time"][0]
-        lagged = np.column_stack([np.interp(t - lag, t, seg["state"][:, j]) for j in range(12)])
+        x = seg["state"]
+        # the state lag seconds earlier; before the segment's start, extrapolated back along
+        # its first step (the flight has no history there)
+        rate = (x[1] - x[0]) / dt
+        lagged = np.column_stack([np.interp(t - lag, t, x[:, j]) for j in range(12)])
+        early = t < lag
+        lagged[early] = x[0] + (t[early] - lag)[:, None] * rate
         measured = lagged + seg["noise"] * noise
-        measured[:, 9:12] = seg["state"][:, 9:12] + seg["noise"][:, 9:12] * noise[9:12]
-        chunks.append({"t": t0 + t, "measured": measured, "state": seg["state"],
+        measured[:, 9:12] = x[:, 9:12] + seg["noise"][:, 9:12] * noise[9:12]
+        # the land detector reports the flight once the estimator's outputs are the flight's
+        chunks.append({"t": t0 + t, "measured": measured, "state": x,
                        "thrust": seg["input"][:, 0], "force": seg["true_force"],
-                       "surface": seg["surface"], "air": np.ones(len(t), bool)})
+                       "surface": seg["surface"], "air": t >= lag - 1e-9})
         t0 += t[-1] + dt + GROUND_TIME
     # the ground stretches: at rest and level on the ground (z = 0) below the neighbouring
     # segment's start (or, after the last, its end), motors idle

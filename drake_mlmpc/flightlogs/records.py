@@ -104,20 +104,30 @@ class FlightRecord:
 
 
 def airborne_intervals(record: FlightRecord, trim: float = TRIM) -> List[Tuple[float, float]]:
-    """The [start, end] intervals in which the vehicle flies and every signal has samples,
-    ``trim`` seconds cut from each end."""
+    """The intervals in which the vehicle flies, ``trim`` seconds cut from each end.
+
+    An interval runs from a sample that says airborne to the next that says landed
+    (exclusive), and is then narrowed to where every signal has its own samples inside
+    it: from each signal's first sample at or after the start to its last before the end,
+    so that no resampled value leans on a sample taken on the ground."""
     t, up = record.airborne.time, record.airborne.values[:, 0] > 0.5
-    signals = record.signals().values()
-    first = max(s.time[0] for s in signals)
-    last = min(s.time[-1] for s in signals)
+    signals = list(record.signals().values())
     out = []
     edges = np.flatnonzero(np.diff(np.concatenate([[0], up.astype(int), [0]])))
     for i0, i1 in zip(edges[::2], edges[1::2]):
         start = t[i0]
-        end = t[i1] if i1 < len(t) else t[-1]
-        start, end = max(start, first) + trim, min(end, last) - trim
-        if end > start:
-            out.append((float(start), float(end)))
+        end = t[i1] if i1 < len(t) else np.inf
+        firsts, lasts = [], []
+        for sig in signals:
+            inside = sig.time[(sig.time >= start) & (sig.time < end)]
+            if len(inside) == 0:
+                break
+            firsts.append(inside[0])
+            lasts.append(inside[-1])
+        else:
+            start, end = max(firsts) + trim, min(lasts) - trim
+            if end > start:
+                out.append((float(start), float(end)))
     return out
 
 
@@ -210,11 +220,26 @@ class LogOptions:
             raise ValueError(f"fd_half_window must be >= 1, got {self.fd_half_window!r}")
 
 
+def sparse_signals(record: FlightRecord, window: float) -> List[str]:
+    """A note per signal logged more sparsely (median interval) than the residual's
+    finite-difference ``window`` [s]: y then averages over the signal's own interval."""
+    notes = []
+    for name in ("velocity", "attitude", "thrust"):
+        sig = getattr(record, name)
+        step = float(np.median(np.diff(sig.time))) if len(sig.time) > 1 else math.inf
+        if step > window * (1 + 1e-6):
+            notes.append(f"{record.source}: {record.origin(name)} is logged every "
+                         f"{step * 1e3:.0f} ms, more sparsely than y's {window * 1e3:.0f} ms "
+                         "window (log it faster, or widen --fd-half-window)")
+    return list(dict.fromkeys(notes))
+
+
 def segments(record: FlightRecord, params: QuadrotorParams,
              options: LogOptions = LogOptions()) -> Tuple[List[Dict[str, np.ndarray]], List[str]]:
     """The record's airborne segments as D_meta samples (with the residual y), and notes."""
     intervals, notes = split_at_gaps(record, airborne_intervals(record, options.trim),
                                      options.max_gap, options.on_gap)
+    notes += sparse_signals(record, 2 * options.fd_half_window / options.rate)
     out = []
     dt = 1.0 / options.rate
     for start, end in intervals:

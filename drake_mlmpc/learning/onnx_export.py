@@ -135,9 +135,13 @@ def phi_graph(basis: DisturbanceBasis) -> "onnx.ModelProto":
 
 
 def export_onnx(basis: DisturbanceBasis, path: Union[str, os.PathLike]) -> None:
-    """Writes :func:`phi_graph` of ``basis`` to the file ``path`` (conventionally ``.onnx``)."""
+    """Writes :func:`phi_graph` of ``basis`` to the file ``path`` (conventionally ``.onnx``),
+    atomically."""
+    from ..outputs import atomic_path
     onnx = _import("onnx")
-    onnx.save_model(phi_graph(basis), os.fspath(path))
+    model = phi_graph(basis)
+    with atomic_path(os.fspath(path)) as tmp:
+        onnx.save_model(model, tmp)
 
 
 def max_difference(basis: DisturbanceBasis,
