@@ -339,7 +339,8 @@ def _cmd_dataset(args) -> int:
         print("D_meta of them: drake-mlmpc dataset ulog "
               + " ".join(log.path for log in logs) + " --condition "
               + " ".join(log.label for log in logs) + " --held-out " + " ".join(held)
-              + " --output D.npz")
+              + " --trim 0 --output D.npz   (--trim 0: a simulated vehicle never touches "
+              "down)")
         return 0
     from .flightlogs import dataset_from_logs
     from .flightlogs.records import LogOptions

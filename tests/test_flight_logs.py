@@ -238,7 +238,8 @@ def _landed_throughout(topics):
     for t in topics:
         if t.name == "vehicle_land_detected":
             n = len(t.data["timestamp"])
-            t = Topic(t.name, t.fields, {**t.data, "landed": np.ones(n, bool), "maybe_landed": np.ones(n, bool)})
+            t = Topic(t.name, t.fields, {**t.data, "landed": np.ones(n, bool),
+                                         "maybe_landed": np.ones(n, bool)})
         out.append(t)
     return out
 
@@ -360,6 +361,29 @@ def test_the_land_detectors_first_stage_ends_a_segment(topics, tmp_path):
     assert GROUND_TIME <= intervals[0][0] <= GROUND_TIME + 0.03
     # ... to the contact, at the land detector's next sample after 4 s (it runs at 2 Hz)
     assert intervals[0][1] < 4.0 + 0.5
+
+
+def _nan_attitude(topics, start, length):
+    out = []
+    for t in topics:
+        if t.name == "vehicle_attitude":
+            stamp = t.data["timestamp"].astype(float) * 1e-6
+            q = np.array(t.data["q"], dtype=float)
+            q[(stamp > start) & (stamp < start + length)] = np.nan
+            t = Topic(t.name, t.fields, {**t.data, "q": q})
+        out.append(t)
+    return out
+
+
+def test_nan_samples_are_dropped_and_a_long_run_of_them_is_a_gap(topics, tmp_path):
+    short = str(tmp_path / "short.ulg")
+    write_simulated_ulog(short, _nan_attitude(topics, 3.0, 0.05))
+    d, _ = dataset_from_logs([short], "ulog")
+    assert np.all(np.isfinite(d.residual)) and np.all(np.isfinite(d.state))
+    long = str(tmp_path / "long.ulg")
+    write_simulated_ulog(long, _nan_attitude(topics, 3.0, 0.4))
+    with pytest.raises(FlightLogError, match="vehicle_attitude has no sample for"):
+        dataset_from_logs([long], "ulog")
 
 
 def test_older_logs_read_through_their_own_topics(topics, tmp_path):

@@ -56,12 +56,11 @@ def rotation_to_quaternion(R: np.ndarray) -> np.ndarray:
     k = np.argmax(cand, axis=-1)
     s = np.sqrt(np.maximum(np.take_along_axis(cand, k[..., None], -1)[..., 0], 1e-300))
     q = np.empty(R.shape[:-2] + (4,))
-    off = {  # the other three components times 4 s_k, for each k
-        0: ((R[..., 2, 1] - R[..., 1, 2]), (R[..., 0, 2] - R[..., 2, 0]), (R[..., 1, 0] - R[..., 0, 1])),
-        1: ((R[..., 2, 1] - R[..., 1, 2]), (R[..., 0, 1] + R[..., 1, 0]), (R[..., 0, 2] + R[..., 2, 0])),
-        2: ((R[..., 0, 2] - R[..., 2, 0]), (R[..., 0, 1] + R[..., 1, 0]), (R[..., 1, 2] + R[..., 2, 1])),
-        3: ((R[..., 1, 0] - R[..., 0, 1]), (R[..., 0, 2] + R[..., 2, 0]), (R[..., 1, 2] + R[..., 2, 1])),
-    }
+    # the other three components times 4 s_k, for each k
+    sum_ = lambda i, j: R[..., i, j] + R[..., j, i]  # noqa: E731
+    dif = lambda i, j: R[..., i, j] - R[..., j, i]  # noqa: E731
+    off = {0: (dif(2, 1), dif(0, 2), dif(1, 0)), 1: (dif(2, 1), sum_(0, 1), sum_(0, 2)),
+           2: (dif(0, 2), sum_(0, 1), sum_(1, 2)), 3: (dif(1, 0), sum_(0, 2), sum_(1, 2))}
     order = {0: (0, 1, 2, 3), 1: (1, 0, 2, 3), 2: (2, 0, 1, 3), 3: (3, 0, 1, 2)}
     for kk in range(4):
         m = k == kk

@@ -1,5 +1,6 @@
-"""PX4 flight logs (ULog, read with pyulog) as :class:`~drake_mlmpc.flightlogs.records.FlightRecord` s,
-and the simulator's flights written as PX4 would log them.
+"""PX4 flight logs (ULog, read with pyulog) as
+:class:`~drake_mlmpc.flightlogs.records.FlightRecord` s, and the simulator's flights written
+as PX4 would log them.
 
 Topics read (uORB message definitions of PX4's ``msg/``); each sample's time is its
 ``timestamp_sample`` where the message has one (when the sensor data was taken), else its
@@ -145,11 +146,15 @@ def _columns(fields, names, path, topic) -> np.ndarray:
 
 
 def _ordered(t: np.ndarray, *values: np.ndarray):
-    """Samples sorted by time with repeated times dropped."""
+    """Samples sorted by time, repeated times and non-finite values (an estimator not yet
+    initialised logs NaN) dropped; a long stretch of them is then a gap."""
     order = np.argsort(t, kind="stable")
     t = t[order]
+    values = tuple(np.asarray(v)[order] for v in values)
     keep = np.concatenate([[True], np.diff(t) > 0])
-    return (t[keep],) + tuple(v[order][keep] for v in values)
+    for v in values:
+        keep &= np.all(np.isfinite(v.reshape(len(v), -1)), axis=1)
+    return (t[keep],) + tuple(v[keep] for v in values)
 
 
 def vehicle_type(ulog, path: str) -> int:
@@ -174,7 +179,8 @@ def read_ulog(path: str, params: QuadrotorParams = QuadrotorParams(),
               hover_thrust: Optional[float] = None) -> FlightRecord:
     """One PX4 log as a flight in the library's frames; ``params.mass`` scales the thrust,
     by the log's hover-thrust estimate, or ``hover_thrust`` (normalised) when given (an old
-    log's ``MPC_THR_HOVER`` is often not the vehicle's). Raises :class:`FlightLogError` (one line, naming the file) for a log that cannot be used."""
+    log's ``MPC_THR_HOVER`` is often not the vehicle's). Raises :class:`FlightLogError`
+    (one line, naming the file) for a log that cannot be used."""
     path = os.fspath(path)
     ulog = _open(path)
     vehicle_type(ulog, path)
