@@ -332,6 +332,18 @@ def test_the_hover_thrust_can_be_given_and_sparse_signals_are_noted(topics, tmp_
     np.testing.assert_allclose(given.thrust.values, base.thrust.values * 0.45 / 0.9, rtol=1e-6)
     with pytest.raises(ValueError, match="hover thrust must be in"):
         read_ulog(path, PARAMS, hover_thrust=1.5)
+    # PX4 logs the estimate as NaN, not valid, until it has converged: those are skipped
+    converging = []
+    for t in topics:
+        if t.name == "hover_thrust_estimate":
+            early = t.data["timestamp"].astype(float) * 1e-6 < 1.0
+            t = Topic(t.name, t.fields, {**t.data,
+                                         "hover_thrust": np.where(early, np.nan, 0.45),
+                                         "valid": (~early).astype(np.uint8)})
+        converging.append(t)
+    late = str(tmp_path / "converging.ulg")
+    write_simulated_ulog(late, converging)
+    np.testing.assert_allclose(read_ulog(late, PARAMS).thrust.values, base.thrust.values)
     # PX4's default profile logs the local position at 10 Hz: y then averages over 0.1 s
     sparse = str(tmp_path / "sparse.ulg")
     write_simulated_ulog(sparse, _every(topics, "vehicle_local_position", 5))

@@ -256,11 +256,12 @@ def _thrust(topics, ulog, path: str, params: QuadrotorParams,
             raise ValueError(f"hover thrust must be in (0, 1], got {hover_thrust!r}")
     elif "hover_thrust_estimate" in topics:
         he = topics["hover_thrust_estimate"]
-        t_h, hover = _ordered(_time(he), _columns(he, ["hover_thrust"], path,
-                                                  "hover_thrust_estimate"))
-        good = np.isfinite(hover[:, 0]) & (hover[:, 0] > 0)
-        if "valid" in he:  # the estimate before it converged (e.g. on the ground)
-            good &= _ordered(_time(he), np.asarray(he["valid"], dtype=bool))[1]
+        # the estimate before it converged (e.g. on the ground) is not valid
+        valid = np.asarray(he["valid"], dtype=bool) if "valid" in he else \
+            np.ones(len(he["timestamp"]), bool)
+        t_h, hover, valid = _ordered(_time(he), _columns(he, ["hover_thrust"], path,
+                                                         "hover_thrust_estimate"), valid)
+        good = valid & (hover[:, 0] > 0)
     if hover_thrust is not None:
         hover_at = np.full(len(t), float(hover_thrust))
     elif np.any(good):
