@@ -139,6 +139,9 @@ def _add_train(p: argparse.ArgumentParser) -> None:
                    help="seed of D_meta's winds and trajectories and of training (default 0)")
     p.add_argument("--steps", type=int, default=None,
                    help="DAIML gradient steps (default: TrainingConfig's)")
+    p.add_argument("--restarts", type=int, default=1, metavar="K",
+                   help="train K times (training seeds --seed ... --seed + K - 1) and keep the "
+                        "phi with the lowest held-out MSE against the measured y (default 1)")
     p.add_argument("--no-discriminator", action="store_true",
                    help="train without DAIML's adversarial condition discriminator")
 
@@ -317,7 +320,8 @@ def _cmd_train(args) -> int:
     if args.steps is not None:
         kwargs["steps"] = args.steps
     out = train_model(args.output, DatasetConfig(seed=args.seed), TrainingConfig(**kwargs),
-                      dataset_path=args.dataset, save_dataset=args.save_dataset)
+                      dataset_path=args.dataset, save_dataset=args.save_dataset,
+                      restarts=args.restarts)
     print(report(out))
     return 0
 

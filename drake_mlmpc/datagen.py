@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import os
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Dict, Iterator, List, Optional, Tuple
 
 import numpy as np
@@ -186,14 +186,24 @@ class TrainOutput:
     training_time: float
     model_path: str
     dataset_path: Optional[str]
+    #: Per restart: (training seed, held-out MSE against y [N^2], against the true force).
+    restarts: Tuple[Tuple[int, float, float], ...] = ()
 
 
 def train_model(output: str, dataset_config: DatasetConfig = DatasetConfig(),
                 training_config: TrainingConfig = TrainingConfig(),
                 dataset_path: Optional[str] = None, save_dataset: Optional[str] = None,
-                progress: bool = True) -> TrainOutput:
+                progress: bool = True, restarts: int = 1) -> TrainOutput:
     """Builds (or loads, from ``dataset_path``) D_meta, trains phi with DAIML, evaluates it
-    on the held-out conditions and writes the model to ``output``."""
+    on the held-out conditions and writes the model to ``output``.
+
+    With ``restarts`` > 1, DAIML is run with training seeds seed, seed + 1, ... and the phi
+    kept is the one whose adapted prediction has the lowest MSE against the *measured*
+    residual y on the held-out conditions (what a real vehicle's logs give; the true force
+    is not used): DAIML's own randomness moves the flown RMSE by 10-20 %
+    (docs/flight-logs.md)."""
+    if restarts < 1:
+        raise ValueError(f"restarts must be >= 1, got {restarts!r}")
     start = time.perf_counter()
     if dataset_path is not None:
         dataset = MetaDataset.load(dataset_path)
@@ -203,16 +213,38 @@ def train_model(output: str, dataset_config: DatasetConfig = DatasetConfig(),
             os.makedirs(os.path.dirname(os.path.abspath(save_dataset)), exist_ok=True)
             dataset.save(save_dataset)
     dataset_time = time.perf_counter() - start
-    result = train_daiml(dataset, training_config, progress=progress)
-    rows = evaluate(result.basis, dataset, training_config.ridge)
+    if restarts > 1 and not dataset.test_conditions:
+        raise ValueError("--restarts chooses phi on held-out conditions, and this data set "
+                         "holds none out (dataset ... --held-out NAME)")
+    best, tried, wall = None, [], 0.0
+    for k in range(restarts):
+        config = replace(training_config, seed=training_config.seed + k)
+        result = train_daiml(dataset, config, progress=progress)
+        wall += result.wall_time
+        rows = evaluate(result.basis, dataset, training_config.ridge)
+        held = [r for r in rows if r.held_out]
+        score = float(np.mean([r.adapted for r in held])) if held else float("nan")
+        truth = float(np.mean([r.adapted_true for r in held])) if held else float("nan")
+        tried.append((config.seed, score, truth))
+        if best is None or score < best[0]:
+            best = (score, result, rows)
+    _, result, rows = best
+    basis = result.basis
+    if restarts > 1:
+        basis = replace(basis, metadata=dict(basis.metadata, restarts=[
+            {"seed": s, "held_out_mse_y": m, "held_out_mse_true": t} for s, m, t in tried]))
     os.makedirs(os.path.dirname(os.path.abspath(output)), exist_ok=True)
-    result.basis.save(output)
-    return TrainOutput(result.basis, rows, dataset_time, result.wall_time, output,
-                       dataset_path or save_dataset)
+    basis.save(output)
+    return TrainOutput(basis, rows, dataset_time, wall, output,
+                       dataset_path or save_dataset, tuple(tried) if restarts > 1 else ())
 
 
 def report(out: TrainOutput) -> str:
-    return "\n".join([
+    kept = min(out.restarts, key=lambda r: r[1]) if out.restarts else None
+    restarts = [f"restart with training seed {s}: held-out MSE {m:.4f} N^2 against y "
+                f"({t:.4f} against the true force)" + ("   <- kept" if (s, m, t) == kept else "")
+                for s, m, t in out.restarts]
+    return "\n".join(restarts + [
         format_evaluation(out.evaluation),
         f"data set: {out.dataset_time:.1f} s, DAIML training: {out.training_time:.1f} s, "
         f"Lipschitz bound of phi: {out.basis.lipschitz_bound():.3f} (gamma {out.basis.gamma:g})",

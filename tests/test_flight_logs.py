@@ -195,12 +195,24 @@ def test_the_cli_turns_logs_into_a_dataset_train_reads(logs, tmp_path, capsys):
     # train --dataset reads it: phi trained on the logs' two training conditions
     assert main(["dataset", "ulog", *paths, "--output", str(out), "--condition", "a", "b",
                  "c", "--held-out", "c"]) == 0
-    assert main(["train", "--dataset", str(out), "--output", str(model), "--steps", "20"]) == 0
+    assert main(["train", "--dataset", str(out), "--output", str(model), "--steps", "20",
+                 "--restarts", "2"]) == 0
     text = capsys.readouterr().out
     assert "held-out" in text and "   c" in text and f"wrote {model}" in text
     from drake_mlmpc.learning.basis import load_model
     trained = load_model(str(model))
     assert trained.metadata["dataset"]["trained_on"] == ["a", "b"]
+    # two restarts (training seeds 0 and 1); the one kept has the lower held-out MSE on y
+    tried = trained.metadata["restarts"]
+    assert [r["seed"] for r in tried] == [0, 1]
+    kept = min(tried, key=lambda r: r["held_out_mse_y"])
+    assert trained.metadata["training"]["seed"] == kept["seed"] and "<- kept" in text
+    # restarts choose on held-out conditions: a data set without any is refused
+    assert main(["dataset", "ulog", *paths, "--output", str(out)]) == 0
+    capsys.readouterr()
+    assert main(["train", "--dataset", str(out), "--output", str(model), "--steps", "5",
+                 "--restarts", "2"]) == 1
+    assert "holds none out" in capsys.readouterr().err
 
 
 def test_export_writes_phi_as_onnx_equal_to_numpy(tmp_path, capsys):
