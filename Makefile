@@ -69,7 +69,7 @@ tube-eval: $(STAMP)
 	$(PY) -m drake_mlmpc.cli tube test examples/tubes/courses.yaml
 	$(PY) -m drake_mlmpc.cli tube test examples/tubes/binding-shift.yaml
 
-# The flight-log round trip (about 25 min on 2 cores): D_meta's conditions written as PX4
+# The flight-log round trip (about 45 min on 2 cores): D_meta's conditions written as PX4
 # logs and read back (residual RMSE against the known force, three noise levels), phi
 # trained on the logs, then flown against the shipped phi and offset-free on the
 # evaluation's courses, paired on the same seeds.

@@ -28,6 +28,7 @@ nav:
   - Home: index.md
   - The library: library.md
   - Tutorial: tutorial.md
+  - Your own flights: flight-logs.md
   - The house: architecture.md
   - The paper:
       - The learned disturbance model: model.md
