@@ -200,7 +200,7 @@ def train_model(output: str, dataset_config: DatasetConfig = DatasetConfig(),
     With ``restarts`` > 1, DAIML is run with training seeds seed, seed + 1, ... and the phi
     kept is the one whose adapted prediction has the lowest MSE against the *measured*
     residual y on the held-out conditions (what a real vehicle's logs give; the true force
-    is not used): DAIML's own randomness moves the flown RMSE by 10-20 %
+    is not used): DAIML's own randomness moves the flown RMSE by up to a quarter
     (docs/flight-logs.md)."""
     if restarts < 1:
         raise ValueError(f"restarts must be >= 1, got {restarts!r}")
