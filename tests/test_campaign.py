@@ -8,6 +8,7 @@ import pytest
 from drake_mlmpc.campaign import (COLUMNS, TIMING_COLUMNS, CampaignSpecError, LocalExecutor,
                                   RunSpec, draw_wind, execute_run, expand_campaign,
                                   format_summary, read_table, run_campaign, summarize)
+from drake_mlmpc.campaign import DaskExecutor
 from drake_mlmpc.cli import main
 
 SPEC = {
@@ -160,6 +161,73 @@ def test_dask_and_the_local_pool_give_the_same_table_and_tables_resume(tmp_path,
     assert [(s["configuration"], s["runs"]) for s in summary] == [("ml-mpc", 3), ("nominal", 3)]
     assert all(s["crashes"] == 0 for s in summary)
     assert "ml-mpc" in format_summary(summary)
+
+
+def _wait_for_rows(path, count, timeout=120.0):
+    import time
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if path.exists() and len(path.read_text().splitlines()) > count:
+            return
+        time.sleep(0.2)
+    raise AssertionError(f"{path} did not reach {count} rows in {timeout} s")
+
+
+@pytest.mark.slow
+def test_a_killed_dask_worker_costs_no_run_and_duplicates_none(tmp_path):
+    """A worker process SIGKILLed mid-campaign: its nanny starts another, the scheduler
+    flies the lost runs again, and every run is in the table exactly once."""
+    import os
+    import signal
+    import threading
+    from distributed import Client, LocalCluster
+    spec = dict(SPEC, seeds=list(range(6)))
+    out = tmp_path / "table.csv"
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        pids = client.run(os.getpid)
+        done = {}
+        thread = threading.Thread(target=lambda: done.setdefault("rows", run_campaign(
+            spec, str(out), DaskExecutor(client), progress=False)))
+        thread.start()
+        _wait_for_rows(out, 2)
+        os.kill(next(iter(pids.values())), signal.SIGKILL)
+        thread.join(300)
+        assert not thread.is_alive()
+        assert client.run(os.getpid) != pids  # the nanny started another worker
+    rows = read_table(str(out))
+    ids = [r["run_id"] for r in rows]
+    assert len(ids) == len(set(ids)) == 12 and all(r["crashed"] == 0 for r in rows)
+    assert len(done["rows"]) == 12
+
+
+@pytest.mark.slow
+def test_a_killed_campaign_leaves_no_worker_behind(tmp_path):
+    """The parent killed outright (no chance to stop its pool): its workers end on their
+    own instead of flying on, orphaned."""
+    import json
+    import subprocess
+    import sys
+    import psutil
+    out = tmp_path / "table.csv"
+    spec = dict(SPEC, seeds=list(range(20)))
+    code = ("import json, sys; from drake_mlmpc.campaign import run_campaign, LocalExecutor; "
+            f"run_campaign(json.loads(sys.argv[1]), {str(out)!r}, LocalExecutor(2), "
+            "progress=False)")
+    parent = subprocess.Popen([sys.executable, "-c", code, json.dumps(spec)])
+    try:
+        _wait_for_rows(out, 1)
+        workers = psutil.Process(parent.pid).children(recursive=True)
+        assert len([w for w in workers if "spawn_main" in " ".join(w.cmdline())]) == 2
+    finally:
+        parent.kill()
+        parent.wait()
+    gone, alive = psutil.wait_procs(workers, timeout=15)
+    alive = [w for w in alive if w.status() != psutil.STATUS_ZOMBIE]
+    left = [w.cmdline() for w in alive]
+    for w in alive:  # an orphan must not outlive a failing test either
+        w.kill()
+    assert not left, left
 
 
 def test_the_campaign_command_writes_the_table_and_the_summary(tmp_path, capsys):

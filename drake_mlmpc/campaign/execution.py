@@ -117,9 +117,20 @@ def make_executor(workers: Optional[int] = None, scheduler=None):
 
 
 def _ignore_interrupts() -> None:
-    """Workers leave Ctrl-C to the parent, which stops them (no traceback per worker)."""
+    """Workers leave Ctrl-C to the parent, which stops them (no traceback per worker), and
+    end themselves within a second of the parent's death however it died (a parent killed
+    outright cannot stop them: they would fly on, orphaned, and keep the machine busy)."""
     import signal
+    import threading
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
 
 
 class DaskExecutor:
