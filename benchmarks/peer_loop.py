@@ -1,0 +1,94 @@
+"""The closed loop against a peer's plain one, side by side in one run.
+
+    python benchmarks/peer_loop.py [--duration 16] [--repeats 3]
+
+The peer is RotorPy 3.0.0 (the `bench` extra; the package never imports it): its
+`simulate()` loop (`Environment.run`) with its SE3 geometric controller on a figure-8
+(Lissajous) trajectory, a 10 ms step, no wind, no planner, no estimator, no learned model.
+The full method here is `ml-mpc` with RTI at 50 Hz on the 16 s figure-8 in the 12 m/s
+crosswind (the estimator, phi, the CBAC and the attitude loop at 100 Hz). Each is flown
+``--repeats`` times, alternating, and the table gives each one's real-time factor
+(simulated / wall time), the median, and the ratio of the medians: absolute times move
+between runs and machines, ratios measured in one run do not.
+"""
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+
+
+def rotorpy_loop(duration: float, tracking: bool = False):
+    """Wall time [s] of RotorPy's SE3 loop flying ``duration`` seconds of a figure-8 (with
+    ``tracking``: also its RMSE [m] to the trajectory, that the peer's loop did its work)."""
+    from rotorpy.controllers.quadrotor_control import SE3Control
+    from rotorpy.environments import Environment
+    from rotorpy.trajectories.lissajous_traj import TwoDLissajous
+    from rotorpy.vehicles.crazyflie_params import quad_params
+    from rotorpy.vehicles.multirotor import Multirotor
+    trajectory = TwoDLissajous(A=1.0, B=1.0, a=1, b=2, height=1.0)
+    start = trajectory.update(0.0)  # start on the trajectory, at its speed
+    state = {"x": np.array(start["x"], dtype=float), "v": np.array(start["x_dot"], dtype=float),
+             "q": np.array([0, 0, 0, 1.0]), "w": np.zeros(3), "wind": np.zeros(3),
+             "rotor_speeds": np.full(4, 1788.53)}
+    env = Environment(vehicle=Multirotor(quad_params, initial_state=state),
+                      controller=SE3Control(quad_params), trajectory=trajectory, sim_rate=100)
+    tic = time.perf_counter()
+    result = env.run(t_final=duration, use_mocap=False, terminate=False, plot=False,
+                     animate_bool=False, verbose=False)
+    wall = time.perf_counter() - tic
+    if not tracking:
+        return wall
+    error = result["state"]["x"] - result["flat"]["x"]
+    return wall, float(np.sqrt(np.mean(np.sum(error * error, axis=1))))
+
+
+def full_method_loop(duration: float, basis, metric) -> float:
+    """Wall time [s] of ml-mpc (RTI at 50 Hz) flying ``duration`` seconds of the figure-8 in
+    the 12 m/s crosswind (the diagram built outside the timing)."""
+    from dataclasses import replace
+
+    from drake_mlmpc.runner import build
+    from drake_mlmpc.scenarios import figure8
+    from drake_mlmpc.simulation import simulate
+    sc = figure8(12.0, duration=duration)
+    sc = replace(sc, mpc=replace(sc.mpc, backend="rti", period=0.02))
+    built = build("ml-mpc", sc, basis=basis, metric=metric)
+    tic = time.perf_counter()
+    simulate(built, duration)
+    return time.perf_counter() - tic
+
+
+def peer_table(duration: float = 16.0, repeats: int = 3) -> str:
+    from drake_mlmpc.artefacts import load_artefacts
+    basis, metric = load_artefacts()
+    rotorpy_loop(min(duration, 1.0))          # imports and first-call costs, untimed
+    full_method_loop(min(duration, 1.0), basis, metric)
+    rtf = {"peer": [], "full": []}
+    for _ in range(repeats):
+        rtf["peer"].append(duration / rotorpy_loop(duration))
+        rtf["full"].append(duration / full_method_loop(duration, basis, metric))
+    lines = [f"Closed loop against RotorPy's SE3 loop, {duration:g} s each, {repeats} runs "
+             "alternating: real-time factor (simulated / wall time)",
+             f"{'loop':<52}{'runs':>22}{'median':>8}"]
+    names = {"peer": "RotorPy 3.0.0 simulate(), SE3 control, 10 ms",
+             "full": "ml-mpc, RTI 50 Hz, 12 m/s crosswind (this library)"}
+    for key in ("peer", "full"):
+        runs = " ".join(f"{v:.2f}" for v in rtf[key])
+        lines.append(f"{names[key]:<52}{runs:>22}{statistics.median(rtf[key]):>8.2f}")
+    ratio = statistics.median(rtf["full"]) / statistics.median(rtf["peer"])
+    lines.append(f"ratio of the medians (full method / peer): {ratio:.2f}")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=16.0, help="flight length [s]")
+    parser.add_argument("--repeats", type=int, default=3, help="runs of each, alternating")
+    args = parser.parse_args(argv)
+    print(peer_table(args.duration, args.repeats))
+
+
+if __name__ == "__main__":
+    main()
