@@ -28,12 +28,14 @@ test-fast: $(STAMP)
 bench: benchmark
 
 # Speed side by side in one run (about 11 min): the closed loop against RotorPy's SE3 loop
-# (peer_loop.py), the planner's back ends against CasADi's
+# (peer_loop.py), the RTI's QP by OSQP and by other solvers on the same instances
+# (qp_solvers.py), the planner's back ends against CasADi's
 # solvers on the same instances (peers.py), where a Drake Ipopt solve spends its time and
 # what was tried (ipopt_evaluation.py), the closed loop's real-time factors, integration
 # error and time split (closed_loop.py), then the planner, learning and CBAC timings.
 benchmark: $(STAMP)
 	$(PY) benchmarks/peer_loop.py
+	$(PY) benchmarks/qp_solvers.py
 	$(PY) benchmarks/peers.py
 	$(PY) benchmarks/ipopt_evaluation.py
 	$(PY) benchmarks/closed_loop.py
