@@ -30,76 +30,26 @@ def record_instances(duration: float):
     from drake_mlmpc.runner import fly
     from drake_mlmpc.scenarios import figure8
     instances = []
-    original_init, original_solve = sqp.OsqpQp.__init__, sqp.OsqpQp.solve
-
-    def init(self, description, weights, settings, block_mask=None):
-        original_init(self, description, weights, settings, block_mask)
-        self._bench_P = sp.diags(2.0 * np.asarray(weights, dtype=float), format="csc")
+    original = sqp.OsqpQp.solve
 
     def solve(self, guess):
-        A = self._bench_A()
+        P, q, A, l, u = self.matrices()
         tic = time.perf_counter()
-        z, status = original_solve(self, guess)
+        z, status = original(self, guess)
         elapsed = time.perf_counter() - tic
-        instances.append({"P": self._bench_P, "q": self._q.copy(), "A": A,
-                          "l": self._lower.copy(), "u": self._upper.copy(),
+        instances.append({"P": P, "q": q, "A": A, "l": l, "u": u,
                           "guess": np.array(guess, dtype=float), "z": z, "time": elapsed})
         return z, status
 
-    def matrix(self):
-        indices, indptr = self._bench_structure
-        return sp.csc_matrix((self._values[self._csc_order], indices, indptr),
-                             shape=(self._m, self._bench_P.shape[0]))
-
-    def structured_init(self, description, weights, settings, block_mask=None):
-        init(self, description, weights, settings, block_mask)
-        # the CSC structure of A, as OsqpQp built it (values in self._csc_order)
-        d = description
-        marker_rows, marker_cols = _pattern(self, d)
-        marker = sp.csc_matrix((np.arange(1, len(marker_rows) + 1, dtype=float),
-                                (marker_rows, marker_cols)), shape=(self._m, d.size))
-        self._bench_structure = (marker.indices, marker.indptr)
-
-    sqp.OsqpQp.__init__, sqp.OsqpQp.solve = structured_init, solve
-    sqp.OsqpQp._bench_A = matrix
+    sqp.OsqpQp.solve = solve
     try:
         basis, metric = load_artefacts()
         sc = figure8(12.0, duration=duration)
         sc = replace(sc, mpc=replace(sc.mpc, backend="rti", period=0.02))
         fly("ml-mpc", sc, basis, metric)
     finally:
-        sqp.OsqpQp.__init__, sqp.OsqpQp.solve = original_init, original_solve
-        del sqp.OsqpQp._bench_A
+        sqp.OsqpQp.solve = original
     return instances
-
-
-def _pattern(qp, d):
-    """(rows, cols) of A's entries in the order OsqpQp lists them (as in its __init__)."""
-    from drake_mlmpc.sqp import NX
-    N, J = d.horizon, len(d.obstacles)
-    rows, cols = [], []
-    for k in range(N):
-        block = np.concatenate([d.state_columns[k], d.input_columns[k], d.state_columns[k + 1]])
-        rows.append(k * NX + qp._mask_rows)
-        cols.append(block[qp._mask_cols])
-    n_dyn = N * NX
-    first_obstacle_row = qp._obs_rows.start
-    box_rows = np.arange(n_dyn, first_obstacle_row)
-    # one box row per bounded column, in column order (as OsqpQp numbers them)
-    lower, upper = d.variable_bounds()
-    bounded = np.zeros(d.size, dtype=bool)
-    bounded[d.state_columns[0]] = True
-    if d.has_terminal_set:
-        bounded[d.state_columns[N, 0:6]] = True
-    bounded |= np.isfinite(lower) | np.isfinite(upper)
-    box_columns = np.flatnonzero(bounded)
-    rows.append(box_rows)
-    cols.append(box_columns)
-    for k in range(N):
-        for j in range(J):
-            rows.append(np.full(3, first_obstacle_row + k * J + j))
-            cols.append(d.state_columns[k + 1, 0:3])
-    return np.concatenate(rows), np.concatenate(cols)
 
 
 def _finite(v, big=1e20):

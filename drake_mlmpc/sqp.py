@@ -108,6 +108,7 @@ class OsqpQp:
         marker = sp.csc_matrix((np.arange(1, len(rows) + 1, dtype=float), (rows, cols)),
                                shape=(self._m, nz))
         self._csc_order = marker.data.astype(int) - 1
+        self._indices, self._indptr = marker.indices, marker.indptr
         A = sp.csc_matrix((self._values[self._csc_order], marker.indices, marker.indptr),
                           shape=(self._m, nz))
         self._lower = np.full(self._m, -np.inf)
@@ -119,6 +120,7 @@ class OsqpQp:
         self._x0_rows = row_of[d.state_columns[0]]
         self._terminal_rows = row_of[d.state_columns[N, 0:6]]
         P = sp.diags(2.0 * np.asarray(weights, dtype=float), format="csc")
+        self._P = P
         self._solver = osqp.OSQP()
         self._solver.setup(P, np.zeros(nz), A, np.maximum(self._lower, -1e30),
                            np.minimum(self._upper, 1e30), **settings)
@@ -144,6 +146,13 @@ class OsqpQp:
         """``normals`` (N J, 3): the rows n_kj over p_k; ``lower`` (N J): b_kj."""
         self._values[self._obs_slice] = normals.ravel()
         self._lower[self._obs_rows] = lower
+
+    def matrices(self):
+        """(P, q, A, l, u) of the QP the next :meth:`solve` hands OSQP, as scipy CSC
+        matrices and arrays (infinite bounds kept): for benchmarks and checks."""
+        A = sp.csc_matrix((self._values[self._csc_order], self._indices, self._indptr),
+                          shape=(self._m, self._P.shape[0]))
+        return self._P, self._q.copy(), A, self._lower.copy(), self._upper.copy()
 
     def solve(self, guess: np.ndarray):
         """(z or None, status text) from the primal guess ``guess``."""

@@ -235,36 +235,29 @@ def _without(topics, name):
     return [t for t in topics if t.name != name]
 
 
+def _edited(topics, name, edit):
+    """``topics`` with topic ``name``'s data replaced by ``edit(data, times)`` (a copy of
+    its fields, and its sample times [s])."""
+    return [Topic(t.name, t.fields, edit(dict(t.data), t.data["timestamp"].astype(float) * 1e-6))
+            if t.name == name else t for t in topics]
+
+
 def _with_status(topics, **fields):
-    out = []
-    for t in topics:
-        if t.name == "vehicle_status":
-            t = Topic(t.name, t.fields, {**t.data, **{k: np.full(len(t.data["timestamp"]), v)
-                                                       for k, v in fields.items()}})
-        out.append(t)
-    return out
+    return _edited(topics, "vehicle_status", lambda d, t: {
+        **d, **{k: np.full(len(t), v) for k, v in fields.items()}})
 
 
 def _landed_throughout(topics):
-    out = []
-    for t in topics:
-        if t.name == "vehicle_land_detected":
-            n = len(t.data["timestamp"])
-            t = Topic(t.name, t.fields, {**t.data, "landed": np.ones(n, bool),
-                                         "maybe_landed": np.ones(n, bool)})
-        out.append(t)
-    return out
+    return _edited(topics, "vehicle_land_detected", lambda d, t: {
+        **d, "landed": np.ones(len(t), bool), "maybe_landed": np.ones(len(t), bool)})
+
+
+def _kept(data, keep):
+    return {k: np.asarray(v)[keep] for k, v in data.items()}
 
 
 def _with_gap(topics, name, start, length):
-    out = []
-    for t in topics:
-        if t.name == name:
-            s = t.data["timestamp"].astype(float) * 1e-6
-            keep = (s < start) | (s > start + length)
-            t = Topic(t.name, t.fields, {k: np.asarray(v)[keep] for k, v in t.data.items()})
-        out.append(t)
-    return out
+    return _edited(topics, name, lambda d, t: _kept(d, (t < start) | (t > start + length)))
 
 
 def _bad_logs(topics, root):
@@ -332,8 +325,7 @@ def test_a_gap_can_be_split_instead(topics, tmp_path):
 
 def _every(topics, name, k):
     """``name`` kept at every k-th sample (a sparser logging rate)."""
-    return [Topic(t.name, t.fields, {f: np.asarray(v)[::k] for f, v in t.data.items()})
-            if t.name == name else t for t in topics]
+    return _edited(topics, name, lambda d, t: _kept(d, slice(None, None, k)))
 
 
 def test_the_hover_thrust_can_be_given_and_sparse_signals_are_noted(topics, tmp_path, capsys):
@@ -345,14 +337,9 @@ def test_the_hover_thrust_can_be_given_and_sparse_signals_are_noted(topics, tmp_
     with pytest.raises(ValueError, match="hover thrust must be in"):
         read_ulog(path, PARAMS, hover_thrust=1.5)
     # PX4 logs the estimate as NaN, not valid, until it has converged: those are skipped
-    converging = []
-    for t in topics:
-        if t.name == "hover_thrust_estimate":
-            early = t.data["timestamp"].astype(float) * 1e-6 < 1.0
-            t = Topic(t.name, t.fields, {**t.data,
-                                         "hover_thrust": np.where(early, np.nan, 0.45),
-                                         "valid": (~early).astype(np.uint8)})
-        converging.append(t)
+    converging = _edited(topics, "hover_thrust_estimate", lambda d, t: {
+        **d, "hover_thrust": np.where(t < 1.0, np.nan, 0.45),
+        "valid": (t >= 1.0).astype(np.uint8)})
     late = str(tmp_path / "converging.ulg")
     write_simulated_ulog(late, converging)
     np.testing.assert_allclose(read_ulog(late, PARAMS).thrust.values, base.thrust.values)
@@ -371,13 +358,8 @@ def test_the_hover_thrust_can_be_given_and_sparse_signals_are_noted(topics, tmp_
 def test_the_land_detectors_first_stage_ends_a_segment(topics, tmp_path):
     """Ground contact (stage 1) already ends the airborne interval: at touch-down the
     residual carries the ground's reaction, which no disturbance model should learn."""
-    out = []
-    for t in topics:
-        if t.name == "vehicle_land_detected":
-            stamp = t.data["timestamp"].astype(float) * 1e-6
-            contact = (stamp > 4.0) & ~np.asarray(t.data["landed"], bool)
-            t = Topic(t.name, t.fields, {**t.data, "ground_contact": contact})
-        out.append(t)
+    out = _edited(topics, "vehicle_land_detected", lambda d, t: {
+        **d, "ground_contact": (t > 4.0) & ~np.asarray(d["landed"], bool)})
     path = str(tmp_path / "contact.ulg")
     write_simulated_ulog(path, out)
     intervals = airborne_intervals(read_ulog(path, PARAMS), trim=0.0)
@@ -388,15 +370,11 @@ def test_the_land_detectors_first_stage_ends_a_segment(topics, tmp_path):
 
 
 def _nan_attitude(topics, start, length):
-    out = []
-    for t in topics:
-        if t.name == "vehicle_attitude":
-            stamp = t.data["timestamp"].astype(float) * 1e-6
-            q = np.array(t.data["q"], dtype=float)
-            q[(stamp > start) & (stamp < start + length)] = np.nan
-            t = Topic(t.name, t.fields, {**t.data, "q": q})
-        out.append(t)
-    return out
+    def edit(d, t):
+        q = np.array(d["q"], dtype=float)
+        q[(t > start) & (t < start + length)] = np.nan
+        return {**d, "q": q}
+    return _edited(topics, "vehicle_attitude", edit)
 
 
 def test_nan_samples_are_dropped_and_a_long_run_of_them_is_a_gap(topics, tmp_path):

@@ -18,6 +18,7 @@ from __future__ import annotations
 from typing import Optional, Tuple
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from ..dynamics import euler_from_rotation, rotation
 
@@ -28,50 +29,17 @@ F_FRD_FLU = np.diag([1.0, -1.0, -1.0])
 
 
 def quaternion_to_rotation(q: np.ndarray) -> np.ndarray:
-    """Rotation matrices (..., 3, 3) of Hamilton quaternions (..., 4) ordered (w, x, y, z),
-    normalised first."""
-    q = np.asarray(q, dtype=float)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    w, x, y, z = (q[..., i] for i in range(4))
-    R = np.empty(q.shape[:-1] + (3, 3))
-    R[..., 0, 0] = 1 - 2 * (y * y + z * z)
-    R[..., 0, 1] = 2 * (x * y - w * z)
-    R[..., 0, 2] = 2 * (x * z + w * y)
-    R[..., 1, 0] = 2 * (x * y + w * z)
-    R[..., 1, 1] = 1 - 2 * (x * x + z * z)
-    R[..., 1, 2] = 2 * (y * z - w * x)
-    R[..., 2, 0] = 2 * (x * z - w * y)
-    R[..., 2, 1] = 2 * (y * z + w * x)
-    R[..., 2, 2] = 1 - 2 * (x * x + y * y)
-    return R
+    """Rotation matrices (n, 3, 3) of Hamilton quaternions (n, 4) ordered (w, x, y, z),
+    normalised first (scipy's ``Rotation``, which orders them (x, y, z, w))."""
+    q = np.atleast_2d(np.asarray(q, dtype=float))
+    return Rotation.from_quat(q[:, [1, 2, 3, 0]]).as_matrix()
 
 
 def rotation_to_quaternion(R: np.ndarray) -> np.ndarray:
-    """Unit quaternions (..., 4), (w, x, y, z) with w >= 0, of rotation matrices (..., 3, 3)
-    (Shepperd's method: the largest of the four candidates is divided by)."""
-    R = np.asarray(R, dtype=float)
-    tr = np.trace(R, axis1=-2, axis2=-1)
-    cand = np.stack([1 + tr, 1 + 2 * R[..., 0, 0] - tr, 1 + 2 * R[..., 1, 1] - tr,
-                     1 + 2 * R[..., 2, 2] - tr], axis=-1)
-    k = np.argmax(cand, axis=-1)
-    s = np.sqrt(np.maximum(np.take_along_axis(cand, k[..., None], -1)[..., 0], 1e-300))
-    q = np.empty(R.shape[:-2] + (4,))
-    # the other three components times 4 s_k, for each k
-    sum_ = lambda i, j: R[..., i, j] + R[..., j, i]  # noqa: E731
-    dif = lambda i, j: R[..., i, j] - R[..., j, i]  # noqa: E731
-    off = {0: (dif(2, 1), dif(0, 2), dif(1, 0)), 1: (dif(2, 1), sum_(0, 1), sum_(0, 2)),
-           2: (dif(0, 2), sum_(0, 1), sum_(1, 2)), 3: (dif(1, 0), sum_(0, 2), sum_(1, 2))}
-    order = {0: (0, 1, 2, 3), 1: (1, 0, 2, 3), 2: (2, 0, 1, 3), 3: (3, 0, 1, 2)}
-    for kk in range(4):
-        m = k == kk
-        if not np.any(m):
-            continue
-        i0, i1, i2, i3 = order[kk]
-        q[m, i0] = 0.5 * s[m]
-        q[m, i1] = off[kk][0][m] / (2 * s[m])
-        q[m, i2] = off[kk][1][m] / (2 * s[m])
-        q[m, i3] = off[kk][2][m] / (2 * s[m])
-    return q * np.where(q[..., :1] < 0, -1.0, 1.0)
+    """Unit quaternions (n, 4), (w, x, y, z) with w >= 0, of rotation matrices (n, 3, 3)."""
+    q = Rotation.from_matrix(np.asarray(R, dtype=float).reshape(-1, 3, 3)).as_quat()
+    q = q[:, [3, 0, 1, 2]]
+    return q * np.where(q[:, :1] < 0, -1.0, 1.0)
 
 
 def world_from_ned(position_ned=None, velocity_ned=None, quaternion_ned_frd=None,
