@@ -1,18 +1,29 @@
-"""The RTI's QP, solved by OSQP as the planner does and by other solvers, on the same
+"""The planner's QP, solved by OSQP as the planner does and by other solvers, on the same
 instances, side by side in one run.
 
     python benchmarks/qp_solvers.py [--duration 4]
 
-The instances are the QPs the planner actually solved: ml-mpc with RTI at 50 Hz flies the
-figure-8 in the 12 m/s crosswind and every QP it hands OSQP is recorded (P, q, A, l, u and
-the warm start). Each is then solved again by OSQP set up afresh (what a solver pays when
-it cannot keep its factorisation), by Clarabel (interior point), PIQP (proximal interior
-point) and ProxQP (proxsuite, sparse), each from scratch, all at their default
-tolerances, plus Clarabel at 1e-10 as the reference the solutions are compared with. The
-in-loop OSQP time (warm-started, matrices updated in place) is the planner's own. The
-table gives the median and 90th-percentile time per solve and the largest distance of each
-solver's solution from the reference. piqp and proxsuite are not dependencies: a solver
-that is not installed is left out and said so.
+The instances are the QPs the planner actually solved, in three flights of ml-mpc in the
+12 m/s crosswind: RTI at 50 Hz on the figure-8, RTI at 50 Hz on the pillar course (where
+the obstacle rows bind), and the converged SQP at 5 Hz on the figure-8 (up to five QPs a
+solve). Every QP handed to OSQP is recorded (P, q, A, l, u, the warm start, and the
+calls that set it up). Each is then solved again by
+
+* the condensed QP (``MpcParams.qp = "condensed"``: the states eliminated, DAQP's dual
+  active set on the 80 inputs), replayed from the recorded calls in order, as in the loop,
+  its condensing included in its time;
+* OSQP set up afresh (what a solver pays when it cannot keep its factorisation), Clarabel
+  (interior point), PIQP (proximal interior point) and ProxQP (proxsuite, sparse), each
+  from scratch at its default tolerances;
+
+plus Clarabel at 1e-10 as the reference the solutions are compared with: the distance
+from its solution, the cost above its cost (the largest over the instances; negative:
+every solve found a lower cost than the reference did) and the largest constraint
+violation. The in-loop
+OSQP time (warm-started, matrices updated in place) is the planner's own; "polished" is
+the share of its solves where polishing found the active set (the others stop at OSQP's
+1e-4 tolerance). The table gives the median and 90th-percentile time per solve. piqp and proxsuite are
+not dependencies: a solver that is not installed is left out and said so.
 """
 
 import argparse
@@ -22,34 +33,69 @@ from dataclasses import replace
 import numpy as np
 import scipy.sparse as sp
 
+#: The QP's set-up calls the recording keeps, in the order the SQP makes them.
+SETUP_CALLS = ("set_cost", "set_initial_state", "set_terminal_box", "set_dynamics",
+               "set_obstacles")
 
-def record_instances(duration: float):
-    """The QPs (dicts of P, q, A, l, u, guess, the in-loop solution and time) of one flight."""
+
+def flights(duration: float):
+    """(title, config, scenario) of the three recorded flights."""
+    from drake_mlmpc.experiments import experiment_scenarios
+    from drake_mlmpc.scenarios import figure8
+    sc = figure8(12.0, duration=duration)
+    pillar = experiment_scenarios("binding", "rti")[0]
+    return (("RTI 50 Hz, figure-8", replace(sc, mpc=replace(sc.mpc, backend="rti",
+                                                           period=0.02))),
+            ("RTI 50 Hz, pillar course", replace(pillar, duration=min(pillar.duration,
+                                                                     duration))),
+            ("SQP 5 Hz, figure-8", replace(sc, mpc=replace(sc.mpc, backend="sqp",
+                                                          period=0.2))))
+
+
+def record_instances(duration: float, scenario=None):
+    """The QPs (dicts of P, q, A, l, u, guess, the set-up calls, the in-loop solution, time
+    and polish status) of one ml-mpc flight (the figure-8 with RTI by default), and the
+    (description, weights) the planner's QP was built with."""
     from drake_mlmpc import sqp
     from drake_mlmpc.artefacts import load_artefacts
     from drake_mlmpc.runner import fly
-    from drake_mlmpc.scenarios import figure8
-    instances = []
-    original = sqp.OsqpQp.solve
+    if scenario is None:
+        scenario = flights(duration)[0][1]
+    instances, calls, built = [], {}, []
+    originals = {name: getattr(sqp.OsqpQp, name) for name in SETUP_CALLS + ("solve", "__init__")}
+
+    def recording(name):
+        def call(self, *args):
+            calls[name] = [np.array(a, dtype=float) for a in args]
+            return originals[name](self, *args)
+        return call
+
+    def init(self, description, weights, *args, **kwargs):
+        built.append((description, np.array(weights, dtype=float)))
+        calls.clear()
+        return originals["__init__"](self, description, weights, *args, **kwargs)
 
     def solve(self, guess):
         P, q, A, l, u = self.matrices()
         tic = time.perf_counter()
-        z, status = original(self, guess)
+        z, status = originals["solve"](self, guess)
         elapsed = time.perf_counter() - tic
         instances.append({"P": P, "q": q, "A": A, "l": l, "u": u,
-                          "guess": np.array(guess, dtype=float), "z": z, "time": elapsed})
+                          "guess": np.array(guess, dtype=float), "z": z, "time": elapsed,
+                          "calls": {k: [a.copy() for a in v] for k, v in calls.items()},
+                          "polished": self.info.status_polish == 1})
         return z, status
 
-    sqp.OsqpQp.solve = solve
+    for name in SETUP_CALLS:
+        setattr(sqp.OsqpQp, name, recording(name))
+    sqp.OsqpQp.__init__, sqp.OsqpQp.solve = init, solve
     try:
         basis, metric = load_artefacts()
-        sc = figure8(12.0, duration=duration)
-        sc = replace(sc, mpc=replace(sc.mpc, backend="rti", period=0.02))
-        fly("ml-mpc", sc, basis, metric)
+        fly("ml-mpc", scenario, basis, metric)
     finally:
-        sqp.OsqpQp.solve = original
-    return instances
+        for name, f in originals.items():
+            setattr(sqp.OsqpQp, name, f)
+    return instances, built[-1]
 
 
 def _finite(v, big=1e20):
@@ -114,42 +160,94 @@ def solve_proxqp(inst):
     return np.array(qp.results.x)
 
 
+def condensed_solver(built):
+    """The condensed QP (``qp="condensed"``) built as the planner builds it."""
+    from drake_mlmpc.sqp import CondensedQp
+    description, weights = built
+    return CondensedQp(description, weights)
+
+
+def solve_condensed(inst, qp):
+    """Replays one instance's set-up calls on ``qp`` and solves it (condensing included)."""
+    for name in SETUP_CALLS:
+        if name in inst["calls"]:
+            getattr(qp, name)(*inst["calls"][name])
+    z, _ = qp.solve(inst["guess"])
+    return z
+
+
 SOLVERS = (("OSQP, set up afresh", solve_osqp), ("Clarabel", solve_clarabel),
            ("PIQP", solve_piqp), ("ProxQP (sparse)", solve_proxqp))
 
 
-def table(duration: float = 4.0) -> str:
-    instances = [i for i in record_instances(duration) if i["z"] is not None]
+def _cost(inst, z):
+    return float(0.5 * z @ (inst["P"] @ z) + inst["q"] @ z)
+
+
+def _violation(inst, z):
+    Az = inst["A"] @ z
+    return float(max(np.max(inst["l"] - Az), np.max(Az - inst["u"]), 0.0))
+
+
+def _row(name, times_ms, worst, gap, violation):
+    t = np.asarray(times_ms)
+    return (f"{name:<40}{np.median(t):>10.3f}{np.percentile(t, 90):>9.3f}{worst:>12.1e}"
+            f"{gap:>12.1e}{violation:>11.1e}")
+
+
+def flight_table(title: str, scenario, duration: float) -> list:
+    recorded, built = record_instances(duration, scenario)
+    instances = [i for i in recorded if i["z"] is not None]
     reference = [_clarabel(i, 1e-10) for i in instances]
-    lines = [f"RTI's QP on {len(instances)} instances from a {duration:g} s figure-8 (ml-mpc, "
-             "12 m/s crosswind): time per solve and distance from the reference",
-             f"{'solver':<34}{'median ms':>10}{'p90 ms':>9}{'max |z - z_ref|':>17}"]
-    loop = np.array([i["time"] for i in instances]) * 1e3
-    diff = max(float(np.max(np.abs(i["z"] - r))) for i, r in zip(instances, reference))
-    lines.append(f"{'OSQP in the loop (warm, updated)':<34}{np.median(loop):>10.3f}"
-                 f"{np.percentile(loop, 90):>9.3f}{diff:>17.2e}")
-    for name, fn in SOLVERS:
+    ref_cost = [_cost(i, r) for i, r in zip(instances, reference)]
+    polished = sum(i["polished"] for i in instances)
+    lines = ["", f"{title}: {len(instances)} QPs ({len(recorded) - len(instances)} failed in the "
+             f"loop), {duration:g} s, ml-mpc, 12 m/s crosswind",
+             f"{'solver':<40}{'median ms':>10}{'p90 ms':>9}{'|z - z_ref|':>12}"
+             f"{'cost - ref':>12}{'violation':>11}"]
+
+    def measure(name, solve, loop_times=None):
+        times, worst, gap, violation = [], 0.0, -np.inf, 0.0
+        for inst, ref, c in zip(instances, reference, ref_cost):
+            tic = time.perf_counter()
+            z = solve(inst)
+            times.append((time.perf_counter() - tic) * 1e3)
+            if z is None:
+                worst = gap = violation = np.inf
+                continue
+            worst = max(worst, float(np.max(np.abs(z - ref))))
+            gap = max(gap, _cost(inst, z) - c)
+            violation = max(violation, _violation(inst, z))
+        return _row(name, times if loop_times is None else loop_times, worst, gap, violation)
+
+    # The in-loop row: the planner's own solutions and times.
+    lines.append(measure(f"OSQP in the loop ({polished}/{len(instances)} polished)",
+                         lambda inst: inst["z"], [1e3 * i["time"] for i in instances]))
+    solvers = (("condensed, DAQP (qp=\"condensed\")",
+                lambda inst, qp=condensed_solver(built): solve_condensed(inst, qp)),) + SOLVERS
+    for name, fn in solvers:
         try:
-            times, worst = [], 0.0
-            for inst, ref in zip(instances, reference):
-                tic = time.perf_counter()
-                z = fn(inst)
-                times.append((time.perf_counter() - tic) * 1e3)
-                worst = max(worst, float(np.max(np.abs(z - ref))))
+            lines.append(measure(name, fn))
         except ImportError as err:
-            lines.append(f"{name:<34}  not installed ({err.name})")
-            continue
-        t = np.array(times)
-        lines.append(f"{name:<34}{np.median(t):>10.3f}{np.percentile(t, 90):>9.3f}"
-                     f"{worst:>17.2e}")
-    return "\n".join(lines)
+            lines.append(f"{name:<40}  not installed ({err.name})")
+    return lines
+
+
+def table(duration: float = 4.0) -> str:
+    lines = ["The planner's QP, the same instances by each solver: time per solve and the "
+             "largest distance from Clarabel at 1e-10"]
+    for title, scenario in flights(duration):
+        lines += flight_table(title, scenario, duration)
+        print("\n".join(lines), flush=True)
+        lines = []
+    return ""
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=4.0, help="flight length [s]")
     args = parser.parse_args(argv)
-    print(table(args.duration))
+    table(args.duration)
 
 
 if __name__ == "__main__":

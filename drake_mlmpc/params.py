@@ -413,6 +413,10 @@ class TrackingGains:
         return max(self.k_integral) > 0
 
 
+#: The ways the "sqp" and "rti" back ends solve their QP (:attr:`MpcParams.qp`).
+QP_INTERFACES = ("osqp", "drake", "condensed")
+
+
 @dataclass(frozen=True)
 class MpcParams:
     """Settings of the model-predictive planner (Problem 2 of the paper).
@@ -447,9 +451,12 @@ class MpcParams:
             against that registry where the planner is built and where scenario files
             and campaign specs are read.
         sqp_iterations: QP iterations per solve of the "sqp" back end.
-        qp: how the "sqp" and "rti" back ends hand their QP to OSQP: "osqp" (set up once
-            in OSQP's own form and updated in place, the default) or "drake" (a
-            MathematicalProgram solved by Drake's OsqpSolver; the same QPs, slower).
+        qp: how the "sqp" and "rti" back ends solve their QP: "osqp" (set up once in
+            OSQP's own form and updated in place, the default), "drake" (a
+            MathematicalProgram solved by Drake's OsqpSolver; the same QPs, slower) or
+            "condensed" (the states eliminated, a dense QP in the inputs solved by DAQP's
+            dual active set: the exact solution, in about 0.4 times OSQP's time;
+            ``benchmarks/qp_solvers.py``).
         tube: the tube that inflates obstacles (eq. ch6_p_2): "auto" (the calibrated
             tube where ``tube_file`` was calibrated for this configuration and back end,
             else the heuristic one), "heuristic" (the
@@ -504,8 +511,8 @@ class MpcParams:
                 raise ValueError(f"{name} must be positive (inf: no terminal set) [m, m/s], "
                                  f"got {value!r}")
         check_integer("sqp_iterations", self.sqp_iterations, 1)
-        if self.qp not in ("osqp", "drake"):
-            raise ValueError(f"qp must be 'osqp' or 'drake', got {self.qp!r}")
+        if self.qp not in QP_INTERFACES:
+            raise ValueError(f"qp must be one of {list(QP_INTERFACES)}, got {self.qp!r}")
         for item in self.ipopt_options:
             if not (isinstance(item, tuple) and len(item) == 2 and isinstance(item[0], str)):
                 raise ValueError(f"ipopt_options must be (name, value) pairs, got {item!r}")

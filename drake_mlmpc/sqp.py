@@ -30,6 +30,7 @@ import scipy.sparse as sp
 from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
 
 from .dynamics import rk4_step
+from .params import QP_INTERFACES
 from .planning import NX, NU, MpcProblem, SolveInfo
 
 
@@ -160,10 +161,145 @@ class OsqpQp:
         s.update(q=self._q, l=self._lower, u=self._upper, Ax=self._values[self._csc_order])
         s.warm_start(x=guess)
         result = s.solve(raise_error=False)
+        self.info = result.info  # the last solve's OSQP info (iterations, polish status)
         status = str(result.info.status)
         if result.info.status_val != 1:  # OSQP_SOLVED (as Drake's OsqpSolver counts success)
             return None, status
         return np.array(result.x), status
+
+
+class CondensedQp:
+    """The same QP as :class:`OsqpQp` with the states eliminated: a dense QP in the N NU
+    inputs, solved by DAQP (a dual active-set solver), with the same methods.
+
+    The linearized dynamics x_{k+1} = A_k x_k + B_k u_k + c_k give every state as an
+    affine function of the inputs, X_{1..N} = G U + g, with G block lower-triangular
+    (G_{k+1} = A_k G_k, its block k being B_k) and g the free response from x_0; one
+    matrix product per stage builds both. The tracking cost becomes
+    1/2 U^T (G^T Q G + R) U + (G^T (Q g + q_x) + q_u)^T U, the input box stays a box
+    (DAQP's simple bounds) and the tilt, terminal and obstacle rows become rows of G.
+    What is left is N NU = 80 variables, not 269: small enough for a dense active-set
+    solve, which ends on the exact active-set solution (what OSQP's polishing
+    recovers). It starts cold: warm-starting from the previous solve's multipliers saves
+    DAQP iterations on the obstacle courses but no measurable time (it takes 1 to 3).
+    A failed solve (infeasible, or DAQP's iteration limit) returns None, as
+    :class:`OsqpQp` does.
+    """
+
+    #: DAQP settings over its defaults: an iteration limit (the Hessian is positive
+    #: definite, R being so, and needs no proximal regularisation).
+    SETTINGS = {"iter_limit": 1000}
+
+    def __init__(self, description, weights: np.ndarray, settings: Optional[dict] = None):
+        import daqp
+        self._daqp = daqp
+        d = description
+        N = d.horizon
+        self._N, self._nz = N, d.size
+        self._settings = dict(self.SETTINGS, **dict(settings or {}))
+        self._xcols = d.state_columns
+        self._ucols = d.input_columns.ravel()
+        w = np.asarray(weights, dtype=float)
+        self._q_state = 2.0 * w[d.state_columns[1:].ravel()]  # diag Q over x_1..x_N
+        self._r_input = 2.0 * w[self._ucols]                    # diag R over U
+        lower, upper = d.variable_bounds()
+        self._u_lower = lower[self._ucols]
+        self._u_upper = upper[self._ucols]
+        # The state rows: every bounded entry of x_1..x_N (the tilt) and the terminal box.
+        x_lower = lower[d.state_columns[1:]].copy()            # (N, NX)
+        x_upper = upper[d.state_columns[1:]].copy()
+        bounded = np.isfinite(x_lower) | np.isfinite(x_upper)
+        if d.has_terminal_set:
+            bounded[N - 1, 0:6] = True
+        self._x_lower, self._x_upper = x_lower, x_upper
+        self._state_rows = np.flatnonzero(bounded.ravel())     # into X_{1..N}.ravel()
+        self._terminal = (N - 1) * NX + np.arange(6)           # x_N[0:6] in X_{1..N}
+        self._J = len(d.obstacles)
+        self._G = np.zeros((N, NX, N * NU))
+        self._g = np.zeros((N, NX))
+        self._normals = None
+        self._obs_lower = None
+        self._x0 = np.zeros(NX)
+
+    def set_cost(self, q: np.ndarray) -> None:
+        q = np.asarray(q, dtype=float)
+        self._qx = q[self._xcols[1:].ravel()]
+        self._qu = q[self._ucols]
+        self._q = q
+
+    def set_initial_state(self, x0: np.ndarray) -> None:
+        self._x0 = np.asarray(x0, dtype=float).copy()
+
+    def set_terminal_box(self, lower: np.ndarray, upper: np.ndarray) -> None:
+        self._x_lower[-1, 0:6] = lower
+        self._x_upper[-1, 0:6] = upper
+
+    def set_dynamics(self, blocks: np.ndarray, rhs: np.ndarray) -> None:
+        """``blocks`` (N, 9, 22): each knot's [-A_k, -B_k, I]; ``rhs`` (9 N): c_k."""
+        self._A = -blocks[:, :, 0:NX]
+        self._B = -blocks[:, :, NX:NX + NU]
+        self._c = np.asarray(rhs, dtype=float).reshape(self._N, NX)
+
+    def set_obstacles(self, normals: np.ndarray, lower: np.ndarray) -> None:
+        """``normals`` (N J, 3): the rows n_kj over p_k; ``lower`` (N J): b_kj."""
+        self._normals = np.asarray(normals, dtype=float).reshape(self._N, self._J, 3)
+        self._obs_lower = np.asarray(lower, dtype=float)
+
+    def _condense(self) -> None:
+        """G and g of X_{1..N} = G U + g from the dynamics and x_0 (one product a stage)."""
+        N, A, B, c = self._N, self._A, self._B, self._c
+        G, g = self._G, self._g
+        G[0, :, 0:NU] = B[0]
+        g[0] = A[0] @ self._x0 + c[0]
+        for k in range(1, N):
+            n = k * NU
+            G[k, :, :n] = A[k] @ G[k - 1, :, :n]
+            G[k, :, n:n + NU] = B[k]
+            g[k] = A[k] @ g[k - 1] + c[k]
+
+    def dense(self):
+        """(H, f, C, lower, upper) of the condensed QP min 1/2 U^T H U + f^T U subject to
+        the input box (the first N NU entries of ``lower``, ``upper``) and
+        lower <= C U <= upper (the rest): for benchmarks and checks."""
+        self._condense()
+        N = self._N
+        G = self._G.reshape(N * NX, N * NU)
+        g = self._g.ravel()
+        Gq = G * np.sqrt(self._q_state)[:, None]
+        H = Gq.T @ Gq
+        H[np.diag_indices_from(H)] += self._r_input
+        f = G.T @ (self._q_state * g + self._qx) + self._qu
+        rows = [G[self._state_rows]]
+        lo = [self._x_lower.ravel()[self._state_rows] - g[self._state_rows]]
+        up = [self._x_upper.ravel()[self._state_rows] - g[self._state_rows]]
+        if self._J and self._normals is not None:
+            P = self._G[:, 0:3, :]                             # positions' rows (N, 3, nU)
+            rows.append(np.einsum("kjc,kcu->kju", self._normals, P).reshape(-1, N * NU))
+            gp = np.einsum("kjc,kc->kj", self._normals, self._g[:, 0:3]).ravel()
+            lo.append(self._obs_lower - gp)
+            up.append(np.full(len(gp), np.inf))
+        C = np.vstack(rows)
+        lower = np.concatenate([self._u_lower] + lo)
+        upper = np.concatenate([self._u_upper] + up)
+        return H, f, C, lower, upper
+
+    def solve(self, guess: np.ndarray):
+        """(z or None, status text); ``guess`` is unused (a linearization's QP is solved
+        exactly from its own data)."""
+        H, f, C, lower, upper = self.dense()
+        big = 1e30
+        lower = np.maximum(lower, -big)
+        upper = np.minimum(upper, big)
+        U, _, exitflag, _ = self._daqp.solve(H, f, C, upper, lower, **self._settings)
+        if exitflag != 1:  # 1: optimal; otherwise infeasible, unbounded or out of iterations
+            return None, f"daqp exitflag {exitflag}"
+        U = np.asarray(U, dtype=float)
+        X = (self._G.reshape(self._N * NX, -1) @ U + self._g.ravel()).reshape(self._N, NX)
+        z = np.empty(self._nz)
+        z[self._xcols[0]] = self._x0
+        z[self._xcols[1:].ravel()] = X.ravel()
+        z[self._ucols] = U
+        return z, "solved"
 
 
 class DrakeQp:
@@ -271,8 +407,11 @@ class SqpSolver:
             linearization leaves a defect of the order of the step; the next call's
             linearization starts from the nonlinear model again).
         osqp_options: OSQP settings overriding :data:`DEFAULT_OSQP_OPTIONS`.
-        qp: "osqp" (the QP in OSQP's own form, :class:`OsqpQp`) or "drake" (a
-            MathematicalProgram solved by Drake's OsqpSolver): the same QPs.
+        qp: one of :data:`QP_INTERFACES`: "osqp" (the QP in OSQP's own form,
+            :class:`OsqpQp`), "drake" (a MathematicalProgram solved by Drake's
+            OsqpSolver, :class:`DrakeQp`) or "condensed" (the states eliminated, a dense
+            QP in the inputs solved by DAQP, :class:`CondensedQp`; ``osqp_options`` do
+            not apply to it): the same QPs.
     """
 
     def __init__(self, problem: MpcProblem, max_iterations: int = 5,
@@ -281,8 +420,8 @@ class SqpSolver:
                  osqp_options: Optional[dict] = None, qp: str = "osqp"):
         if max_iterations < 1:
             raise ValueError(f"max_iterations must be >= 1, got {max_iterations!r}")
-        if qp not in ("osqp", "drake"):
-            raise ValueError(f"qp must be 'osqp' or 'drake', got {qp!r}")
+        if qp not in QP_INTERFACES:
+            raise ValueError(f"qp must be one of {list(QP_INTERFACES)}, got {qp!r}")
         self._p = problem
         self._max_iter = 1 if rti else int(max_iterations)
         self._first_iter = int(max_iterations)
@@ -297,8 +436,12 @@ class SqpSolver:
         self._N = N
         self._w = np.concatenate([d.state_weights.ravel(), np.tile(d.input_weight, N)])
         settings = dict(DEFAULT_OSQP_OPTIONS, **dict(osqp_options or {}))
-        self._qp = (OsqpQp(d, self._w, settings, problem.dynamics_sparsity)
-                    if qp == "osqp" else DrakeQp(d, self._w, settings))
+        if qp == "osqp":
+            self._qp = OsqpQp(d, self._w, settings, problem.dynamics_sparsity)
+        elif qp == "drake":
+            self._qp = DrakeQp(d, self._w, settings)
+        else:
+            self._qp = CondensedQp(d, self._w)
 
     def _rollout(self, x0: np.ndarray, U: np.ndarray) -> np.ndarray:
         X = np.zeros((self._N + 1, NX))

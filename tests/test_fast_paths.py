@@ -34,12 +34,14 @@ def _figure8_instances(mpc, count=6):
     return out
 
 
+@pytest.mark.parametrize("other", ["drake", "condensed"])
 @pytest.mark.parametrize("rti", [False, True])
 @pytest.mark.parametrize("case", ["nominal", "learned", "obstacles-and-terminal-set"])
-def test_native_and_drake_qp_interfaces_give_the_same_plans(basis, case, rti):
-    """The same warm-started sequence of QPs through both interfaces: plans agree to
-    polishing's accuracy (1e-12 measured), including the obstacle rows and the terminal
-    box of the native form."""
+def test_every_qp_interface_gives_the_same_plans(basis, case, rti, other):
+    """The same warm-started sequence of QPs through OSQP's own form and through Drake's
+    OsqpSolver or the condensed QP (DAQP): plans agree to polishing's accuracy (1e-12
+    measured for Drake's, 1e-10 for the condensed one), including the obstacle rows and
+    the terminal box."""
     mpc = MpcParams()
     disturbance, obstacles = None, ()
     if case != "nominal":
@@ -54,7 +56,7 @@ def test_native_and_drake_qp_interfaces_give_the_same_plans(basis, case, rti):
     problem = MpcProblem(params, mpc, disturbance, obstacles)
     problem.set_obstacle_margins(np.linspace(0.0, 0.05, mpc.horizon))
     native = SqpSolver(problem, mpc.sqp_iterations, rti=rti, qp="osqp")
-    drake = SqpSolver(problem, mpc.sqp_iterations, rti=rti, qp="drake")
+    drake = SqpSolver(problem, mpc.sqp_iterations, rti=rti, qp=other)
     guesses = {"osqp": (None, None), "drake": (None, None)}
     for x0, reference in _figure8_instances(mpc):
         plans = {}

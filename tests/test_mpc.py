@@ -286,7 +286,8 @@ def test_solvers_report_an_infeasible_start_without_raising(basis):
     x0, reference = inside_start()
     # Getting 0.33 m out of the inflated cylinder in 0.1 s from rest needs ~66 m/s^2.
     assert CYLINDER.clearance(x0[None, 0:3])[0] < -0.2
-    for solver in (problem, SqpSolver(problem), SqpSolver(problem, rti=True)):
+    for solver in (problem, SqpSolver(problem), SqpSolver(problem, rti=True),
+                   SqpSolver(problem, qp="condensed"), SqpSolver(problem, rti=True, qp="condensed")):
         X, U, info = solver.solve(x0, reference)
         assert not info.success, info.status
         if X is not None:
@@ -308,9 +309,10 @@ def fix_common_inputs(system, context, x0, reference):
     system.GetInputPort("reference_horizon").FixValue(context, reference.ravel())
 
 
-@pytest.mark.parametrize("backend", ["ipopt", "sqp", "rti"])
-def test_ml_mpc_counts_failures_for_a_start_inside_an_obstacle(basis, backend):
-    mpc = dataclasses.replace(MPC, backend=backend)
+@pytest.mark.parametrize("backend,qp", [("ipopt", "osqp"), ("sqp", "osqp"), ("rti", "osqp"),
+                                        ("rti", "condensed")])
+def test_ml_mpc_counts_failures_for_a_start_inside_an_obstacle(basis, backend, qp):
+    mpc = dataclasses.replace(MPC, backend=backend, qp=qp)
     planner = MlMpc(PARAMS, mpc, basis, [CYLINDER],
                     tube=lambda offsets, a, P: np.full(len(offsets), MARGIN))
     context = planner.CreateDefaultContext()
