@@ -36,7 +36,9 @@ REDUCED_STATE_SIZE = 9
 REDUCED_INPUT_SIZE = 4
 
 #: A disturbance model for the reduced dynamics: maps a batch of reduced
-#: states (K, 9) to the force (K, 3) [N] and its Jacobian (K, 3, 9).
+#: states (K, 9) to the force (K, 3) [N] and its Jacobian (K, 3, 9). A model whose
+#: ``accepts_thrust_direction`` is true is also handed the states' (r3, d r3 / d eta)
+#: as ``thrust_direction=``, which :func:`rk4_step` computes for the dynamics anyway.
 DisturbanceModel = Callable[[np.ndarray], Tuple[np.ndarray, np.ndarray]]
 
 
@@ -319,15 +321,18 @@ def reduced_dynamics_jacobian(x: np.ndarray, u: np.ndarray, params: QuadrotorPar
 
 def reduced_dynamics_with_jacobians(x: np.ndarray, u: np.ndarray, params: QuadrotorParams,
                                     f_dist: Optional[np.ndarray] = None,
-                                    f_dist_jacobian: Optional[np.ndarray] = None):
+                                    f_dist_jacobian: Optional[np.ndarray] = None,
+                                    thrust_direction: Optional[tuple] = None):
     """(:func:`reduced_dynamics`, and its Jacobians d/dx and d/du) in one pass, batched.
 
     The Jacobian d/dx is [[0, I, 0], [d f_dist/dp / m, d f_dist/dv / m, (f_u/m) J(eta)
-    + d f_dist/d eta / m], [0, 0, 0]]; d/du is B(x).
+    + d f_dist/d eta / m], [0, 0, 0]]; d/du is B(x). ``thrust_direction`` is
+    :func:`thrust_direction_and_jacobian` of ``x`` where the caller has it already.
     """
     x = np.asarray(x, dtype=float)
     u = np.asarray(u, dtype=float)
-    r3, J = thrust_direction_and_jacobian(x[..., 6:9])
+    r3, J = (thrust_direction_and_jacobian(x[..., 6:9]) if thrust_direction is None
+             else thrust_direction)
     B = reduced_input_matrix(x, params, r3)
     xdot = reduced_dynamics(x, u, params, f_dist, B)
     A = np.zeros(x.shape[:-1] + (9, 9))
@@ -339,10 +344,14 @@ def reduced_dynamics_with_jacobians(x: np.ndarray, u: np.ndarray, params: Quadro
 
 
 def _reduced_rhs(x, u, params, disturbance):
+    kinematics = thrust_direction_and_jacobian(x[..., 6:9])
     if disturbance is None:
-        return reduced_dynamics_with_jacobians(x, u, params)
-    force, dforce = disturbance(x)
-    return reduced_dynamics_with_jacobians(x, u, params, force, dforce)
+        return reduced_dynamics_with_jacobians(x, u, params, thrust_direction=kinematics)
+    if getattr(disturbance, "accepts_thrust_direction", False):
+        force, dforce = disturbance(x, thrust_direction=kinematics)
+    else:
+        force, dforce = disturbance(x)
+    return reduced_dynamics_with_jacobians(x, u, params, force, dforce, kinematics)
 
 
 def rk4_step(x: np.ndarray, u: np.ndarray, dt: float, params: QuadrotorParams,

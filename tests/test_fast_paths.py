@@ -172,3 +172,35 @@ def test_fixed_step_rk2_flies_the_figure8_as_the_error_controlled_rk3(basis, met
     assert np.max(np.linalg.norm(a.states[:n, 0:3] - b.states[:n, 0:3], axis=1)) < 1e-3
     assert abs(a.rmse - b.rmse) < 1e-4
     assert not np.array_equal(a.states[:n], b.states[:n])  # two integrators did fly
+
+
+def test_the_feature_jacobian_pulled_back_by_blocks_equals_the_full_product(basis):
+    """pull_back_through_features (the blocks of d z / d x) against G @ d z / d x, and the
+    planner's phi a with the dynamics' thrust direction handed in against it computed."""
+    from drake_mlmpc.learning.features import (features_and_jacobian,
+                                               features_and_jacobian_blocks,
+                                               pull_back_through_features)
+    rng = np.random.default_rng(5)
+    x = rng.normal(size=(30, 9)) * 0.4
+    x[:, 2] = rng.uniform(0.0, 3.0, 30)  # both sides of the clipped height
+    surface = np.array([0.0, 0.0, 0.4, 0.0, 0.0, 0.0])
+    z, J = features_and_jacobian(x, surface)
+    z_b, dr3, slope = features_and_jacobian_blocks(x, surface)
+    G = rng.normal(size=(30, 3, 7))
+    np.testing.assert_array_equal(z_b, z)
+    np.testing.assert_allclose(pull_back_through_features(G, dr3, slope), G @ J, rtol=0,
+                               atol=1e-14)
+    a = rng.normal(size=basis.h)
+    kinematics = dynamics.thrust_direction_and_jacobian(x[:, 6:9])
+    for given, computed in zip(basis.force_and_jacobian(x, surface, a, kinematics),
+                               basis.force_and_jacobian(x, surface, a)):
+        np.testing.assert_array_equal(given, computed)
+    # And against finite differences of the force.
+    force, jac = basis.force_and_jacobian(x, surface, a)
+    eps = 1e-6
+    for i in range(9):
+        dx = np.zeros(9)
+        dx[i] = eps
+        fd = (basis.force(x + dx, surface, a) - basis.force(x - dx, surface, a)) / (2 * eps)
+        near_clip = np.abs(x[:, 2] - surface[2] - 2.0) < 2 * eps
+        np.testing.assert_allclose(jac[~near_clip, :, i], fd[~near_clip], atol=1e-6)

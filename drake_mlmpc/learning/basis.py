@@ -18,7 +18,8 @@ from typing import Optional, Tuple
 import numpy as np
 
 from ..npzfile import load_npz, save_npz
-from .features import FEATURE_LIPSCHITZ, NUM_FEATURES, features, features_and_jacobian
+from .features import (FEATURE_LIPSCHITZ, NUM_FEATURES, features, features_and_jacobian,
+                       features_and_jacobian_blocks, pull_back_through_features)
 
 FORMAT_VERSION = 1
 #: Batches of at most this many states are remembered by DisturbanceBasis.evaluate ...
@@ -54,9 +55,14 @@ class DisturbanceBasis:
     metadata: dict = field(default_factory=dict)
     # phi of the last few small batches (states' and surface's bytes -> (K, 3, h)).
     _recent: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    # The hidden layers as (W, b as a column), for the batched passes.
+    _hidden: tuple = field(default=(), init=False, repr=False, compare=False)
 
     def __post_init__(self):
         _validate(self.weights, self.biases, self.h_net, self.a_init, self.p_init, "<in memory>")
+        object.__setattr__(self, "_hidden", tuple(
+            (np.asarray(W, dtype=float), np.asarray(b, dtype=float)[:, None])
+            for W, b in zip(self.weights[:-1], self.biases[:-1])))
 
     @property
     def h(self) -> int:
@@ -162,7 +168,8 @@ class DisturbanceBasis:
         """f_d = phi a (eq. f_d_estimate) [N], (K, 3)."""
         return np.einsum("kij,j->ki", self.evaluate(x, surface), np.asarray(a, dtype=float))
 
-    def force_and_jacobian(self, x: np.ndarray, surface: np.ndarray, a: np.ndarray):
+    def force_and_jacobian(self, x: np.ndarray, surface: np.ndarray, a: np.ndarray,
+                           thrust_direction: Optional[tuple] = None):
         """(f_d = phi a (K, 3) [N], d f_d / d x (K, 3, 9)) for a fixed ``a`` (h), or one
         ``a`` per sample (K, h).
 
@@ -170,34 +177,39 @@ class DisturbanceBasis:
         ``a`` is folded into the last layer first, so the network has 3 outputs, and
         the Jacobian is carried backwards (3 rows per sample instead of 9 forward
         directions) through the hidden layers, then through the feature map.
+        ``thrust_direction``: (r3, d r3 / d eta) of ``x`` where the caller has them.
         """
         a = np.asarray(a, dtype=float)
-        z, dz = features_and_jacobian(x, surface)
+        z, dr3, slope = features_and_jacobian_blocks(x, surface, thrust_direction)
         K = z.shape[0]
         h_net = self.h_net
         W_last = self.weights[-1].reshape(3, h_net, -1)
         b_last = self.biases[-1].reshape(3, h_net)
         act = z.T
         masks = []
-        for W, b in zip(self.weights[:-1], self.biases[:-1]):
-            act = W @ act + b[:, None]
+        for W, b in self._hidden:
+            act = W @ act
+            act += b
             active = act > 0
-            act = act * active
-            masks.append(active.T)  # (K, units)
+            act *= active
+            masks.append(active)  # (units, K)
         if a.ndim == 1:
             W_out = np.einsum("ijn,j->in", W_last, a[:h_net])
-            b_out = b_last @ a[:h_net] + a[h_net:]
-            force = (W_out @ act).T + b_out
-            G = np.broadcast_to(W_out, (K, 3, W_out.shape[1]))
+            force = (W_out @ act).T + (b_last @ a[:h_net] + a[h_net:])
+            G = W_out[None] * masks[-1].T[:, None, :]  # (K, 3, units)
         else:  # one a per sample (K, h)
             if a.shape != (K, self.h):
                 raise ValueError(f"a must have shape ({self.h},) or ({K}, {self.h}), got "
                                  f"{a.shape}")
             G = np.einsum("ijn,kj->kin", W_last, a[:, :h_net])
             force = np.einsum("kin,nk->ki", G, act) + a[:, :h_net] @ b_last.T + a[:, h_net:]
-        for W, active in zip(reversed(self.weights[:-1]), reversed(masks)):
-            G = ((G * active[:, None, :]).reshape(3 * K, -1) @ W).reshape(K, 3, -1)
-        return force, G @ dz
+            G = G * masks[-1].T[:, None, :]
+        # Backwards through the hidden layers: G <- (G diag(active)) W, 3 rows a sample.
+        for i in range(len(masks) - 1, 0, -1):
+            G = (G.reshape(3 * K, -1) @ self.weights[i]).reshape(K, 3, -1)
+            G *= masks[i - 1].T[:, None, :]
+        G = (G.reshape(3 * K, -1) @ self.weights[0]).reshape(K, 3, -1)
+        return force, pull_back_through_features(G, dr3, slope)
 
     def lipschitz_bound(self) -> float:
         """Product of the layers' spectral norms times the feature map's bound: a certified
@@ -291,11 +303,15 @@ class LearnedDisturbance:
     a: np.ndarray
     surface: np.ndarray = field(default_factory=lambda: np.zeros(6))
 
-    def __call__(self, x: np.ndarray):
+    #: It takes the states' thrust direction where the dynamics have it
+    #: (``dynamics.rk4_step`` passes ``thrust_direction=(r3, d r3 / d eta)``).
+    accepts_thrust_direction = True
+
+    def __call__(self, x: np.ndarray, thrust_direction: Optional[tuple] = None):
         if self.a.ndim == 2 and len(self.a) != len(x):
             raise ValueError(f"{len(self.a)} per-step coefficient vectors for a batch of "
                              f"{len(x)} states; use step(k) for one step")
-        return self.basis.force_and_jacobian(x, self.surface, self.a)
+        return self.basis.force_and_jacobian(x, self.surface, self.a, thrust_direction)
 
     def step(self, k: int) -> "LearnedDisturbance":
         """The model of step ``k`` alone (itself when ``a`` is one vector)."""

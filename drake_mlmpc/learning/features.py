@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import math
 
+from typing import Optional
+
 import numpy as np
 
 from ..dynamics import thrust_direction, thrust_direction_and_jacobian
@@ -48,17 +50,37 @@ def features_jacobian(x: np.ndarray, surface: np.ndarray) -> np.ndarray:
 
 def features_and_jacobian(x: np.ndarray, surface: np.ndarray):
     """(z (K, 7), d z / d x (K, 7, 9)) in one pass."""
-    x = np.atleast_2d(np.asarray(x, dtype=float))
-    s = np.broadcast_to(np.asarray(surface, dtype=float), (x.shape[0], 6))
-    K = x.shape[0]
-    r3, dr3 = thrust_direction_and_jacobian(x[:, 6:9])
-    J = np.zeros((K, NUM_FEATURES, 9))
+    z, dr3, slope = features_and_jacobian_blocks(x, surface)
+    J = np.zeros((z.shape[0], NUM_FEATURES, 9))
     J[:, 0:3, 3:6] = np.eye(3)
     J[:, 3:6, 6:9] = dr3
+    J[:, 6, 2] = slope
+    return z, J
+
+
+def features_and_jacobian_blocks(x: np.ndarray, surface: np.ndarray,
+                                 thrust_direction: Optional[tuple] = None):
+    """(z (K, 7), d r3 / d eta (K, 3, 3), d h / d p_z (K,)): the features and the blocks of
+    d z / d x that are not constant (the velocity block is I_3, the rest zero); see
+    :func:`pull_back_through_features`. ``thrust_direction`` is (r3, d r3 / d eta) of
+    ``x`` where the caller has it already (the dynamics need it too)."""
+    x = np.atleast_2d(np.asarray(x, dtype=float))
+    s = np.broadcast_to(np.asarray(surface, dtype=float), (x.shape[0], 6))
+    r3, dr3 = (thrust_direction_and_jacobian(x[:, 6:9]) if thrust_direction is None
+               else thrust_direction)
     height = x[:, 2] - s[:, 2]
-    J[:, 6, 2] = height < MAX_HEIGHT
-    z = np.empty((K, NUM_FEATURES))
+    z = np.empty((x.shape[0], NUM_FEATURES))
     z[:, 0:3] = x[:, 3:6]
     z[:, 3:6] = r3
     z[:, 6] = np.minimum(height, MAX_HEIGHT)
-    return z, J
+    return z, dr3, (height < MAX_HEIGHT).astype(float)
+
+
+def pull_back_through_features(G: np.ndarray, dr3: np.ndarray, slope: np.ndarray) -> np.ndarray:
+    """G (K, r, 7) @ d z / d x (K, 7, 9), from :func:`features_and_jacobian_blocks`'
+    blocks, without forming the mostly constant d z / d x: (K, r, 9)."""
+    out = np.zeros(G.shape[:2] + (9,))
+    out[:, :, 2] = G[:, :, 6] * slope[:, None]
+    out[:, :, 3:6] = G[:, :, 0:3]
+    out[:, :, 6:9] = G[:, :, 3:6] @ dr3
+    return out
