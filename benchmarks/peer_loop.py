@@ -44,16 +44,16 @@ def rotorpy_loop(duration: float, tracking: bool = False):
     return wall, float(np.sqrt(np.mean(np.sum(error * error, axis=1))))
 
 
-def full_method_loop(duration: float, basis, metric) -> float:
-    """Wall time [s] of ml-mpc (RTI at 50 Hz) flying ``duration`` seconds of the figure-8 in
-    the 12 m/s crosswind (the diagram built outside the timing)."""
+def full_method_loop(duration: float, basis, metric, qp: str = "osqp") -> float:
+    """Wall time [s] of ml-mpc (RTI at 50 Hz, its QP by ``qp``) flying ``duration`` seconds of
+    the figure-8 in the 12 m/s crosswind (the diagram built outside the timing)."""
     from dataclasses import replace
 
     from drake_mlmpc.runner import build
     from drake_mlmpc.scenarios import figure8
     from drake_mlmpc.simulation import simulate
     sc = figure8(12.0, duration=duration)
-    sc = replace(sc, mpc=replace(sc.mpc, backend="rti", period=0.02))
+    sc = replace(sc, mpc=replace(sc.mpc, backend="rti", period=0.02, qp=qp))
     built = build("ml-mpc", sc, basis=basis, metric=metric)
     tic = time.perf_counter()
     simulate(built, duration)
@@ -65,20 +65,25 @@ def peer_table(duration: float = 16.0, repeats: int = 3) -> str:
     basis, metric = load_artefacts()
     rotorpy_loop(min(duration, 1.0))          # imports and first-call costs, untimed
     full_method_loop(min(duration, 1.0), basis, metric)
-    rtf = {"peer": [], "full": []}
+    full_method_loop(min(duration, 1.0), basis, metric, "condensed")
+    rtf = {"peer": [], "full": [], "condensed": []}
     for _ in range(repeats):
         rtf["peer"].append(duration / rotorpy_loop(duration))
         rtf["full"].append(duration / full_method_loop(duration, basis, metric))
+        rtf["condensed"].append(duration / full_method_loop(duration, basis, metric,
+                                                            "condensed"))
     lines = [f"Closed loop against RotorPy's SE3 loop, {duration:g} s each, {repeats} runs "
              "alternating: real-time factor (simulated / wall time)",
-             f"{'loop':<52}{'runs':>22}{'median':>8}"]
+             f"{'loop':<58}{'runs':>18}{'median':>8}{'ratio':>7}"]
     names = {"peer": "RotorPy 3.0.0 simulate(), SE3 control, 10 ms",
-             "full": "ml-mpc, RTI 50 Hz, 12 m/s crosswind (this library)"}
-    for key in ("peer", "full"):
+             "full": "ml-mpc, RTI 50 Hz, 12 m/s crosswind (this library)",
+             "condensed": "the same, its QP condensed (qp=\"condensed\")"}
+    peer = statistics.median(rtf["peer"])
+    for key in ("peer", "full", "condensed"):
         runs = " ".join(f"{v:.2f}" for v in rtf[key])
-        lines.append(f"{names[key]:<52}{runs:>22}{statistics.median(rtf[key]):>8.2f}")
-    ratio = statistics.median(rtf["full"]) / statistics.median(rtf["peer"])
-    lines.append(f"ratio of the medians (full method / peer): {ratio:.2f}")
+        median = statistics.median(rtf[key])
+        lines.append(f"{names[key]:<58}{runs:>18}{median:>8.2f}{median / peer:>7.2f}")
+    lines.append("ratio: the median's to the peer's (target for the full method: >= 2.0)")
     return "\n".join(lines)
 
 

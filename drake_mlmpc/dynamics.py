@@ -42,6 +42,21 @@ REDUCED_INPUT_SIZE = 4
 DisturbanceModel = Callable[[np.ndarray], Tuple[np.ndarray, np.ndarray]]
 
 
+_EYE3 = np.eye(3)
+_EYE9 = np.eye(9)
+# The constant parts of B(x), B(x)^dagger and B B^dagger of the reduced model (copied, then
+# the state-dependent entries set).
+_INPUT_MATRIX_TEMPLATE = np.zeros((9, 4))
+_INPUT_MATRIX_TEMPLATE[6:9, 1:4] = _EYE3
+_PSEUDOINVERSE_TEMPLATE = np.zeros((4, 9))
+_PSEUDOINVERSE_TEMPLATE[1:4, 6:9] = _EYE3
+_PROJECTION_TEMPLATE = np.zeros((9, 9))
+_PROJECTION_TEMPLATE[6:9, 6:9] = _EYE3
+for _constant in (_EYE3, _EYE9, _INPUT_MATRIX_TEMPLATE, _PSEUDOINVERSE_TEMPLATE,
+                  _PROJECTION_TEMPLATE):
+    _constant.setflags(write=False)
+
+
 def skew(w: np.ndarray) -> np.ndarray:
     """The matrix [w]x with [w]x b = w x b."""
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
@@ -208,6 +223,14 @@ def euler_from_thrust_direction(direction: np.ndarray, yaw) -> np.ndarray:
     so roll = asin(-d_y'), pitch = atan2(d_x', d_z'). Batched over (..., 3).
     """
     d = np.asarray(direction, dtype=float)
+    if d.ndim == 1 and np.ndim(yaw) == 0:  # one direction: the math module (see _euler_trig)
+        d0, d1, d2 = d.tolist()
+        yaw = float(yaw)
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        n = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        dy = -sy * d0 + cy * d1
+        return np.array([math.asin(min(max(-dy / n, -1.0), 1.0)),
+                         math.atan2(cy * d0 + sy * d1, d2), yaw])
     yaw = np.broadcast_to(np.asarray(yaw, dtype=float), d.shape[:-1])
     cy, sy = np.cos(yaw), np.sin(yaw)
     dx = cy * d[..., 0] + sy * d[..., 1]
@@ -285,9 +308,12 @@ def reduced_input_matrix(x: np.ndarray, params: QuadrotorParams,
 
     ``r3`` is R(eta) e3 where the caller has it already."""
     x = np.asarray(x, dtype=float)
-    B = np.zeros(x.shape[:-1] + (9, 4))
+    if x.ndim == 1:
+        B = _INPUT_MATRIX_TEMPLATE.copy()
+    else:
+        B = np.zeros(x.shape[:-1] + (9, 4))
+        B[..., 6:9, 1:4] = _EYE3
     B[..., 3:6, 0] = (thrust_direction(x[..., 6:9]) if r3 is None else r3) / params.mass
-    B[..., 6:9, 1:4] = np.eye(3)
     return B
 
 
@@ -336,7 +362,7 @@ def reduced_dynamics_with_jacobians(x: np.ndarray, u: np.ndarray, params: Quadro
     B = reduced_input_matrix(x, params, r3)
     xdot = reduced_dynamics(x, u, params, f_dist, B)
     A = np.zeros(x.shape[:-1] + (9, 9))
-    A[..., 0:3, 3:6] = np.eye(3)
+    A[..., 0:3, 3:6] = _EYE3
     A[..., 3:6, 6:9] = J * (u[..., 0] / params.mass)[..., None, None]
     if f_dist_jacobian is not None:
         A[..., 3:6, :] += np.asarray(f_dist_jacobian) / params.mass
@@ -373,7 +399,7 @@ def rk4_step(x: np.ndarray, u: np.ndarray, dt: float, params: QuadrotorParams,
     x = np.atleast_2d(np.asarray(x, dtype=float))
     u = np.atleast_2d(np.asarray(u, dtype=float))
     K = x.shape[0]
-    eye = np.broadcast_to(np.eye(9), (K, 9, 9))
+    eye = np.broadcast_to(_EYE9, (K, 9, 9))
     k1, A1, B1 = _reduced_rhs(x, u, params, disturbance)
     k1x, k1u = A1, B1
     x2 = x + 0.5 * dt * k1
@@ -420,9 +446,8 @@ def reduced_input_projection(x: np.ndarray) -> np.ndarray:
     """B(x) B(x)^dagger of the reduced model in closed form: diag(0, r3 r3^T, I3) (9 x 9),
     the projection onto the directions the inputs act in (tested against the generic form)."""
     r3 = thrust_direction(np.asarray(x, dtype=float)[6:9])
-    Pi = np.zeros((9, 9))
+    Pi = _PROJECTION_TEMPLATE.copy()
     Pi[3:6, 3:6] = np.outer(r3, r3)
-    Pi[6:9, 6:9] = np.eye(3)
     return Pi
 
 
@@ -434,9 +459,8 @@ def reduced_input_pseudoinverse(x: np.ndarray, params: QuadrotorParams) -> np.nd
     :func:`input_matrix_pseudoinverse` of :func:`reduced_input_matrix` (tested), at a
     fraction of the cost in the 100 Hz loop.
     """
-    Bd = np.zeros((4, 9))
+    Bd = _PSEUDOINVERSE_TEMPLATE.copy()
     Bd[0, 3:6] = params.mass * thrust_direction(np.asarray(x, dtype=float)[6:9])
-    Bd[1:4, 6:9] = np.eye(3)
     return Bd
 
 

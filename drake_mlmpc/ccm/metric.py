@@ -16,6 +16,7 @@ Files are ``.npz`` read with ``allow_pickle=False``.
 from __future__ import annotations
 
 import itertools
+import math
 import os
 from dataclasses import dataclass, field
 from typing import Optional, Tuple
@@ -45,12 +46,15 @@ def _corner_offsets(n: int) -> np.ndarray:
 
 def yaw_rotation_9(yaw: float) -> np.ndarray:
     """T = diag(Rz(yaw), Rz(yaw), I3) acting on the reduced state error."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    T = np.eye(9)
-    T[0:3, 0:3] = Rz
-    T[3:6, 3:6] = Rz
+    c, s = math.cos(yaw), math.sin(yaw)
+    T = _IDENTITY_9.copy()
+    T[0, 0] = T[1, 1] = T[3, 3] = T[4, 4] = c
+    T[0, 1] = T[3, 4] = -s
+    T[1, 0] = T[4, 3] = s
     return T
+
+
+_IDENTITY_9 = np.eye(9)
 
 
 def grid_coordinates(x: np.ndarray, x_d: np.ndarray, thrust: float) -> np.ndarray:
@@ -125,7 +129,7 @@ class ContractionMetric:
         v = np.minimum(np.maximum(np.asarray(coords, dtype=float), c["lo"]), c["hi"])
         if c["uniform"]:
             s = (v - c["lo"]) / c["step"]
-            lows = np.minimum(s.astype(int), np.maximum(c["cells"] - 1, 0))
+            lows = np.minimum(s.astype(int), c["last_cell"])
             fracs = s - lows
         else:
             lows, fracs = np.zeros(len(v), dtype=int), np.zeros(len(v))
@@ -134,7 +138,8 @@ class ContractionMetric:
                     i = min(max(int(np.searchsorted(axis, v[d])) - 1, 0), len(axis) - 2)
                     lows[d], fracs[d] = i, (v[d] - axis[i]) / (axis[i + 1] - axis[i])
         flat = c["corner_flat"] + lows @ c["strides"]
-        weights = np.prod(c["corners"] * fracs + (1 - c["corners"]) * (1.0 - fracs), axis=1)
+        # Each corner's weight: the product over the axes of f (its upper neighbour) or 1 - f.
+        weights = np.prod(np.where(c["upper"], fracs, 1.0 - fracs), axis=1)
         W = (weights @ c["w_flat"][flat]).reshape(9, 9)
         return W, float(weights @ c["nu_flat"][flat])
 
@@ -200,6 +205,8 @@ def _prepare(m: "ContractionMetric") -> None:
         "lo": np.array([a[0] for a in m.axes]), "hi": np.array([a[-1] for a in m.axes]),
         "step": steps, "cells": np.array([len(a) - 1 for a in m.axes]), "uniform": uniform,
         "corners": _corner_offsets(len(shape)), "strides": strides,
+        "upper": _corner_offsets(len(shape)).astype(bool),
+        "last_cell": np.maximum(np.array([len(a) - 1 for a in m.axes]) - 1, 0),
         "corner_flat": corners @ strides, "w_flat": m.w_bar.reshape(-1, 81),
         "nu_flat": m.nu.reshape(-1)})
 

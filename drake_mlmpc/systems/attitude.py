@@ -23,8 +23,9 @@ def attitude_control_torque(R: np.ndarray, omega: np.ndarray, R_c: np.ndarray,
     The gyroscopic term cancels the plant's J omega x omega of eq. (system).
     """
     J = params.inertia_matrix
-    e_R = 0.5 * vee(R_c.T @ R - R.T @ R_c)
-    omega_c_body = R.T @ R_c @ omega_c
+    S = R_c.T @ R  # R^T R_c = S^T: one product serves both terms
+    e_R = 0.5 * vee(S - S.T)
+    omega_c_body = S.T @ omega_c
     e_W = omega - omega_c_body
     return (-np.asarray(gains.k_rotation) * e_R - np.asarray(gains.k_rate) * e_W
             + cross3(omega, J @ omega) - J @ cross3(omega, omega_c_body))
@@ -72,11 +73,10 @@ class GeometricAttitudeController(LeafSystem):
                                      prerequisites_of_calc={self._result.ticket()})
 
     def _calc_result(self, context, value) -> None:
-        thrust_torque, saturated = self._clipped_output(context)
-        value.set_value(np.append(thrust_torque, 1.0 if saturated else 0.0))
+        value.set_value(self._clipped_output(context))
 
-    def _clipped_output(self, context):
-        """(the clipped [f_u, tau_u], whether anything was clipped)."""
+    def _clipped_output(self, context) -> np.ndarray:
+        """[the clipped f_u, tau_u, 1 if anything was clipped else 0]."""
         x = self._state.Eval(context)
         cmd = self._command.Eval(context)
         R = rotation(x[6:9])
@@ -84,11 +84,11 @@ class GeometricAttitudeController(LeafSystem):
         omega_c = euler_rate_matrix_inverse(cmd[1:4]) @ cmd[4:7]
         tau = attitude_control_torque(R, x[9:12], R_c, omega_c, self._params, self._gains)
         p = self._params
-        limit = self._max_torque
-        clipped = np.minimum(np.maximum(tau, -limit), limit)
-        thrust = min(max(float(cmd[0]), p.min_thrust), p.max_thrust)
-        saturated = thrust != cmd[0] or bool(np.any(clipped != tau))
-        return np.concatenate([[thrust], clipped]), saturated
+        out = np.empty(5)
+        out[0] = min(max(float(cmd[0]), p.min_thrust), p.max_thrust)
+        np.clip(tau, -self._max_torque, self._max_torque, out=out[1:4])
+        out[4] = 1.0 if out[0] != cmd[0] or (out[1:4] != tau).any() else 0.0
+        return out
 
     def _calc(self, context, output: BasicVector) -> None:
         output.SetFromVector(self._result.Eval(context)[:4])

@@ -173,7 +173,7 @@ class Cbac(LeafSystem):
         residual = self._cbac.cancellation == "residual"
         a_plan = (self._plan_adaptation.Eval(context)
                   if residual and self._plan_adaptation.HasValue(context) else np.zeros_like(a))
-        if not all(np.all(np.isfinite(v)) for v in (x, x_d, u_d, a, s, a_plan)):
+        if not np.isfinite(np.concatenate((x, x_d, u_d, a, s, a_plan))).all():
             return  # keep the last command
         u = self.compute(x, x_d, u_d, a, s, a_plan)
         command = np.concatenate([[u[0]], x[6:9] + self._cbac.attitude_lead * u[1:], u[1:]])
