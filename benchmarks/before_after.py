@@ -1,0 +1,119 @@
+"""The speed of this tree against an earlier revision's, side by side in one run.
+
+    python benchmarks/before_after.py --before REV [--repeats 3] [--duration 16]
+
+The revision is exported with ``git archive`` into a temporary folder and each measurement
+runs in a fresh interpreter with that tree (or this one) first on the path, the two
+alternating ``--repeats`` times:
+
+1. the 100 Hz path per system, own time per call (``benchmarks/step_systems.py``, this
+   tree's harness on both trees);
+2. the full method's closed loop (ml-mpc, RTI at 50 Hz, the figure-8 in the 12 m/s
+   crosswind, ``--duration`` s): real-time factor, and RMSE, which must not move;
+   this tree's QP back ends each (``osqp``, and ``condensed`` where this tree has it).
+
+Medians over the repeats; absolute times move between runs, the ratios in one run do not.
+"""
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+
+FLIGHT = """
+import json, logging, sys
+from dataclasses import replace
+logging.getLogger("drake").setLevel(logging.ERROR)
+from drake_mlmpc.artefacts import load_artefacts
+from drake_mlmpc.runner import fly
+from drake_mlmpc.scenarios import figure8
+basis, metric = load_artefacts()
+duration, qp = float(sys.argv[1]), sys.argv[2]
+sc = figure8(12.0, duration=duration)
+mpc = replace(sc.mpc, backend="rti", period=0.02)
+if qp != "osqp":
+    mpc = replace(mpc, qp=qp)
+fly("ml-mpc", replace(sc, mpc=replace(mpc), duration=1.0), basis, metric)  # warm-up
+run = fly("ml-mpc", replace(sc, mpc=mpc), basis, metric).result
+print(json.dumps({"rtf": run.realtime_factor, "rmse": run.rmse}))
+"""
+
+
+def export(rev: str, folder: str) -> str:
+    """The tree of ``rev`` under ``folder`` (git archive | tar)."""
+    archive = subprocess.run(["git", "-C", ROOT, "archive", rev], check=True,
+                             capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", folder], input=archive, check=True)
+    return folder
+
+
+def _run(tree: str, args) -> dict:
+    env = dict(os.environ, PYTHONPATH=tree)
+    out = subprocess.run([sys.executable] + args, env=env, cwd=tempfile.gettempdir(),
+                         check=True, capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def _has_condensed(tree: str) -> bool:
+    with open(os.path.join(tree, "drake_mlmpc", "params.py"), encoding="utf-8") as f:
+        return '"condensed"' in f.read()
+
+
+def compare(before: str, repeats: int = 3, duration: float = 16.0) -> str:
+    with tempfile.TemporaryDirectory() as folder:
+        trees = {"before": export(before, folder), "after": ROOT}
+        steps = {k: [] for k in trees}
+        flights = {}
+        for _ in range(repeats):
+            for name, tree in trees.items():
+                steps[name].append(_run(tree, [os.path.join(HERE, "step_systems.py"),
+                                               "--json"]))
+                qps = ["osqp"] + (["condensed"] if _has_condensed(tree) else [])
+                for qp in qps:
+                    flights.setdefault((name, qp), []).append(
+                        _run(tree, ["-c", FLIGHT, str(duration), qp]))
+    lines = [f"Before ({before}) and after (this tree), {repeats} runs alternating, medians",
+             "", "The 100 Hz path per system: own time per call (benchmarks/step_systems.py)",
+             f"{'callback':<32}{'before us':>10}{'after us':>10}{'after/before':>14}"
+             f"{'calls/s':>9}"]
+    total = {"before": 0.0, "after": 0.0}
+    for label in steps["after"][0]:
+        us = {k: statistics.median(run[label][0] for run in steps[k]) for k in trees}
+        rate = steps["after"][0][label][1]
+        for k in trees:
+            total[k] += us[k] * rate
+        lines.append(f"{label:<32}{us['before']:>10.1f}{us['after']:>10.1f}"
+                     f"{us['after'] / us['before']:>14.2f}{rate:>9.0f}")
+    lines.append(f"{'per simulated second [ms]':<32}{total['before'] / 1e3:>10.1f}"
+                 f"{total['after'] / 1e3:>10.1f}{total['after'] / total['before']:>14.2f}")
+    lines += ["", f"Closed loop: ml-mpc, RTI at 50 Hz, figure-8 ({duration:g} s), 12 m/s "
+              "crosswind", f"{'tree, QP':<28}{'RTF runs':>22}{'median':>8}{'vs before':>10}"
+              f"{'RMSE m':>12}{'dRMSE m':>10}"]
+    base = statistics.median(r["rtf"] for r in flights[("before", "osqp")])
+    base_rmse = flights[("before", "osqp")][0]["rmse"]
+    for (name, qp), runs in flights.items():
+        rtf = [r["rtf"] for r in runs]
+        rmse = runs[0]["rmse"]
+        lines.append(f"{name + ', ' + qp:<28}{' '.join(f'{v:.2f}' for v in rtf):>22}"
+                     f"{statistics.median(rtf):>8.2f}{statistics.median(rtf) / base:>10.2f}"
+                     f"{rmse:>12.6f}{rmse - base_rmse:>10.1e}")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--before", required=True, help="the earlier revision (git)")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--duration", type=float, default=16.0, help="flight length [s]")
+    args = parser.parse_args(argv)
+    print(compare(args.before, args.repeats, args.duration))
+
+
+if __name__ == "__main__":
+    main()
