@@ -463,6 +463,19 @@ def test_throughput_line_reports_runs_per_minute():
     assert throughput_line(3, 90.0) == "flew 3 runs in 90 s: 2.0 runs/min"
 
 
+def test_local_workers_run_their_numerics_on_one_thread_each(monkeypatch):
+    """The spawned workers see one BLAS/OpenMP thread each (two workers' spinning BLAS
+    threads on two cores slowed the condensed QP's campaign 2.5-fold); the parent's own
+    environment is left as it was, and a value the user set is kept."""
+    import os
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")
+    seen = list(LocalExecutor(2).map_unordered(os.getenv, ["OPENBLAS_NUM_THREADS",
+                                                           "OMP_NUM_THREADS"]))
+    assert sorted(seen) == ["1", "3"]
+    assert "OPENBLAS_NUM_THREADS" not in os.environ and os.environ["OMP_NUM_THREADS"] == "3"
+
+
 class FakeExecutor(LocalExecutor):
     """Rows without flights: each run's row with made-up numbers, counted."""
 

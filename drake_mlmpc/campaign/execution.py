@@ -4,6 +4,7 @@ finished run into the table and resumes a table that already holds some."""
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import logging
 import os
@@ -98,7 +99,8 @@ class LocalExecutor:
         pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
                                    initializer=_ignore_interrupts)
         try:
-            futures = [pool.submit(fn, item) for item in items]
+            with single_threaded_numerics():  # the workers spawn here, with this environment
+                futures = [pool.submit(fn, item) for item in items]
             for future in as_completed(futures):
                 yield future.result()
         except BaseException:  # Ctrl-C (or a failing caller): stop the workers now
@@ -107,6 +109,31 @@ class LocalExecutor:
             pool.shutdown(wait=False, cancel_futures=True)
             raise
         pool.shutdown()
+
+
+#: The thread counts of the numerical libraries in a local campaign's workers: one each, as
+#: Dask's nanny sets them for its workers. A worker's linear algebra is small (the condensed
+#: QP's largest product is 80 x 180 x 80); OpenBLAS's threads, which spin while they wait,
+#: would otherwise put two threads of each worker on the same cores (measured: the condensed
+#: QP's campaign at 0.4 times the runs per minute).
+WORKER_THREADS = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+@contextlib.contextmanager
+def single_threaded_numerics():
+    """Sets :data:`WORKER_THREADS` in the environment (where the user has not set them) for
+    the worker processes started inside the block, and restores it after."""
+    saved = {k: os.environ.get(k) for k in WORKER_THREADS}
+    for k, v in WORKER_THREADS.items():
+        os.environ.setdefault(k, v)
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
 
 
 def make_executor(workers: Optional[int] = None, scheduler=None):
