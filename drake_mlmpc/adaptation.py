@@ -109,8 +109,9 @@ def kalman_update(a_pred: np.ndarray, P_pred: np.ndarray, phi: np.ndarray, y: np
     """Measurement step with R_d = R / dt and the Joseph-form covariance; ``tracking`` is the
     already-computed P^- (B B^dagger phi_tilde)^T M e, added times dt."""
     R_d = R / dt
-    S = phi @ P_pred @ phi.T + R_d
-    K = np.linalg.solve(S, phi @ P_pred).T
+    phi_P = phi @ P_pred
+    S = phi_P @ phi.T + R_d
+    K = np.linalg.solve(S, phi_P).T
     a = a_pred + K @ (y - phi @ a_pred)
     if tracking is not None:
         a = a + dt * tracking

@@ -31,10 +31,14 @@ def hermite_position(p0, v0, p1, v1, h: float, s) -> np.ndarray:
     v1 [m/s] as slopes, h [s] apart) at fraction(s) ``s`` of the step: the path a plan
     asks to be flown between its knots (:meth:`~drake_mlmpc.planning.Plan.state_at`) and
     the one the tube's flown-path score measures against. Broadcasts over leading axes."""
-    s = np.asarray(s, dtype=float)[..., None]
-    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
-    h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
-    return h00 * p0 + h10 * h * v0 + h01 * p1 + h11 * h * v1
+    if np.ndim(s) == 0:  # one fraction (the 100 Hz desired state): the weights as floats
+        s = float(s)
+    else:
+        s = np.asarray(s, dtype=float)[..., None]
+    s2, s3 = s * s, s * s * s
+    h00, h10 = 2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s
+    h01, h11 = -2 * s3 + 3 * s2, s3 - s2
+    return h00 * p0 + (h10 * h) * v0 + h01 * p1 + (h11 * h) * v1
 
 
 @dataclass(frozen=True)
@@ -68,17 +72,18 @@ class Figure8:
     def sample(self, times) -> np.ndarray:
         t = np.atleast_1d(np.asarray(times, dtype=float))
         w = 2.0 * math.pi / self.period
-        c = np.asarray(self.centre)
-        p = np.tile(c, (len(t), 1))
-        p[:, 0] += self.amplitude_x * np.sin(w * t)
-        p[:, 2] += self.amplitude_z * np.sin(2 * w * t)
-        v = np.zeros_like(p)
-        v[:, 0] = self.amplitude_x * w * np.cos(w * t)
-        v[:, 2] = 2 * w * self.amplitude_z * np.cos(2 * w * t)
-        a = np.zeros_like(p)
-        a[:, 0] = -self.amplitude_x * w**2 * np.sin(w * t)
-        a[:, 2] = -4 * w**2 * self.amplitude_z * np.sin(2 * w * t)
-        return np.hstack([p, v, flat_attitude(a, self.gravity)])
+        s1, s2 = np.sin(w * t), np.sin(2 * w * t)
+        out = np.zeros((len(t), 9))
+        out[:, 0:3] = self.centre
+        out[:, 0] += self.amplitude_x * s1
+        out[:, 2] += self.amplitude_z * s2
+        out[:, 3] = self.amplitude_x * w * np.cos(w * t)
+        out[:, 5] = 2 * w * self.amplitude_z * np.cos(2 * w * t)
+        a = np.zeros((len(t), 3))
+        a[:, 0] = -self.amplitude_x * w**2 * s1
+        a[:, 2] = -4 * w**2 * self.amplitude_z * s2
+        out[:, 6:9] = flat_attitude(a, self.gravity)
+        return out
 
 
 @dataclass(frozen=True)
