@@ -27,15 +27,21 @@ test-fast: $(STAMP)
 
 bench: benchmark
 
-# Speed side by side in one run (about 11 min): the closed loop against RotorPy's SE3 loop
-# (peer_loop.py), the RTI's QP by OSQP and by other solvers on the same instances
-# (qp_solvers.py), the planner's back ends against CasADi's
+# Speed side by side in one run (about 17 min): the closed loop against RotorPy's SE3 loop
+# (peer_loop.py), the planner's QP by OSQP, the condensed QP and other solvers on the same
+# instances (qp_solvers.py), the 100 Hz path per system and the closed loop against the
+# revision $(BEFORE) (before_after.py), the reliability campaign's runs per minute against
+# it (campaign_throughput.py, 40 runs a tree), the planner's back ends against CasADi's
 # solvers on the same instances (peers.py), where a Drake Ipopt solve spends its time and
 # what was tried (ipopt_evaluation.py), the closed loop's real-time factors, integration
 # error and time split (closed_loop.py), then the planner, learning and CBAC timings.
+# BEFORE: the revision to compare with (default: 0.8.0's last; needs the git history).
+BEFORE ?= 6bc11dc
 benchmark: $(STAMP)
 	$(PY) benchmarks/peer_loop.py
 	$(PY) benchmarks/qp_solvers.py
+	$(PY) benchmarks/before_after.py --before $(BEFORE)
+	$(PY) benchmarks/campaign_throughput.py --before $(BEFORE)
 	$(PY) benchmarks/peers.py
 	$(PY) benchmarks/ipopt_evaluation.py
 	$(PY) benchmarks/closed_loop.py

@@ -8,7 +8,8 @@
    and with the former ones (Drake's error-controlled RK3 at 1e-4 accuracy with 10 ms
    steps at most, the QP through Drake's OsqpSolver). The code's other speed-ups
    (cheaper single-state kinematics, phi shared by the CBAC and the estimator, immutable
-   planner state) apply to both columns. RMSE of both, and their difference.
+   planner state) apply to both columns. RMSE of both, and their difference. The last
+   row flies the RTI with its QP condensed (``MpcParams.qp = "condensed"``).
 2. The integration error: the full method with RTI on the figure-8 and the whole-force
    ML-CBAC with Ipopt on the ground landing, each flown with a tight reference integrator
    (RK3, accuracy 1e-8, steps <= 2 ms) and with each candidate; the largest deviation of
@@ -36,7 +37,8 @@ from drake_mlmpc.simulation import configure_integrator
 #: The integrator of releases up to 0.3: error-controlled RK3, 10 ms steps at most.
 FORMER_INTEGRATOR = IntegratorParams("runge_kutta3", 0.01, False, 1e-4)
 CASES = (("nominal", "ipopt", 0.2), ("ml-cbac", "ipopt", 0.2), ("ml-mpc", "ipopt", 0.2),
-         ("ml-mpc", "sqp", 0.2), ("ml-mpc", "sqp", 0.02), ("ml-mpc", "rti", 0.02))
+         ("ml-mpc", "sqp", 0.2), ("ml-mpc", "sqp", 0.02), ("ml-mpc", "rti", 0.02),
+         ("ml-mpc", "rti", 0.02, "condensed"))
 
 
 def scenario_for(backend: str, period: float, duration: float, integrator=None, qp="osqp"):
@@ -51,12 +53,13 @@ def realtime_factors(duration: float, basis, metric):
              f"{'configuration':<24}{'RTF':>7}{'former':>8}{'ratio':>7}{'RMSE m':>10}"
              f"{'former':>10}{'|diff| m':>10}{'solve ms':>10}"]
     print("\n".join(lines), flush=True)
-    for config, backend, period in CASES:
-        now = fly(config, scenario_for(backend, period, duration), basis, metric).result
+    for config, backend, period, *qp in CASES:
+        qp = qp[0] if qp else "osqp"
+        now = fly(config, scenario_for(backend, period, duration, qp=qp), basis, metric).result
         former = fly(config, scenario_for(backend, period, duration, FORMER_INTEGRATOR,
                                           "drake" if backend != "ipopt" else "osqp"),
                      basis, metric).result
-        name = f"{config}/{backend}@{1 / period:g}Hz"
+        name = f"{config}/{backend}@{1 / period:g}Hz" + ("" if qp == "osqp" else f" {qp}")
         lines.append(f"{name:<24}{now.realtime_factor:>7.2f}{former.realtime_factor:>8.2f}"
                      f"{now.realtime_factor / former.realtime_factor:>7.2f}{now.rmse:>10.5f}"
                      f"{former.rmse:>10.5f}{abs(now.rmse - former.rmse):>10.1e}"

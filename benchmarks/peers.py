@@ -606,6 +606,15 @@ def time_solvers(name: str, params: QuadrotorParams, mpc: MpcParams,
                     run_project(SqpSolver(problem, mpc.sqp_iterations, rti=True), problem,
                                 instances)))
     progress(f"    {rows[-1].name}: {rows[-1].median:.1f} ms")
+    # The same two back ends with the QP condensed (the states eliminated, DAQP).
+    rows.append(Row(f"project SQP condensed (DAQP, up to {mpc.sqp_iterations} QPs)",
+                    run_project(SqpSolver(problem, mpc.sqp_iterations, qp="condensed"),
+                                problem, instances)))
+    progress(f"    {rows[-1].name}: {rows[-1].median:.1f} ms")
+    rows.append(Row("project RTI condensed (DAQP, one QP)",
+                    run_project(SqpSolver(problem, mpc.sqp_iterations, rti=True,
+                                          qp="condensed"), problem, instances)))
+    progress(f"    {rows[-1].name}: {rows[-1].median:.1f} ms")
     # The same two back ends handing their QPs to Drake's OsqpSolver (the former interface).
     rows.append(Row(f"project SQP via Drake OsqpSolver (up to {mpc.sqp_iterations})",
                     run_project(SqpSolver(problem, mpc.sqp_iterations, qp="drake"), problem,
@@ -692,9 +701,10 @@ def target_ratios(name: str, rows: Sequence[Row]) -> List[str]:
         if casadi:
             best = min(casadi, key=lambda r: r.median)
             pairs.append(("project SQP", best.name))
+            pairs.append(("project SQP condensed", best.name))
     else:
-        pairs += [("project SQP", "CasADi fatrop, exact Hessian"),
-                  ("project RTI", "CasADi fatrop, exact Hessian")]
+        pairs += [(f"project {method}", "CasADi fatrop, exact Hessian")
+                  for method in ("SQP", "SQP condensed", "RTI", "RTI condensed")]
     lines = []
     for a, b in pairs:
         if a in by and b in by:

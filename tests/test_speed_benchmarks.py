@@ -1,0 +1,37 @@
+"""The speed harnesses measure what they say: ``benchmarks/step_systems.py`` times each
+system's own callback and counts its calls at the rates the diagram runs them, and
+``benchmarks/campaign_throughput.py``'s condensed variant reaches every run's planner."""
+
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+import campaign_throughput  # noqa: E402
+import step_systems  # noqa: E402
+
+
+def test_each_system_is_timed_and_called_at_its_rate():
+    rows, replans = step_systems.measure(at=0.5, repeats=3)
+    assert set(rows) == {label for _, _, label, _ in step_systems.CALLBACKS}
+    assert all(us > 0 for us, _ in rows.values())
+    rate = {label: r for label, (_, r) in rows.items()}
+    # 100 Hz updates (one more at t = 0 counts in 0.5 s), RK2 at 10 ms: two derivatives.
+    assert rate["estimator update"] == pytest.approx(100, abs=2)
+    assert rate["CBAC update"] == pytest.approx(100, abs=4)
+    assert rate["plant derivatives"] == pytest.approx(200, abs=4)
+    assert rate["reference horizon"] == pytest.approx(50, abs=4)
+    assert replans == pytest.approx(50, abs=4)
+
+
+def test_the_condensed_campaign_variant_reaches_every_run(tmp_path):
+    from drake_mlmpc.campaign import expand_campaign, run_scenario
+    spec = yaml.safe_load(Path(campaign_throughput._spec(str(tmp_path), 2, "condensed"))
+                          .read_text())
+    runs = expand_campaign(spec)
+    assert len(runs) == 4
+    for run in runs:
+        mpc = run_scenario(run).mpc
+        assert (mpc.qp, mpc.backend, mpc.period) == ("condensed", "rti", 0.02)
