@@ -12,7 +12,10 @@ alternating ``--repeats`` times:
    crosswind, ``--duration`` s): real-time factor, and RMSE, which must not move;
    this tree's QP back ends each (``osqp``, and ``condensed`` where this tree has it).
 
-Medians over the repeats; absolute times move between runs, the ratios in one run do not.
+Per call, the fastest of the repeats (each already the fastest of five rounds); per flight,
+the best and the median real-time factor. A shared machine only ever slows a run down,
+and here by up to twice, in phases of seconds: the fastest run is the steadier estimate.
+Absolute times move between runs, the ratios in one run much less.
 """
 
 import argparse
@@ -65,7 +68,7 @@ def _has_condensed(tree: str) -> bool:
         return '"condensed"' in f.read()
 
 
-def compare(before: str, repeats: int = 3, duration: float = 16.0) -> str:
+def compare(before: str, repeats: int = 5, duration: float = 16.0) -> str:
     with tempfile.TemporaryDirectory() as folder:
         trees = {"before": export(before, folder), "after": ROOT}
         steps = {k: [] for k in trees}
@@ -78,13 +81,13 @@ def compare(before: str, repeats: int = 3, duration: float = 16.0) -> str:
                 for qp in qps:
                     flights.setdefault((name, qp), []).append(
                         _run(tree, ["-c", FLIGHT, str(duration), qp]))
-    lines = [f"Before ({before}) and after (this tree), {repeats} runs alternating, medians",
+    lines = [f"Before ({before}) and after (this tree), {repeats} runs alternating",
              "", "The 100 Hz path per system: own time per call (benchmarks/step_systems.py)",
              f"{'callback':<32}{'before us':>10}{'after us':>10}{'after/before':>14}"
              f"{'calls/s':>9}"]
     total = {"before": 0.0, "after": 0.0}
     for label in steps["after"][0]:
-        us = {k: statistics.median(run[label][0] for run in steps[k]) for k in trees}
+        us = {k: min(run[label][0] for run in steps[k]) for k in trees}
         rate = steps["after"][0][label][1]
         for k in trees:
             total[k] += us[k] * rate
@@ -93,23 +96,25 @@ def compare(before: str, repeats: int = 3, duration: float = 16.0) -> str:
     lines.append(f"{'per simulated second [ms]':<32}{total['before'] / 1e3:>10.1f}"
                  f"{total['after'] / 1e3:>10.1f}{total['after'] / total['before']:>14.2f}")
     lines += ["", f"Closed loop: ml-mpc, RTI at 50 Hz, figure-8 ({duration:g} s), 12 m/s "
-              "crosswind", f"{'tree, QP':<28}{'RTF runs':>22}{'median':>8}{'vs before':>10}"
-              f"{'RMSE m':>12}{'dRMSE m':>10}"]
-    base = statistics.median(r["rtf"] for r in flights[("before", "osqp")])
+              "crosswind", f"{'tree, QP':<20}{'RTF runs':>26}{'best':>7}{'ratio':>7}"
+              f"{'median':>8}{'ratio':>7}{'RMSE m':>11}{'dRMSE m':>10}"]
+    before_runs = [r["rtf"] for r in flights[("before", "osqp")]]
+    base_best, base_median = max(before_runs), statistics.median(before_runs)
     base_rmse = flights[("before", "osqp")][0]["rmse"]
     for (name, qp), runs in flights.items():
         rtf = [r["rtf"] for r in runs]
         rmse = runs[0]["rmse"]
-        lines.append(f"{name + ', ' + qp:<28}{' '.join(f'{v:.2f}' for v in rtf):>22}"
-                     f"{statistics.median(rtf):>8.2f}{statistics.median(rtf) / base:>10.2f}"
-                     f"{rmse:>12.6f}{rmse - base_rmse:>10.1e}")
+        best, median = max(rtf), statistics.median(rtf)
+        lines.append(f"{name + ', ' + qp:<20}{' '.join(f'{v:.2f}' for v in rtf):>26}"
+                     f"{best:>7.2f}{best / base_best:>7.2f}{median:>8.2f}"
+                     f"{median / base_median:>7.2f}{rmse:>11.6f}{rmse - base_rmse:>10.1e}")
     return "\n".join(lines)
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--before", required=True, help="the earlier revision (git)")
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--duration", type=float, default=16.0, help="flight length [s]")
     args = parser.parse_args(argv)
     print(compare(args.before, args.repeats, args.duration))

@@ -8,8 +8,8 @@ The peer is RotorPy 3.0.0 (the `bench` extra; the package never imports it): its
 The full method here is `ml-mpc` with RTI at 50 Hz on the 16 s figure-8 in the 12 m/s
 crosswind (the estimator, phi, the CBAC and the attitude loop at 100 Hz). Each is flown
 ``--repeats`` times, alternating, and the table gives each one's real-time factor
-(simulated / wall time), the median, and the ratio of the medians: absolute times move
-between runs and machines, ratios measured in one run do not.
+(simulated / wall time), the best and the median run, and their ratios to the peer's:
+absolute times move between runs and machines, ratios measured in one run do not.
 """
 
 import argparse
@@ -60,7 +60,7 @@ def full_method_loop(duration: float, basis, metric, qp: str = "osqp") -> float:
     return time.perf_counter() - tic
 
 
-def peer_table(duration: float = 16.0, repeats: int = 3) -> str:
+def peer_table(duration: float = 16.0, repeats: int = 5) -> str:
     from drake_mlmpc.artefacts import load_artefacts
     basis, metric = load_artefacts()
     rotorpy_loop(min(duration, 1.0))          # imports and first-call costs, untimed
@@ -74,23 +74,26 @@ def peer_table(duration: float = 16.0, repeats: int = 3) -> str:
                                                             "condensed"))
     lines = [f"Closed loop against RotorPy's SE3 loop, {duration:g} s each, {repeats} runs "
              "alternating: real-time factor (simulated / wall time)",
-             f"{'loop':<58}{'runs':>18}{'median':>8}{'ratio':>7}"]
+             f"{'loop':<54}{'runs':>24}{'best':>7}{'ratio':>7}{'median':>8}{'ratio':>7}"]
     names = {"peer": "RotorPy 3.0.0 simulate(), SE3 control, 10 ms",
              "full": "ml-mpc, RTI 50 Hz, 12 m/s crosswind (this library)",
              "condensed": "the same, its QP condensed (qp=\"condensed\")"}
-    peer = statistics.median(rtf["peer"])
+    peer_best, peer_median = max(rtf["peer"]), statistics.median(rtf["peer"])
     for key in ("peer", "full", "condensed"):
         runs = " ".join(f"{v:.2f}" for v in rtf[key])
-        median = statistics.median(rtf[key])
-        lines.append(f"{names[key]:<58}{runs:>18}{median:>8.2f}{median / peer:>7.2f}")
-    lines.append("ratio: the median's to the peer's (target for the full method: >= 2.0)")
+        best, median = max(rtf[key]), statistics.median(rtf[key])
+        lines.append(f"{names[key]:<54}{runs:>24}{best:>7.2f}{best / peer_best:>7.2f}"
+                     f"{median:>8.2f}{median / peer_median:>7.2f}")
+    lines.append("ratio: to the peer's (target for the full method: >= 2.0). On a shared "
+                 "machine a run is only ever slowed down: the best run of each is the "
+                 "steadier estimate.")
     return "\n".join(lines)
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=16.0, help="flight length [s]")
-    parser.add_argument("--repeats", type=int, default=3, help="runs of each, alternating")
+    parser.add_argument("--repeats", type=int, default=5, help="runs of each, alternating")
     args = parser.parse_args(argv)
     print(peer_table(args.duration, args.repeats))
 
