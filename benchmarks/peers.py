@@ -27,6 +27,11 @@ The run has three parts:
 3. Timings: wall-clock time of each solve call (``time.perf_counter`` around it), its
    iterations, success and the returned plan's defect, per solver; the CasADi solvers are
    built once, outside the timing, and every solver gets one untimed warm-up solve.
+4. The target ratios again, solve by solve: the compared solvers take turns on each
+   instance (the fastest of five rounds each), and the ratio is the median of the
+   per-instance ratios with a bootstrap interval. The tables time each solver's instances
+   in one block, seconds apart, and a shared machine's slow phases (up to twice) then move
+   the block ratios by half from run to run; taking turns cancels them.
 """
 
 from __future__ import annotations
@@ -715,6 +720,83 @@ def target_ratios(name: str, rows: Sequence[Row]) -> List[str]:
     return lines
 
 
+def interleaved_times(solvers: Dict[str, object], instances: Sequence[Instance],
+                      rounds: int = 5) -> Dict[str, np.ndarray]:
+    """Per solver, each instance's fastest of ``rounds`` solves [ms], the solvers taking
+    turns solve by solve (instance by instance, in a rotating order) so that a phase in
+    which the shared machine runs slowly slows them all alike. ``solvers`` maps a name to a
+    project back end (``SqpSolver``) or a :class:`CasadiSolver`; each gets one untimed
+    warm-up solve first. Every solve starts from the instance's recorded warm start, so the
+    order of the calls changes only their timing."""
+    calls = {}
+    for name, solver in solvers.items():
+        if isinstance(solver, CasadiSolver):
+            args = [solver.arguments(i.x0, i.reference, i.guess_states, i.guess_inputs)
+                    for i in instances]
+            calls[name] = [lambda a=a, s=solver: s.solver(**a) for a in args]
+        else:
+            calls[name] = [lambda i=i, s=solver: s.solve(i.x0, i.reference, i.guess_states,
+                                                         i.guess_inputs) for i in instances]
+        calls[name][0]()
+    names = list(calls)
+    best = {name: np.full(len(instances), np.inf) for name in names}
+    for r in range(rounds):
+        for n in range(len(instances)):
+            shift = (n + r) % len(names)
+            for name in names[shift:] + names[:shift]:
+                start = time.perf_counter()
+                calls[name][n]()
+                elapsed = 1000.0 * (time.perf_counter() - start)
+                best[name][n] = min(best[name][n], elapsed)
+    return best
+
+
+def paired_ratio(a: np.ndarray, b: np.ndarray, resamples: int = 2000, seed: int = 0):
+    """(median of the per-instance ratios a/b, its 95 % bootstrap interval)."""
+    ratios = np.asarray(a) / np.asarray(b)
+    rng = np.random.default_rng(seed)
+    draws = np.median(rng.choice(ratios, size=(resamples, len(ratios))), axis=1)
+    low, high = np.percentile(draws, [2.5, 97.5])
+    return float(np.median(ratios)), float(low), float(high)
+
+
+def interleaved_ratio_lines(name: str, problem: MpcProblem, ocp: CasadiOcp, mpc: MpcParams,
+                            instances: Sequence[Instance], rows: Sequence[Row],
+                            rounds: int = 5) -> List[str]:
+    """The target ratios again, measured solve by solve in turns (:func:`interleaved_times`):
+    nominal: the project's SQP and RTI (OSQP and condensed) against fatrop; ML: the
+    project's SQP (both QPs) against the fastest CasADi solver of the block timing."""
+    project = {
+        "project SQP": SqpSolver(problem, mpc.sqp_iterations),
+        "project SQP condensed": SqpSolver(problem, mpc.sqp_iterations, qp="condensed")}
+    if name == "ml":
+        casadi = [r for r in rows if r.name.startswith("CasADi")
+                  and np.mean([s.success for s in r.records]) >= 0.95]
+        if not casadi:
+            return [f"  {name}: no CasADi solver converged: no interleaved ratio"]
+        peer = min(casadi, key=lambda r: r.median).name
+    else:
+        peer = "CasADi fatrop, exact Hessian"
+        project["project RTI"] = SqpSolver(problem, mpc.sqp_iterations, rti=True)
+        project["project RTI condensed"] = SqpSolver(problem, mpc.sqp_iterations, rti=True,
+                                                     qp="condensed")
+    specs = casadi_solver_specs(mpc, ocp)
+    if peer not in specs:
+        return [f"  {name}: {peer} is not available: no interleaved ratio"]
+    plugin, options = specs[peer]
+    try:
+        solvers = dict(project, **{peer: CasadiSolver(ocp, plugin, options, peer)})
+    except Exception as err:  # a peer that cannot be built is reported, not fatal
+        return [f"  {name}: {peer} could not be built ({type(err).__name__})"]
+    times = interleaved_times(solvers, instances, rounds)
+    lines = []
+    for label in project:
+        ratio, low, high = paired_ratio(times[label], times[peer])
+        lines.append(f"  {name}: {label} / {peer} = {ratio:.3f} [{low:.3f}, {high:.3f}] "
+                     f"({np.median(times[label]):.2f} / {np.median(times[peer]):.2f} ms)")
+    return lines
+
+
 # -- entry point ------------------------------------------------------------------------
 
 def main(argv=None) -> List[str]:
@@ -760,7 +842,7 @@ def main(argv=None) -> List[str]:
         for name, (problem, ocp, instances) in setups.items():
             emit(*same_problem_check(name, problem, ocp, instances, params))
         emit("")
-    summary = []
+    summary, interleaved = [], []
     for name, (problem, ocp, instances) in setups.items():
         emit(f"Timing, {name} problem ({len(instances)} instances, one untimed warm-up "
              "solve per solver)")
@@ -771,11 +853,16 @@ def main(argv=None) -> List[str]:
                  f"  {n}" for n in notes))
         emit("CasADi's own time split (medians)", *casadi_split_lines(rows), "")
         summary += target_ratios(name, rows)
+        interleaved += interleaved_ratio_lines(name, problem, ocp, mpc, instances, rows)
     emit("CasADi set-up: nominal step F(x, u) in SX, expanded; ML step in MX with the network "
          "as dense matrix products (not expanded: faster than SX here); all derivatives by "
          "CasADi's AD; Ipopt with MUMPS; sqpmethod with qrqp, exact or Gauss-Newton (the "
          "cost's Hessian, via hess_lag) Hessian; fatrop with structure_detection 'auto'.", "")
-    emit("Ratios of medians", *summary, "")
+    emit("Ratios of medians (each solver's instances in one block, as in the tables)",
+         *summary, "")
+    emit("Ratios solve by solve (the solvers in turns on each instance, the fastest of 5 "
+         "rounds each; the median of the per-instance ratios, 95 % bootstrap interval)",
+         *interleaved, "")
     emit(f"Total run time {time.perf_counter() - start:.0f} s")
     return lines
 

@@ -115,3 +115,42 @@ def test_package_does_not_import_casadi():
     code = ("import drake_mlmpc, drake_mlmpc.planning, drake_mlmpc.sqp, drake_mlmpc.runner, "
             "sys; assert 'casadi' not in sys.modules")
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
+
+
+class _Recorder:
+    """A stand-in back end that records which instance it was asked to solve, in order."""
+
+    def __init__(self, name, log):
+        self.name, self.log = name, log
+
+    def solve(self, x0, reference, guess_states, guess_inputs):
+        self.log.append((self.name, float(x0[0])))
+
+
+def test_interleaved_times_take_turns_on_every_instance():
+    """Every solver solves every instance once a round (plus one warm-up), the solvers in
+    turns on each instance, and who goes first rotates, so no solver always follows
+    another."""
+    instances = [peers.Instance(0.0, np.full(9, float(n)), np.zeros((21, 9)),
+                                np.zeros((21, 9)), None) for n in range(4)]
+    log = []
+    solvers = {name: _Recorder(name, log) for name in ("a", "b", "c")}
+    times = peers.interleaved_times(solvers, instances, rounds=2)
+    assert set(times) == {"a", "b", "c"}
+    assert all(t.shape == (4,) and np.all(np.isfinite(t)) and np.all(t >= 0)
+               for t in times.values())
+    timed = log[3:]  # after one warm-up solve each
+    assert len(timed) == 3 * 4 * 2
+    for k in range(0, len(timed), 3):  # each instance is solved by all three in a row
+        turn = timed[k:k + 3]
+        assert sorted(name for name, _ in turn) == ["a", "b", "c"]
+        assert len({n for _, n in turn}) == 1
+    assert {timed[k][0] for k in range(0, len(timed), 3)} == {"a", "b", "c"}
+
+
+def test_paired_ratio_is_the_median_of_the_per_instance_ratios():
+    b = np.array([1.0, 2.0, 4.0, 8.0, 16.0])
+    ratio, low, high = peers.paired_ratio(3.0 * b, b)
+    assert ratio == pytest.approx(3.0) and low == pytest.approx(3.0) and high == pytest.approx(3.0)
+    ratio, low, high = peers.paired_ratio(np.array([1.0, 2.0, 3.0, 4.0, 50.0]), np.ones(5))
+    assert ratio == 3.0 and 1.0 <= low <= 3.0 <= high <= 50.0
