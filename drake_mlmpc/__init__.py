@@ -18,4 +18,4 @@ own layer and those below):
     front ends: cli, benchmarking.
 """
 
-__version__ = "0.8.0"
+__version__ = "0.9.0"
