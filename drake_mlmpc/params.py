@@ -455,7 +455,7 @@ class MpcParams:
             OSQP's own form and updated in place, the default), "drake" (a
             MathematicalProgram solved by Drake's OsqpSolver; the same QPs, slower) or
             "condensed" (the states eliminated, a dense QP in the inputs solved by DAQP's
-            dual active set: the exact solution, in about 0.4 times OSQP's time;
+            dual active set: the exact solution, in about half OSQP's time;
             ``benchmarks/qp_solvers.py``).
         tube: the tube that inflates obstacles (eq. ch6_p_2): "auto" (the calibrated
             tube where ``tube_file`` was calibrated for this configuration and back end,

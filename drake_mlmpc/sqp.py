@@ -213,7 +213,6 @@ class CondensedQp:
             bounded[N - 1, 0:6] = True
         self._x_lower, self._x_upper = x_lower, x_upper
         self._state_rows = np.flatnonzero(bounded.ravel())     # into X_{1..N}.ravel()
-        self._terminal = (N - 1) * NX + np.arange(6)           # x_N[0:6] in X_{1..N}
         self._J = len(d.obstacles)
         self._G = np.zeros((N, NX, N * NU))
         self._g = np.zeros((N, NX))
@@ -225,7 +224,6 @@ class CondensedQp:
         q = np.asarray(q, dtype=float)
         self._qx = q[self._xcols[1:].ravel()]
         self._qu = q[self._ucols]
-        self._q = q
 
     def set_initial_state(self, x0: np.ndarray) -> None:
         self._x0 = np.asarray(x0, dtype=float).copy()

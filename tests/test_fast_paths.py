@@ -17,7 +17,7 @@ from drake_mlmpc.learning.basis import LearnedDisturbance
 from drake_mlmpc.params import IntegratorParams, MpcParams, QuadrotorParams, WindProfile
 from drake_mlmpc.obstacles import Obstacle
 from drake_mlmpc.planning import MpcProblem, Plan
-from drake_mlmpc.references import Figure8
+from drake_mlmpc.references import Figure8, hermite_position
 from drake_mlmpc.sqp import SqpSolver
 from drake_mlmpc.systems.mpc import PlannerState
 
@@ -98,6 +98,24 @@ def test_single_state_kinematics_equal_the_batched_ones():
                                @ dynamics.euler_rate_matrix_inverse(etas[0]), np.eye(3),
                                atol=1e-13)
 
+
+
+def test_single_value_shortcuts_equal_the_batched_forms():
+    """The one-direction path of euler_from_thrust_direction and the one-fraction path of
+    hermite_position (math-module floats) against their batched numpy forms."""
+    rng = np.random.default_rng(4)
+    directions = rng.normal(size=(50, 3))
+    directions[:, 2] = np.abs(directions[:, 2]) + 0.2
+    yaws = rng.uniform(-math.pi, math.pi, 50)
+    batched = dynamics.euler_from_thrust_direction(directions, yaws)
+    single = np.array([dynamics.euler_from_thrust_direction(d, y)
+                       for d, y in zip(directions, yaws)])
+    np.testing.assert_allclose(single, batched, rtol=0, atol=1e-14)
+    p0, v0, p1, v1 = rng.normal(size=(4, 3))
+    fractions = rng.uniform(0.0, 1.0, 20)
+    batched = hermite_position(p0, v0, p1, v1, 0.1, fractions)
+    single = np.array([hermite_position(p0, v0, p1, v1, 0.1, float(s)) for s in fractions])
+    np.testing.assert_allclose(single, batched, rtol=0, atol=1e-14)
 
 def test_cached_inertia_and_wind_direction_are_read_only():
     J = PARAMS.inertia_matrix

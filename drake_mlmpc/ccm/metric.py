@@ -203,10 +203,9 @@ def _prepare(m: "ContractionMetric") -> None:
     uniform = all(len(a) < 3 or np.allclose(np.diff(a), np.diff(a)[0]) for a in m.axes)
     object.__setattr__(m, "_cache", {
         "lo": np.array([a[0] for a in m.axes]), "hi": np.array([a[-1] for a in m.axes]),
-        "step": steps, "cells": np.array([len(a) - 1 for a in m.axes]), "uniform": uniform,
-        "corners": _corner_offsets(len(shape)), "strides": strides,
-        "upper": _corner_offsets(len(shape)).astype(bool),
-        "last_cell": np.maximum(np.array([len(a) - 1 for a in m.axes]) - 1, 0),
+        "step": steps, "uniform": uniform, "strides": strides,
+        "upper": _corner_offsets(len(shape)).astype(bool),        # a corner's upper axes
+        "last_cell": np.maximum(np.array(shape) - 2, 0),          # the last cell's low index
         "corner_flat": corners @ strides, "w_flat": m.w_bar.reshape(-1, 81),
         "nu_flat": m.nu.reshape(-1)})
 
