@@ -201,13 +201,23 @@ def test_a_killed_dask_worker_costs_no_run_and_duplicates_none(tmp_path):
     assert len(done["rows"]) == 12
 
 
+def _pool_workers(pid):
+    import psutil
+    children = psutil.Process(pid).children(recursive=True)
+    return children, [w for w in children if "spawn_main" in " ".join(w.cmdline())]
+
+
 @pytest.mark.slow
-def test_a_killed_campaign_leaves_no_worker_behind(tmp_path):
+@pytest.mark.parametrize("moment", ["starting", "flying"])
+def test_a_killed_campaign_leaves_no_worker_behind(tmp_path, moment):
     """The parent killed outright (no chance to stop its pool): its workers end on their
-    own instead of flying on, orphaned."""
+    own instead of flying on, orphaned. ``starting``: killed as soon as both workers exist,
+    while they are still importing (they learn who their parent was only afterwards);
+    ``flying``: killed after the first run is in the table."""
     import json
     import subprocess
     import sys
+    import time
     import psutil
     out = tmp_path / "table.csv"
     spec = dict(SPEC, seeds=list(range(20)))
@@ -216,9 +226,15 @@ def test_a_killed_campaign_leaves_no_worker_behind(tmp_path):
             "progress=False)")
     parent = subprocess.Popen([sys.executable, "-c", code, json.dumps(spec)])
     try:
-        _wait_for_rows(out, 1)
-        workers = psutil.Process(parent.pid).children(recursive=True)
-        assert len([w for w in workers if "spawn_main" in " ".join(w.cmdline())]) == 2
+        if moment == "flying":
+            _wait_for_rows(out, 1)
+        end = time.monotonic() + 120.0
+        while len(_pool_workers(parent.pid)[1]) < 2 and time.monotonic() < end:
+            time.sleep(0.02)
+        workers, pool = _pool_workers(parent.pid)
+        assert len(pool) == 2
+        if moment == "starting":
+            assert not out.exists() or len(out.read_text().splitlines()) <= 1
     finally:
         parent.kill()
         parent.wait()

@@ -97,7 +97,7 @@ class LocalExecutor:
             return
         import multiprocessing
         pool = ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"),
-                                   initializer=_ignore_interrupts)
+                                   initializer=_start_worker, initargs=(os.getpid(),))
         try:
             with single_threaded_numerics():  # the workers spawn here, with this environment
                 futures = [pool.submit(fn, item) for item in items]
@@ -143,14 +143,19 @@ def make_executor(workers: Optional[int] = None, scheduler=None):
     return DaskExecutor(scheduler) if scheduler else LocalExecutor(workers)
 
 
-def _ignore_interrupts() -> None:
+def _start_worker(parent: int) -> None:
     """Workers leave Ctrl-C to the parent, which stops them (no traceback per worker), and
-    end themselves within a second of the parent's death however it died (a parent killed
-    outright cannot stop them: they would fly on, orphaned, and keep the machine busy)."""
+    end themselves within a second of the death of ``parent`` (the pid of the process that
+    started the pool) however it died: a parent killed outright cannot stop them, and they
+    would fly on, orphaned, and keep the machine busy.
+
+    The parent's pid comes from the parent, not from ``os.getppid()`` here: a worker is
+    still importing when it gets here, and a parent killed during the import has already
+    handed its children to another process, which the worker would then take for its
+    parent and never see die."""
     import signal
     import threading
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    parent = os.getppid()
 
     def watch() -> None:
         while os.getppid() == parent:
