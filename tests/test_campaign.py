@@ -163,14 +163,19 @@ def test_dask_and_the_local_pool_give_the_same_table_and_tables_resume(tmp_path,
     assert "ml-mpc" in format_summary(summary)
 
 
-def _wait_for_rows(path, count, timeout=120.0):
+def _wait_for(condition, what, timeout=120.0, every=0.2):
     import time
     end = time.monotonic() + timeout
     while time.monotonic() < end:
-        if path.exists() and len(path.read_text().splitlines()) > count:
+        if condition():
             return
-        time.sleep(0.2)
-    raise AssertionError(f"{path} did not reach {count} rows in {timeout} s")
+        time.sleep(every)
+    raise AssertionError(f"{what} not within {timeout} s")
+
+
+def _wait_for_rows(path, count, timeout=120.0):
+    _wait_for(lambda: path.exists() and len(path.read_text().splitlines()) > count,
+              f"{path} reaching {count} rows", timeout)
 
 
 @pytest.mark.slow
@@ -212,12 +217,11 @@ def _pool_workers(pid):
 def test_a_killed_campaign_leaves_no_worker_behind(tmp_path, moment):
     """The parent killed outright (no chance to stop its pool): its workers end on their
     own instead of flying on, orphaned. ``starting``: killed as soon as both workers exist,
-    while they are still importing (they learn who their parent was only afterwards);
-    ``flying``: killed after the first run is in the table."""
+    while they are still importing (before their start-up code has run); ``flying``:
+    killed after the first run is in the table."""
     import json
     import subprocess
     import sys
-    import time
     import psutil
     out = tmp_path / "table.csv"
     spec = dict(SPEC, seeds=list(range(20)))
@@ -228,9 +232,8 @@ def test_a_killed_campaign_leaves_no_worker_behind(tmp_path, moment):
     try:
         if moment == "flying":
             _wait_for_rows(out, 1)
-        end = time.monotonic() + 120.0
-        while len(_pool_workers(parent.pid)[1]) < 2 and time.monotonic() < end:
-            time.sleep(0.02)
+        _wait_for(lambda: len(_pool_workers(parent.pid)[1]) >= 2, "two pool workers",
+                  every=0.02)
         workers, pool = _pool_workers(parent.pid)
         assert len(pool) == 2
         if moment == "starting":
