@@ -33,9 +33,9 @@ FLIGHT = """
 import json, logging, sys
 from dataclasses import replace
 logging.getLogger("drake").setLevel(logging.ERROR)
-from drake_mlmpc.artefacts import load_artefacts
-from drake_mlmpc.runner import fly
-from drake_mlmpc.scenarios import figure8
+from drake_mlmpc.flight.artefacts import load_artefacts
+from drake_mlmpc.flight.runner import fly
+from drake_mlmpc.scenario.scenario import figure8
 basis, metric = load_artefacts()
 duration, qp = float(sys.argv[1]), sys.argv[2]
 sc = figure8(12.0, duration=duration)

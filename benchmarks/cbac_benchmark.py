@@ -3,7 +3,7 @@
     python benchmarks/cbac_benchmark.py
 """
 
-from drake_mlmpc.benchmarking import print_cbac_benchmark
+from drake_mlmpc.report.timing import print_cbac_benchmark
 
 if __name__ == "__main__":
     print_cbac_benchmark()

@@ -28,11 +28,11 @@ from dataclasses import replace
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
-from drake_mlmpc.params import IntegratorParams
-from drake_mlmpc.artefacts import load_artefacts
-from drake_mlmpc.runner import build, fly
-from drake_mlmpc.scenarios import figure8
-from drake_mlmpc.simulation import configure_integrator
+from drake_mlmpc.model.params import IntegratorParams
+from drake_mlmpc.flight.artefacts import load_artefacts
+from drake_mlmpc.flight.runner import build, fly
+from drake_mlmpc.scenario.scenario import figure8
+from drake_mlmpc.flight.simulation import configure_integrator
 
 #: The integrator of releases up to 0.3: error-controlled RK3, 10 ms steps at most.
 FORMER_INTEGRATOR = IntegratorParams("runge_kutta3", 0.01, False, 1e-4)
@@ -96,7 +96,7 @@ def _flight(scenario, basis, metric, config="ml-mpc"):
 def integration_error(duration: float, basis, metric):
     """The flights of each integrator against a tight reference: the figure-8 (full method,
     RTI) and the landing on the ground (whole-force ML-CBAC, Ipopt at 5 Hz)."""
-    from drake_mlmpc.experiments import experiment_scenarios
+    from drake_mlmpc.scenario.experiments import experiment_scenarios
     cases = (("figure-8, full method, RTI at 50 Hz", "ml-mpc",
               scenario_for("rti", 0.02, duration)),
              ("landing on the ground, ml-cbac, Ipopt at 5 Hz", "ml-cbac",

@@ -28,11 +28,11 @@ from dataclasses import replace
 import numpy as np
 from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
-from drake_mlmpc import planning
-from drake_mlmpc.dynamics import rk4_step
+from drake_mlmpc.planner import problem as planning
+from drake_mlmpc.model.dynamics import rk4_step
 from drake_mlmpc.learning import LearnedDisturbance, load_shipped_model
-from drake_mlmpc.params import MpcParams, QuadrotorParams
-from drake_mlmpc.references import Figure8
+from drake_mlmpc.model.params import MpcParams, QuadrotorParams
+from drake_mlmpc.model.trajectories import Figure8
 
 NX, NU = planning.NX, planning.NU
 TIMERS = ("OverallAlgorithm", "Function Evaluations", "Equality constraint Jacobian",

@@ -5,7 +5,7 @@
 
 import argparse
 
-from drake_mlmpc.benchmarking import print_learning_benchmark
+from drake_mlmpc.report.timing import print_learning_benchmark
 
 
 def main(argv=None):

@@ -9,11 +9,11 @@ figure-8 in an 18 m/s crosswind, RTI at 50 Hz.
 import argparse
 from dataclasses import replace
 
-from drake_mlmpc.configurations import names
-from drake_mlmpc.params import FaultParams
-from drake_mlmpc.artefacts import load_artefacts
-from drake_mlmpc.runner import fly
-from drake_mlmpc.scenarios import figure8
+from drake_mlmpc.flight.configurations import names
+from drake_mlmpc.model.params import FaultParams
+from drake_mlmpc.flight.artefacts import load_artefacts
+from drake_mlmpc.flight.runner import fly
+from drake_mlmpc.scenario.scenario import figure8
 
 BASE_NOISE = dict(position_noise=0.005, velocity_noise=0.02, attitude_noise=0.003,
                   rate_noise=0.02)

@@ -49,9 +49,9 @@ def full_method_loop(duration: float, basis, metric, qp: str = "osqp") -> float:
     the figure-8 in the 12 m/s crosswind (the diagram built outside the timing)."""
     from dataclasses import replace
 
-    from drake_mlmpc.runner import build
-    from drake_mlmpc.scenarios import figure8
-    from drake_mlmpc.simulation import simulate
+    from drake_mlmpc.flight.runner import build
+    from drake_mlmpc.scenario.scenario import figure8
+    from drake_mlmpc.flight.simulation import simulate
     sc = figure8(12.0, duration=duration)
     sc = replace(sc, mpc=replace(sc.mpc, backend="rti", period=0.02, qp=qp))
     built = build("ml-mpc", sc, basis=basis, metric=metric)
@@ -61,7 +61,7 @@ def full_method_loop(duration: float, basis, metric, qp: str = "osqp") -> float:
 
 
 def peer_table(duration: float = 16.0, repeats: int = 5) -> str:
-    from drake_mlmpc.artefacts import load_artefacts
+    from drake_mlmpc.flight.artefacts import load_artefacts
     basis, metric = load_artefacts()
     rotorpy_loop(min(duration, 1.0))          # imports and first-call costs, untimed
     full_method_loop(min(duration, 1.0), basis, metric)

@@ -2,7 +2,7 @@
 
     python benchmarks/peers.py [--duration 16] [--problems nominal ml] [--skip-check]
 
-Problem 2 of the paper (the planner's problem, :class:`drake_mlmpc.planning.MpcProblem`) is
+Problem 2 of the paper (the planner's problem, :class:`drake_mlmpc.planner.problem.MpcProblem`) is
 transcribed in CasADi from the problem's own data (:class:`ProblemDescription`: weights,
 bounds, horizon, time step, vehicle) and, for the ML problem, from the shipped network's
 weights, so that both sides minimise the same function subject to the same constraints:
@@ -17,7 +17,7 @@ weights, so that both sides minimise the same function subject to the same const
 The run has three parts:
 
 1. Instances: the figure-8 is flown with the project's Ipopt as
-   :func:`drake_mlmpc.benchmarking.planner_solve_times` does (re-planned every
+   :func:`drake_mlmpc.report.timing.planner_solve_times` does (re-planned every
    ``mpc.period``, warm-started with the previous plan shifted), recording each solve's
    x0, reference and warm start. Every solver then replays the same recorded instances
    with the same warm starts (solver-internal warm starts are each solver's own).
@@ -56,10 +56,10 @@ except ImportError:  # the module stays importable; main() says what to install
     ca = None
 
 from drake_mlmpc.learning.features import MAX_HEIGHT
-from drake_mlmpc.params import MpcParams, QuadrotorParams
-from drake_mlmpc.planning import NU, NX, MpcProblem, ipopt_options
-from drake_mlmpc.references import Figure8
-from drake_mlmpc.sqp import SqpSolver
+from drake_mlmpc.model.params import MpcParams, QuadrotorParams
+from drake_mlmpc.planner.problem import NU, NX, MpcProblem, ipopt_options
+from drake_mlmpc.model.trajectories import Figure8
+from drake_mlmpc.planner.sqp import SqpSolver
 
 PROBLEMS = ("nominal", "ml")
 
@@ -101,7 +101,7 @@ class Instance:
 def record_instances(problem: MpcProblem, duration: float = 16.0,
                      trajectory=None) -> List[Instance]:
     """Flies ``trajectory`` (default the figure-8) with ``problem.solve`` as
-    :func:`drake_mlmpc.benchmarking.planner_solve_times` does and records every solve.
+    :func:`drake_mlmpc.report.timing.planner_solve_times` does and records every solve.
 
     Every ``mpc.period`` the problem is solved from the state the previous plan predicts
     at that time (the first from the reference), with the reference sampled over the
@@ -273,7 +273,7 @@ def _network_function(basis, a_hat, surface):
 
 
 def _rk4_function(params: QuadrotorParams, dt: float, basis=None, a_hat=None, surface=None):
-    """F(x, u): one RK4 step of the reduced model with u held (drake_mlmpc.dynamics.rk4_step),
+    """F(x, u): one RK4 step of the reduced model with u held (drake_mlmpc.model.dynamics.rk4_step),
     x_dot = [v, R(eta) e3 f_u / m + f_d(x) / m - g e3, eta_u]; SX without a disturbance
     model, MX with the network (its dense layers as matrix products)."""
     m, gravity = params.mass, params.gravity

@@ -6,7 +6,7 @@
 import argparse
 import logging
 
-from drake_mlmpc.benchmarking import print_planner_benchmark
+from drake_mlmpc.report.timing import print_planner_benchmark
 
 
 def main(argv=None):

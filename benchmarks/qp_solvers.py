@@ -40,8 +40,8 @@ SETUP_CALLS = ("set_cost", "set_initial_state", "set_terminal_box", "set_dynamic
 
 def flights(duration: float):
     """(title, config, scenario) of the three recorded flights."""
-    from drake_mlmpc.experiments import experiment_scenarios
-    from drake_mlmpc.scenarios import figure8
+    from drake_mlmpc.scenario.experiments import experiment_scenarios
+    from drake_mlmpc.scenario.scenario import figure8
     sc = figure8(12.0, duration=duration)
     pillar = experiment_scenarios("binding", "rti")[0]
     return (("RTI 50 Hz, figure-8", replace(sc, mpc=replace(sc.mpc, backend="rti",
@@ -56,9 +56,9 @@ def record_instances(duration: float, scenario=None):
     """The QPs (dicts of P, q, A, l, u, guess, the set-up calls, the in-loop solution, time
     and polish status) of one ml-mpc flight (the figure-8 with RTI by default), and the
     (description, weights) the planner's QP was built with."""
-    from drake_mlmpc import sqp
-    from drake_mlmpc.artefacts import load_artefacts
-    from drake_mlmpc.runner import fly
+    from drake_mlmpc.planner import sqp
+    from drake_mlmpc.flight.artefacts import load_artefacts
+    from drake_mlmpc.flight.runner import fly
     if scenario is None:
         scenario = flights(duration)[0][1]
     instances, calls, built = [], {}, []
@@ -104,7 +104,7 @@ def _finite(v, big=1e20):
 
 def solve_osqp(inst):
     import osqp
-    from drake_mlmpc.sqp import DEFAULT_OSQP_OPTIONS
+    from drake_mlmpc.planner.sqp import DEFAULT_OSQP_OPTIONS
     s = osqp.OSQP()
     s.setup(inst["P"], inst["q"], inst["A"], _finite(inst["l"], 1e30), _finite(inst["u"], 1e30),
             **DEFAULT_OSQP_OPTIONS)
@@ -162,7 +162,7 @@ def solve_proxqp(inst):
 
 def condensed_solver(built):
     """The condensed QP (``qp="condensed"``) built as the planner builds it."""
-    from drake_mlmpc.sqp import CondensedQp
+    from drake_mlmpc.planner.sqp import CondensedQp
     description, weights = built
     return CondensedQp(description, weights)
 

@@ -40,18 +40,17 @@ CALLBACKS = (
 
 
 def _scenario(duration):
-    from drake_mlmpc.scenarios import figure8
+    from drake_mlmpc.scenario.scenario import figure8
     sc = figure8(12.0, duration=duration)
     return replace(sc, mpc=replace(sc.mpc, backend="rti", period=0.02))
 
 
 def measure(at: float = 4.0, repeats: int = 400, qp: str = "osqp"):
     """({label: (us per call, calls per simulated second)}, re-plans per simulated second)."""
-    from drake_mlmpc.artefacts import load_artefacts
-    from drake_mlmpc.runner import build
-    from drake_mlmpc.simulation import configure_integrator
-    from drake_mlmpc.systems import (attitude, cbac, disturbance, estimator, mpc, plant,
-                                     references)
+    from drake_mlmpc.flight.artefacts import load_artefacts
+    from drake_mlmpc.flight.runner import build
+    from drake_mlmpc.flight.simulation import configure_integrator
+    from drake_mlmpc.systems import attitude, cbac, disturbance, estimator, mpc, plant, references
     classes = {"plant": plant.QuadrotorPlant, "attitude": attitude.GeometricAttitudeController,
                "disturbance": disturbance.WindGroundEffectSource,
                "estimator": estimator.AdaptiveEstimator, "cbac": cbac.Cbac,

@@ -7,10 +7,10 @@ around the reference's final knot), for the nominal and the full method on both 
 import math
 from dataclasses import replace
 
-from drake_mlmpc.artefacts import load_artefacts
-from drake_mlmpc.experiments import with_backend
-from drake_mlmpc.runner import fly
-from drake_mlmpc.scenarios import landing_on
+from drake_mlmpc.flight.artefacts import load_artefacts
+from drake_mlmpc.planner.backends import with_backend
+from drake_mlmpc.flight.runner import fly
+from drake_mlmpc.scenario.scenario import landing_on
 
 
 def main():

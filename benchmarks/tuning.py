@@ -111,11 +111,11 @@ SATURATION_LIMIT = 0.15
 
 
 def _saturation_rmse(changes, configuration="ml-mpc"):
-    from drake_mlmpc.artefacts import load_artefacts
-    from drake_mlmpc.params import QuadrotorParams
-    from drake_mlmpc.runner import fly
-    from drake_mlmpc.scenario_files import scenario_from_dict, scenario_to_dict
-    from drake_mlmpc.scenarios import figure8
+    from drake_mlmpc.flight.artefacts import load_artefacts
+    from drake_mlmpc.model.params import QuadrotorParams
+    from drake_mlmpc.flight.runner import fly
+    from drake_mlmpc.scenario.files import scenario_from_dict, scenario_to_dict
+    from drake_mlmpc.scenario.scenario import figure8
     weak = {"quadrotor": {"max_thrust": 12.0, "max_torque": [0.05, 0.05, 0.05]},
             "mpc": {"backend": "rti", "period": 0.02}}
     data = _merge(_merge(scenario_to_dict(figure8(12.0, duration=3.0)), weak), changes)

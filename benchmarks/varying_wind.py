@@ -9,10 +9,10 @@ model of a_dot of EstimatorParams), beside the configurations it is compared wit
 import argparse
 from dataclasses import replace
 
-from drake_mlmpc.artefacts import load_artefacts
-from drake_mlmpc.params import EstimatorParams, FaultParams, WindProfile
-from drake_mlmpc.runner import fly
-from drake_mlmpc.scenarios import figure8
+from drake_mlmpc.flight.artefacts import load_artefacts
+from drake_mlmpc.model.params import EstimatorParams, FaultParams, WindProfile
+from drake_mlmpc.flight.runner import fly
+from drake_mlmpc.scenario.scenario import figure8
 
 
 def laws(shipped: EstimatorParams, tau: float, rate_noise: float):

@@ -7,7 +7,7 @@ and the glossary of the tables' columns.
 The paper-to-code map lists every function and class whose docstring names an equation
 of the paper (``eq. label``), a Problem, Theorem, Lemma or Corollary, read from the
 source with ``ast``; the CLI reference is each command's ``--help``; the glossary is
-``drake_mlmpc.glossary``'s.
+``drake_mlmpc.report.glossary``'s.
 """
 
 from __future__ import annotations
@@ -67,7 +67,7 @@ def cli_reference() -> str:
 
 def glossary() -> str:
     sys.path.insert(0, str(ROOT))
-    from drake_mlmpc.glossary import glossary_page
+    from drake_mlmpc.report.glossary import glossary_page
     return glossary_page()
 
 

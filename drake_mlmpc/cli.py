@@ -16,7 +16,9 @@ import sys
 from dataclasses import dataclass
 from typing import Callable, Dict
 
-from . import __version__, glossary
+from . import __version__
+from .report import glossary
+from .core.moved import module_getattr as _module_getattr
 
 EXIT_CODES = ("exit codes: 0 done; 1 bad input (one line 'error: ...' naming the file, field "
               "or value); 2 usage error; 130 interrupted (rerun the same command to resume)")
@@ -34,9 +36,9 @@ def _global_flags(parser: argparse.ArgumentParser, default) -> None:
 
 
 def _add_run(p: argparse.ArgumentParser) -> None:
-    from .backends import names as backend_names
-    from .configurations import names
-    from .experiments import EXPERIMENTS
+    from .planner.backends import names as backend_names
+    from .flight.configurations import names
+    from .scenario.experiments import EXPERIMENTS
     p.add_argument("experiment", choices=list(EXPERIMENTS))
     p.add_argument("--config", nargs="+", default=["all"], metavar="NAME",
                    help=f"configurations to fly: {', '.join(names())}, 'all' (default), or "
@@ -44,12 +46,12 @@ def _add_run(p: argparse.ArgumentParser) -> None:
     p.add_argument("--backend", default=None, choices=list(backend_names()),
                    help="planner back end (default: ipopt; with --scenario, the file's)")
     p.add_argument("--truth", default=None, metavar="KIND",
-                   help="fly the scenarios under this truth: a name of drake_mlmpc.truths, a "
+                   help="fly the scenarios under this truth: a name of drake_mlmpc.scenario.truths, a "
                         "factory 'package.module:function', or 'list' to print the truths "
                         "(default: each scenario's own, in-class)")
     p.add_argument("--scenario", default=None, metavar="FILE",
                    help="fly this scenario file (YAML: one scenario or a list, see "
-                        "drake_mlmpc.scenario_files) instead of the experiment's scenarios; "
+                        "drake_mlmpc.scenario.files) instead of the experiment's scenarios; "
                         "the experiment names the outputs")
     p.add_argument("--model", default=None, metavar="FILE",
                    help="learned disturbance model (.npz from 'drake-mlmpc train'; "
@@ -147,7 +149,7 @@ def _add_train(p: argparse.ArgumentParser) -> None:
 
 
 def _add_dataset(p: argparse.ArgumentParser) -> None:
-    from .datagen import ESTIMATOR_LAG, LOG_NOISE
+    from .flight.datagen import ESTIMATOR_LAG, LOG_NOISE
     from .flightlogs.records import GAP_POLICIES, MAX_GAP, RATE, TRIM
     p.add_argument("source", choices=["ulog", "csv", "simulate"],
                    help="ulog: PX4 logs (.ulg); csv: motion-capture CSV (the columns are in "
@@ -214,15 +216,15 @@ def _add_benchmark(p: argparse.ArgumentParser) -> None:
 
 def _check_outputs(*outputs) -> None:
     """(path or None, label, is_folder) each: every output is writable before a run."""
-    from .outputs import check_writable
+    from .core.files import check_writable
     for path, label, folder in outputs:
         if path is not None:
             check_writable(path, label, folder)
 
 
 def _cmd_run(args) -> int:
-    from . import truths
-    from .configurations import describe, get, names
+    from .scenario import truths
+    from .flight.configurations import describe, get, names
     if args.config == ["list"] or args.truth == "list":
         print(describe() if args.config == ["list"] else truths.describe())
         return 0
@@ -234,9 +236,10 @@ def _cmd_run(args) -> int:
     _check_outputs((args.json, "--json", False), (args.html, "--html", False),
                    (args.plots, "--plots", True), (args.save_scenario, "--save-scenario", False),
                    (args.timeseries, "--timeseries", False))
-    from .artefacts import load_artefacts
-    from .experiments import choose_scenarios, run_experiment
-    from .reports import format_table, write_outputs
+    from .flight.artefacts import load_artefacts
+    from .scenario.experiments import choose_scenarios
+    from .report.comparison import run_experiment
+    from .report.tables import format_table, write_outputs
     scenarios, backend = choose_scenarios(args.experiment, args.scenario, args.backend,
                                           args.truth)
     basis, metric = load_artefacts(args.model, args.metric)
@@ -278,7 +281,7 @@ def _cmd_campaign(args) -> int:
 
 def _cmd_tube(args) -> int:
     from .campaign import load_campaign
-    from .tubes import calibrate_campaign, test_campaign
+    from .campaign.tube import calibrate_campaign, test_campaign
     spec = load_campaign(args.spec)
     if args.action == "test":
         lines = test_campaign(spec, args.spec, args.tube, args.workers, args.scheduler)
@@ -312,7 +315,7 @@ def _cmd_summary(args) -> int:
 
 
 def _cmd_train(args) -> int:
-    from .datagen import report, train_model
+    from .flight.datagen import report, train_model
     from .learning.dataset import DatasetConfig
     from .learning.training import TrainingConfig
     _check_outputs((args.output, "--output", False), (args.save_dataset, "--save-dataset", False))
@@ -327,10 +330,10 @@ def _cmd_train(args) -> int:
 
 
 def _cmd_dataset(args) -> int:
-    from .params import QuadrotorParams
+    from .model.params import QuadrotorParams
     params = QuadrotorParams() if args.mass is None else QuadrotorParams(mass=args.mass)
     if args.source == "simulate":
-        from .datagen import write_flight_logs
+        from .flight.datagen import write_flight_logs
         from .learning.dataset import DatasetConfig
         if args.files:
             raise ValueError(f"simulate takes no files, got {args.files}")
@@ -391,7 +394,7 @@ def _cmd_ccm(args) -> int:
 
 
 def _cmd_benchmark(args) -> int:
-    from .benchmarking import print_planner_benchmark
+    from .report.timing import print_planner_benchmark
     print_planner_benchmark(duration=args.duration)
     return 0
 
@@ -519,7 +522,7 @@ def _configure_output(quiet: bool, verbose: bool) -> None:
     """Warnings (the project's and Drake's) as one line each on stderr; --quiet: errors
     only and no progress bars; --verbose: informational messages too."""
     import pydrake.common  # noqa: F401  (pydrake sets the "drake" logger's level on import)
-    from .progress import set_quiet
+    from .core.progress import set_quiet
     level = logging.ERROR if quiet else logging.INFO if verbose else logging.WARNING
     handler = _StderrHandler()
     handler.setFormatter(logging.Formatter("%(levelname)s: %(message)s"))
@@ -527,6 +530,10 @@ def _configure_output(quiet: bool, verbose: bool) -> None:
     for name in ("drake", "drake_mlmpc"):
         logging.getLogger(name).setLevel(level)
     set_quiet(quiet)
+
+
+# Names this module held before 0.5 import from their new places, with a warning.
+__getattr__ = _module_getattr("drake_mlmpc.cli")
 
 
 if __name__ == "__main__":

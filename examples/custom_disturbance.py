@@ -5,10 +5,10 @@ import dataclasses
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from drake_mlmpc.dynamics import rotation
-from drake_mlmpc.reports import format_table
-from drake_mlmpc.runner import fly
-from drake_mlmpc.scenarios import figure8
+from drake_mlmpc.model.dynamics import rotation
+from drake_mlmpc.report.tables import format_table
+from drake_mlmpc.flight.runner import fly
+from drake_mlmpc.scenario.scenario import figure8
 
 
 class RotorDrag(LeafSystem):

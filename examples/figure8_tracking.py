@@ -6,11 +6,11 @@ the library's API in a dozen lines (``drake-mlmpc run figure8`` is the full comm
 
 import argparse
 
-from drake_mlmpc.configurations import names
-from drake_mlmpc.artefacts import load_artefacts
-from drake_mlmpc.reports import format_table
-from drake_mlmpc.runner import fly
-from drake_mlmpc.scenarios import figure8
+from drake_mlmpc.flight.configurations import names
+from drake_mlmpc.flight.artefacts import load_artefacts
+from drake_mlmpc.report.tables import format_table
+from drake_mlmpc.flight.runner import fly
+from drake_mlmpc.scenario.scenario import figure8
 
 
 def main(argv=None):

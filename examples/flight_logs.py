@@ -30,7 +30,7 @@ import re
 from dataclasses import replace
 
 from drake_mlmpc.cli import main
-from drake_mlmpc.datagen import LOG_NOISE, generate_dataset
+from drake_mlmpc.flight.datagen import LOG_NOISE, generate_dataset
 from drake_mlmpc.flightlogs.report import residual_rmse
 from drake_mlmpc.learning.dataset import DatasetConfig, MetaDataset
 

@@ -8,9 +8,9 @@ k_v = 2 zeta w). ``drake-mlmpc run landing`` compares the configurations.
 import argparse
 from dataclasses import replace
 
-from drake_mlmpc.params import TrackingGains
-from drake_mlmpc.runner import fly
-from drake_mlmpc.scenarios import landing_on
+from drake_mlmpc.model.params import TrackingGains
+from drake_mlmpc.flight.runner import fly
+from drake_mlmpc.scenario.scenario import landing_on
 
 
 def main(argv=None):

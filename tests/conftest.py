@@ -3,7 +3,7 @@ metric, loaded once per session."""
 
 import pytest
 
-from drake_mlmpc.params import QuadrotorParams
+from drake_mlmpc.model.params import QuadrotorParams
 
 
 @pytest.fixture(scope="session")

@@ -1,4 +1,4 @@
-"""Tests of the adaptation law's pure functions (drake_mlmpc.adaptation).
+"""Tests of the adaptation law's pure functions (drake_mlmpc.model.adaptation).
 
 * The discrete two-step filter identifies a on synthetic data y = phi a + noise.
 * As dt -> 0 the discrete recursion (R_d = R / dt) converges, at first order,
@@ -14,10 +14,10 @@ import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 from scipy.integrate import solve_ivp
 
-from drake_mlmpc.adaptation import (adaptation_rate, covariance_rate, kalman_predict,
-                                    kalman_update, measured_residual, tracking_term)
-from drake_mlmpc.dynamics import reduced_input_matrix, rotation, thrust_direction
-from drake_mlmpc.params import QuadrotorParams
+from drake_mlmpc.model.adaptation import (adaptation_rate, covariance_rate, kalman_predict,
+                                          kalman_update, measured_residual, tracking_term)
+from drake_mlmpc.model.dynamics import reduced_input_matrix, rotation, thrust_direction
+from drake_mlmpc.model.params import QuadrotorParams
 
 PARAMS = QuadrotorParams()
 

@@ -1,8 +1,10 @@
-"""The package's structure: no import cycle, no upward import, every module in a layer.
+"""The package's structure: wings in layers, no import cycle, no upward import, a short chain.
 
-The layers are the table of docs/architecture.md; a module may import its own layer and
-the ones below it. Imports are read with ``ast`` from the whole source, function bodies
-included, so that a function-local import cannot hide a cycle.
+The layers are the table of docs/architecture.md, one row per wing; a module may import
+its own layer and the ones below it. Imports are read with ``ast`` from the whole source,
+function bodies included, so that a function-local import cannot hide a cycle. A wing (a
+subpackage) counts as one room, a flat module as one: no cycle between rooms, and no
+chain of imports longer than MAX_ROOMS rooms.
 """
 
 import ast
@@ -11,6 +13,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = "drake_mlmpc"
+#: The longest chain of rooms (wings and flat modules) an import may pass through.
+MAX_ROOMS = 10
+#: The flat modules allowed beside the wings.
+FLAT = {"drake_mlmpc.cli"}
 
 
 def package_modules() -> dict:
@@ -94,12 +100,12 @@ def declared_layers() -> dict:
     text = (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
     layers = {}
     for line in text.splitlines():
-        row = re.match(r"\|\s*(\d+)\s*\|([^|]*)\|", line)
+        row = re.match(r"\|\s*(\d+)\s*\|\s*`([a-z_.]+)`\s*\|", line)
         if row:
-            for name in re.findall(r"`([a-z_.]+)`", row.group(2)):
-                full = PACKAGE if name == PACKAGE else f"{PACKAGE}.{name}"
-                assert full not in layers, f"{name} is listed twice in docs/architecture.md"
-                layers[full] = int(row.group(1))
+            name = row.group(2)
+            full = PACKAGE if name == PACKAGE else f"{PACKAGE}.{name}"
+            assert full not in layers, f"{name} is listed twice in docs/architecture.md"
+            layers[full] = int(row.group(1))
     return layers
 
 
@@ -141,3 +147,58 @@ def test_the_import_walk_sees_function_local_imports(tmp_path):
     modules = {f"{PACKAGE}.a": tmp_path / "a.py", f"{PACKAGE}.b": tmp_path / "b.py"}
     graph = {m: imports_of(m, p, modules) for m, p in modules.items()}
     assert cycles(graph) == [[f"{PACKAGE}.a", f"{PACKAGE}.b"]]
+
+
+def room_of(module: str) -> str:
+    """The room of a module: its wing (the subpackage below the package), or itself."""
+    return ".".join(module.split(".")[:2])
+
+
+def room_graph(graph: dict) -> dict:
+    rooms = {room_of(m): set() for m in graph}
+    for m, deps in graph.items():
+        rooms[room_of(m)] |= {room_of(d) for d in deps if room_of(d) != room_of(m)}
+    return rooms
+
+
+def longest_chain(graph: dict) -> list:
+    """The longest import chain of an acyclic graph, as a list of its nodes."""
+    memo = {}
+
+    def from_(v):
+        if v not in memo:
+            memo[v] = [v] + max((from_(w) for w in sorted(graph[v])), key=len, default=[])
+        return memo[v]
+    return max((from_(v) for v in sorted(graph)), key=len, default=[])
+
+
+def test_the_wings_have_no_cycle_and_a_short_chain():
+    rooms = room_graph(import_graph())
+    found = cycles(rooms)
+    assert not found, "cycles between wings: " + "; ".join(" <-> ".join(c) for c in found)
+    chain = longest_chain(rooms)
+    assert len(chain) <= MAX_ROOMS, (f"an import chain of {len(chain)} rooms (at most "
+                                     f"{MAX_ROOMS}): " + " -> ".join(chain))
+
+
+def test_each_wing_is_one_row_and_only_the_allowed_modules_are_flat():
+    layers = declared_layers()
+    graph = import_graph()
+    flat = {m for m in graph if m.count(".") == 1
+            and not (ROOT / PACKAGE / m.split(".")[1]).is_dir()}
+    assert flat <= FLAT, f"flat modules beside the wings: {sorted(flat - FLAT)}"
+    deep = [name for name in layers if name.count(".") > 1]
+    assert not deep, f"docs/architecture.md lists modules inside a wing: {deep}"
+    missing = sorted({room_of(m) for m in graph} - set(layers))
+    assert not missing, f"wings missing from docs/architecture.md's table: {missing}"
+
+
+def test_the_chain_check_can_fail():
+    """The room graph and the chain on a made-up package: a wing-level cycle is found and an
+    11-room chain is longer than the limit."""
+    graph = {f"{PACKAGE}.a.x": {f"{PACKAGE}.b.y"}, f"{PACKAGE}.b.y": {f"{PACKAGE}.a.z"},
+             f"{PACKAGE}.a.z": set()}
+    assert cycles(room_graph(graph)) == [[f"{PACKAGE}.a", f"{PACKAGE}.b"]]
+    line = {f"{PACKAGE}.w{i}.m": ({f"{PACKAGE}.w{i + 1}.m"} if i < 10 else set())
+            for i in range(11)}
+    assert len(longest_chain(room_graph(line))) == 11 > MAX_ROOMS

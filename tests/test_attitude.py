@@ -9,8 +9,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from drake_mlmpc.dynamics import E3, rotation, thrust_direction
-from drake_mlmpc.params import AttitudeGains, QuadrotorParams
+from drake_mlmpc.model.dynamics import E3, rotation, thrust_direction
+from drake_mlmpc.model.params import AttitudeGains, QuadrotorParams
 from drake_mlmpc.systems.attitude import (ATTITUDE_COMMAND_SIZE, GeometricAttitudeController,
                                           attitude_control_torque)
 from drake_mlmpc.systems.plant import QuadrotorPlant

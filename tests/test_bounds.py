@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.stats import chi2
 
-from drake_mlmpc.ccm.bounds import (corollary1_bound, corollary2_error_bound, theorem1_rate)
+from drake_mlmpc.ccm.bounds import corollary1_bound, corollary2_error_bound, theorem1_rate
 
 
 def _hand_rate(alpha, p, q, r, phi, mass):

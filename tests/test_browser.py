@@ -10,7 +10,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from drake_mlmpc.experiments import run_experiment
+from drake_mlmpc.report.comparison import run_experiment
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from drake_mlmpc.campaign import (COLUMNS, TIMING_COLUMNS, CampaignSpecError, LocalExecutor,
-                                  RunSpec, draw_wind, execute_run, expand_campaign,
-                                  format_summary, read_table, run_campaign, summarize)
+                                  RunSpec, draw_wind, execute_run, expand_campaign, format_summary,
+                                  read_table, run_campaign, summarize)
 from drake_mlmpc.campaign import DaskExecutor
 from drake_mlmpc.cli import main
 

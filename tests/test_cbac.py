@@ -10,11 +10,11 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 
-from drake_mlmpc.dynamics import rotation
-from drake_mlmpc.params import CbacParams, QuadrotorParams
+from drake_mlmpc.model.dynamics import rotation
+from drake_mlmpc.model.params import CbacParams, QuadrotorParams
 from drake_mlmpc.systems.attitude import GeometricAttitudeController
 from drake_mlmpc.systems.cbac import (Cbac, cbac_control, compensated_plan, feedback_gain,
-                                     residual_force)
+                                      residual_force)
 from drake_mlmpc.systems.plant import QuadrotorPlant
 
 PARAMS = QuadrotorParams()

@@ -13,18 +13,18 @@ import pytest
 from scipy.stats import chi2
 
 from drake_mlmpc.ccm.bounds import (block_metric_constants, chi2_radius, corollary1_bound,
-                                    corollary2_error_bound, in_uncertainty_set,
-                                    parameter_bound, projection_bound, theorem1_lmi_holds,
-                                    theorem1_matrices, theorem1_rate)
+                                    corollary2_error_bound, in_uncertainty_set, parameter_bound,
+                                    projection_bound, theorem1_lmi_holds, theorem1_matrices,
+                                    theorem1_rate)
 from drake_mlmpc.ccm.metric import (SHIPPED_METRIC, ContractionMetric, MetricFileError,
                                     yaw_rotation_9)
 from drake_mlmpc.ccm.synthesis import (SynthesisConfig, SynthesisError, contraction_residual,
                                        grid_residuals, synthesize, verify)
-from drake_mlmpc.dynamics import (input_matrix_pseudoinverse, reduced_dynamics,
-                                  reduced_input_matrix, reduced_input_projection,
-                                  reduced_input_pseudoinverse, sdc_matrix,
-                                  thrust_direction_hessian, thrust_direction_jacobian)
-from drake_mlmpc.params import QuadrotorParams
+from drake_mlmpc.model.dynamics import (input_matrix_pseudoinverse, reduced_dynamics,
+                                        reduced_input_matrix, reduced_input_projection,
+                                        reduced_input_pseudoinverse, sdc_matrix,
+                                        thrust_direction_hessian, thrust_direction_jacobian)
+from drake_mlmpc.model.params import QuadrotorParams
 
 PARAMS = QuadrotorParams()
 SMALL_GRID = dict(roll_d=(-0.2, 0.2), pitch_d=(-0.2, 0.2), attitude_error=(-0.1, 0.1),

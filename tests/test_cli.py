@@ -5,9 +5,9 @@ import os
 import numpy as np
 import pytest
 
-from drake_mlmpc.benchmarking import planner_solve_times
+from drake_mlmpc.report.timing import planner_solve_times
 from drake_mlmpc.cli import main
-from drake_mlmpc.params import MpcParams
+from drake_mlmpc.model.params import MpcParams
 
 
 def test_figure8_is_short_for_run_figure8(tmp_path, capsys):
@@ -19,7 +19,7 @@ def test_figure8_is_short_for_run_figure8(tmp_path, capsys):
 
 
 def test_config_list_prints_every_registered_configuration(capsys):
-    from drake_mlmpc.configurations import get, names
+    from drake_mlmpc.flight.configurations import get, names
     assert main(["run", "figure8", "--config", "list"]) == 0
     out = capsys.readouterr().out.splitlines()
     assert len(out) == len(names()) >= 3
@@ -36,7 +36,7 @@ def test_planner_solve_times_along_the_figure8():
 
 
 def test_train_subcommand_writes_a_loadable_model(tmp_path, capsys):
-    from drake_mlmpc.datagen import generate_dataset
+    from drake_mlmpc.flight.datagen import generate_dataset
     from drake_mlmpc.learning import DatasetConfig, DisturbanceBasis
     data = str(tmp_path / "dmeta.npz")
     generate_dataset(DatasetConfig(train_speeds=(0.0, 8.0), test_speeds=(4.0,),
@@ -81,7 +81,7 @@ def test_tube_calibrate_then_test_end_to_end(tmp_path, capsys):
     """11 short flights (1 shape run, 10 scores) give a delta = 0.1 tube (the 10th of 10
     scores); `tube test` scores it on the same table and reports each group."""
     import yaml
-    from drake_mlmpc.conformal import load_tube
+    from drake_mlmpc.tube.calibrated import load_tube
     spec = {"name": "t", "output": str(tmp_path / "t.csv"), "configurations": ["ml-mpc"],
             "backend": "rti", "seeds": {"start": 0, "count": 11},
             "scenarios": [{"preset": "obstacles", "name": "o", "duration": 2.7,
@@ -121,11 +121,11 @@ def test_a_bad_scenario_file_is_one_line_naming_the_field(tmp_path, capsys, cont
 
 
 def test_bad_options_and_outputs_fail_before_anything_is_flown(tmp_path, capsys, monkeypatch):
-    import drake_mlmpc.experiments as experiments
+    import drake_mlmpc.report.comparison as comparison
 
     def no_flight(*args, **kwargs):
         raise AssertionError("flew before checking its options")
-    monkeypatch.setattr(experiments, "run_experiment", no_flight)
+    monkeypatch.setattr(comparison, "run_experiment", no_flight)
     blocker = tmp_path / "a_file"
     blocker.write_text("")
     cases = [(["--duration", "0"], "--duration must be a positive flight time [s], got 0"),
@@ -156,7 +156,7 @@ def test_ctrl_c_says_how_to_resume_and_exits_130(monkeypatch, capsys):
 
 
 def test_outputs_are_written_atomically(tmp_path):
-    from drake_mlmpc.outputs import atomic_path, write_text
+    from drake_mlmpc.core.files import atomic_path, write_text
     path = tmp_path / "r.json"
     write_text(str(path), "old")
     with pytest.raises(RuntimeError):
@@ -173,7 +173,7 @@ def test_outputs_are_written_atomically(tmp_path):
 def test_progress_is_drawn_on_a_terminal_only(monkeypatch):
     import io
     import sys
-    from drake_mlmpc.progress import Progress
+    from drake_mlmpc.core.progress import Progress
 
     class Terminal(io.StringIO):
         def isatty(self):
@@ -291,7 +291,7 @@ def test_summary_flags_small_cells_an_incomplete_grid_crashes_and_contacts(tmp_p
 
 
 def test_every_column_a_user_sees_is_explained():
-    from drake_mlmpc import glossary
+    from drake_mlmpc.report import glossary
     from drake_mlmpc.campaign import COLUMNS
     from drake_mlmpc.cli import help_pages
     pages = help_pages()
@@ -307,6 +307,7 @@ def test_every_column_a_user_sees_is_explained():
     for column in COLUMNS:
         base = column.replace("heuristic_", "<tube>_").replace("calibrated_", "<tube>_")
         base = base.replace("wind_direction_x", "wind_direction_x/y/z")
-        assert base in explained or column.startswith("wind_direction_"), column
+        assert column in explained or base in explained or column.startswith(
+            "wind_direction_"), column
     for page in pages.values():
         assert "exit codes: 0 done; 1 bad input" in " ".join(page.split())

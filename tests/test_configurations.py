@@ -8,12 +8,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from drake_mlmpc.dynamics import euler_from_thrust_direction, reduced_input_pseudoinverse, \
-    thrust_direction
-from drake_mlmpc.params import CbacParams, QuadrotorParams, TrackingGains, WindProfile
-from drake_mlmpc.references import Figure8
-from drake_mlmpc.runner import build, fly
-from drake_mlmpc.scenarios import Scenario, figure8
+from drake_mlmpc.model.dynamics import (euler_from_thrust_direction, reduced_input_pseudoinverse,
+                                        thrust_direction)
+from drake_mlmpc.model.params import CbacParams, QuadrotorParams, TrackingGains, WindProfile
+from drake_mlmpc.model.trajectories import Figure8
+from drake_mlmpc.flight.runner import build, fly
+from drake_mlmpc.scenario.scenario import Scenario, figure8
 from drake_mlmpc.systems.cbac import Cbac, NominalEquivalentState, compensated_plan
 from drake_mlmpc.systems.mpc import MlMpc
 from drake_mlmpc.systems.tracking import TrackingController, integrate_position_error

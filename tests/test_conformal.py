@@ -7,9 +7,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from drake_mlmpc.conformal import (CalibratedTube, TubeFileError, binomial_interval, calibrate,
-                                   conformal_quantile, conformal_rank, exceeded, load_tube,
-                                   plan_errors, proportion_ci, run_plan_errors, run_scores)
+from drake_mlmpc.tube.calibrated import (CalibratedTube, TubeFileError, calibrate, exceeded,
+                                         load_tube)
+from drake_mlmpc.tube.intervals import (binomial_interval, conformal_quantile, conformal_rank,
+                                        proportion_ci)
+from drake_mlmpc.tube.scores import plan_errors, run_plan_errors, run_scores
 
 
 def test_conformal_rank():
@@ -123,8 +125,8 @@ def test_tube_file_round_trip_and_errors(tmp_path):
 
 
 def test_a_configuration_flies_the_tube_it_is_asked_for(tmp_path, basis, metric):
-    from drake_mlmpc.configurations import planner_tubes
-    from drake_mlmpc.scenarios import obstacle_course
+    from drake_mlmpc.tube.scope import planner_tubes
+    from drake_mlmpc.scenario.scenario import obstacle_course
     tube = CalibratedTube(np.full(21, 0.2), 0.1, 0.05, 400, 1.0, np.full(21, 0.1),
                           metadata={"configuration": "ml-mpc", "backend": "rti"})
     path = str(tmp_path / "tube.npz")

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from drake_mlmpc.dynamics import thrust_direction
-from drake_mlmpc.disturbances import ground_effect_ratio, wind_velocity
-from drake_mlmpc.params import AeroParams, GroundEffectParams, QuadrotorParams, WindProfile
+from drake_mlmpc.model.dynamics import thrust_direction
+from drake_mlmpc.model.forces import ground_effect_ratio, wind_velocity
+from drake_mlmpc.model.params import AeroParams, GroundEffectParams, QuadrotorParams, WindProfile
 from drake_mlmpc.systems.disturbance import WindGroundEffectSource
 
 PARAMS = QuadrotorParams()

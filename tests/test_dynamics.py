@@ -1,4 +1,4 @@
-"""Tests of drake_mlmpc.dynamics: rotations, Euler-rate map, models, Jacobians and RK4."""
+"""Tests of drake_mlmpc.model.dynamics: rotations, Euler-rate map, models, Jacobians and RK4."""
 
 import numpy as np
 import pytest
@@ -7,8 +7,8 @@ from numpy.testing import assert_allclose, assert_array_equal
 from pydrake.math import RollPitchYaw
 from scipy.integrate import solve_ivp
 
-from drake_mlmpc import dynamics as dyn
-from drake_mlmpc.params import QuadrotorParams
+from drake_mlmpc.model import dynamics as dyn
+from drake_mlmpc.model.params import QuadrotorParams
 
 PARAMS = QuadrotorParams()
 # A vehicle with a full (non-diagonal) inertia, so that the gyroscopic terms

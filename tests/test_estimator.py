@@ -12,14 +12,14 @@ import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 from pydrake.systems.analysis import Simulator
 
-from drake_mlmpc.adaptation import (kalman_predict, kalman_update, measured_residual,
-                                    tracking_term)
+from drake_mlmpc.model.adaptation import (kalman_predict, kalman_update, measured_residual,
+                                          tracking_term)
 from drake_mlmpc.diagrams.nominal import build_nominal_mpc
-from drake_mlmpc.dynamics import thrust_direction
-from drake_mlmpc.params import EstimatorParams, QuadrotorParams, WindProfile
-from drake_mlmpc.references import Figure8
-from drake_mlmpc.scenarios import Scenario
-from drake_mlmpc.simulation import simulate
+from drake_mlmpc.model.dynamics import thrust_direction
+from drake_mlmpc.model.params import EstimatorParams, QuadrotorParams, WindProfile
+from drake_mlmpc.model.trajectories import Figure8
+from drake_mlmpc.scenario.scenario import Scenario
+from drake_mlmpc.flight.simulation import simulate
 from drake_mlmpc.systems.estimator import AdaptiveEstimator
 
 PARAMS = QuadrotorParams()

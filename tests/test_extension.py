@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 from pydrake.systems.framework import LeafSystem
 
-from drake_mlmpc import configurations
-from drake_mlmpc.configurations import Configuration
-from drake_mlmpc.references import Figure8
-from drake_mlmpc.experiments import run_experiment
-from drake_mlmpc.runner import build, fly
-from drake_mlmpc.scenarios import Scenario
+from drake_mlmpc.flight import configurations
+from drake_mlmpc.flight.configurations import Configuration
+from drake_mlmpc.model.trajectories import Figure8
+from drake_mlmpc.report.comparison import run_experiment
+from drake_mlmpc.flight.runner import build, fly
+from drake_mlmpc.scenario.scenario import Scenario
 
 FORCE = np.array([0.0, 1.5, 0.0])
 HOVER = Scenario(name="hover", duration=4.0,
@@ -118,7 +118,8 @@ def test_true_vehicle_with_another_gravity_is_rejected():
 @pytest.fixture
 def scratch_registries():
     """The registries of configurations, back ends and truths as they were, after the test."""
-    from drake_mlmpc import backends, truths
+    from drake_mlmpc.planner import backends
+    from drake_mlmpc.scenario import truths
     with configurations.REGISTRY.temporarily(), backends.REGISTRY.temporarily(), \
             truths.REGISTRY.temporarily():
         yield
@@ -146,7 +147,7 @@ def test_a_registered_configuration_is_flown_by_the_runner(scratch_registries):
 
 def test_the_learned_model_package_imports_no_system_or_diagram():
     code = ("import sys, drake_mlmpc.learning; print(' '.join(m for m in sys.modules if "
-            "m.startswith(('drake_mlmpc.systems', 'drake_mlmpc.diagrams', 'drake_mlmpc.datagen', "
+            "m.startswith(('drake_mlmpc.systems', 'drake_mlmpc.diagrams', 'drake_mlmpc.flight.datagen', "
             "'pydrake.systems'))))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "", out.stdout
@@ -155,11 +156,11 @@ def test_the_learned_model_package_imports_no_system_or_diagram():
 def test_a_back_end_is_one_registry_entry(scratch_registries):
     """A back end registered once is what MpcParams, the planner, experiments, campaign specs
     and the command line take."""
-    from drake_mlmpc import backends
+    from drake_mlmpc.planner import backends
     from drake_mlmpc.campaign import expand_campaign
     from drake_mlmpc.cli import build_parser
-    from drake_mlmpc.experiments import with_backend
-    from drake_mlmpc.sqp import SqpSolver
+    from drake_mlmpc.planner.backends import with_backend
+    from drake_mlmpc.planner.sqp import SqpSolver
     made = []
 
     def two_qps(problem, mpc):
@@ -189,9 +190,9 @@ def test_a_truth_is_one_registry_entry_or_an_import_path(scratch_registries, mon
                                                          tmp_path):
     """A truth registered once, or a factory named by import path, is flown from a scenario,
     a scenario file and a campaign, and checked where they are read."""
-    from drake_mlmpc import truths
+    from drake_mlmpc.scenario import truths
     from drake_mlmpc.campaign import CampaignSpecError, LocalExecutor, run_campaign
-    from drake_mlmpc.scenario_files import ScenarioFileError, scenario_from_dict
+    from drake_mlmpc.scenario.files import ScenarioFileError, scenario_from_dict
     truths.register(truths.Truth("push", "a constant 1.5 N push along +y",
                                  lambda scenario: ConstantForce(FORCE)))
     short = dataclasses.replace(HOVER, duration=0.5,

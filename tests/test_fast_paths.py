@@ -12,13 +12,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from drake_mlmpc import dynamics
+from drake_mlmpc.model import dynamics
 from drake_mlmpc.learning.basis import LearnedDisturbance
-from drake_mlmpc.params import IntegratorParams, MpcParams, QuadrotorParams, WindProfile
-from drake_mlmpc.obstacles import Obstacle
-from drake_mlmpc.planning import MpcProblem, Plan
-from drake_mlmpc.references import Figure8, hermite_position
-from drake_mlmpc.sqp import SqpSolver
+from drake_mlmpc.model.params import IntegratorParams, MpcParams, QuadrotorParams, WindProfile
+from drake_mlmpc.model.obstacles import Obstacle
+from drake_mlmpc.planner.problem import MpcProblem, Plan
+from drake_mlmpc.model.trajectories import Figure8, hermite_position
+from drake_mlmpc.planner.sqp import SqpSolver
 from drake_mlmpc.systems.mpc import PlannerState
 
 PARAMS = QuadrotorParams()
@@ -176,8 +176,8 @@ def test_fixed_step_rk2_flies_the_figure8_as_the_error_controlled_rk3(basis, met
     """4 s of the full method with RTI: RK2 in fixed 10 ms steps against the former
     error-controlled RK3 (1e-4): positions within 1e-3 m all along (measured 8e-5 m over the
     16 s flight against a 1e-8 reference), RMSE within 1e-4 m."""
-    from drake_mlmpc.runner import fly
-    from drake_mlmpc.scenarios import figure8
+    from drake_mlmpc.flight.runner import fly
+    from drake_mlmpc.scenario.scenario import figure8
     sc = figure8(12.0, duration=4.0)
     sc = dataclasses.replace(sc, mpc=dataclasses.replace(sc.mpc, backend="rti", period=0.02))
     runs = {}
@@ -195,8 +195,7 @@ def test_fixed_step_rk2_flies_the_figure8_as_the_error_controlled_rk3(basis, met
 def test_the_feature_jacobian_pulled_back_by_blocks_equals_the_full_product(basis):
     """pull_back_through_features (the blocks of d z / d x) against G @ d z / d x, and the
     planner's phi a with the dynamics' thrust direction handed in against it computed."""
-    from drake_mlmpc.learning.features import (features_and_jacobian,
-                                               features_and_jacobian_blocks,
+    from drake_mlmpc.learning.features import (features_and_jacobian, features_and_jacobian_blocks,
                                                pull_back_through_features)
     rng = np.random.default_rng(5)
     x = rng.normal(size=(30, 9)) * 0.4

@@ -6,11 +6,11 @@ from functools import lru_cache
 import numpy as np
 import pytest
 
-from drake_mlmpc.params import FaultParams, QuadrotorParams, WindProfile
-from drake_mlmpc.metrics import run_metrics
-from drake_mlmpc.runner import build
-from drake_mlmpc.scenarios import figure8
-from drake_mlmpc.simulation import simulate
+from drake_mlmpc.model.params import FaultParams, QuadrotorParams, WindProfile
+from drake_mlmpc.flight.metrics import run_metrics
+from drake_mlmpc.flight.runner import build
+from drake_mlmpc.scenario.scenario import figure8
+from drake_mlmpc.flight.simulation import simulate
 from drake_mlmpc.systems.faults import SampleCounter, StateSensor, sensor_noise
 
 @pytest.fixture(scope="module")

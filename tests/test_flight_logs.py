@@ -3,7 +3,7 @@
 nothing written, the CSV reader sharing the rest, and the data set trained on.
 
 Every log here is written by the tests themselves (the simulator's flights through
-:func:`drake_mlmpc.datagen.write_flight_logs` or the ULog writer)."""
+:func:`drake_mlmpc.flight.datagen.write_flight_logs` or the ULog writer)."""
 
 import math
 import os
@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from drake_mlmpc.cli import main
-from drake_mlmpc.datagen import flights, write_flight_logs
-from drake_mlmpc.dynamics import rotation
+from drake_mlmpc.flight.datagen import flights, write_flight_logs
+from drake_mlmpc.model.dynamics import rotation
 from drake_mlmpc.flightlogs import dataset_from_logs
 from drake_mlmpc.flightlogs.csvlog import read_csv, write_csv
 from drake_mlmpc.flightlogs.frames import (ned_from_world, normalized_from_thrust,
@@ -27,7 +27,7 @@ from drake_mlmpc.flightlogs.records import (FlightLogError, FlightRecord, LogOpt
 from drake_mlmpc.flightlogs.report import residual_rmse
 from drake_mlmpc.flightlogs.ulog_format import Topic, write_ulog
 from drake_mlmpc.learning.dataset import DatasetConfig, MetaDataset
-from drake_mlmpc.params import QuadrotorParams
+from drake_mlmpc.model.params import QuadrotorParams
 
 pytest.importorskip("pyulog")
 
@@ -184,7 +184,7 @@ def test_the_cli_turns_logs_into_a_dataset_train_reads(logs, tmp_path, capsys):
     assert d.labels == ("a", "b") and d.held_out == (1,) and d.config is None
     assert set(np.unique(d.segment[d.rows(0)])) == {0, 1, 2, 3}  # two files' segments, numbered on
     assert d.provenance["mass"] == 1.0 and len(d.provenance["files"]) == 3
-    from drake_mlmpc.glossary import DATASET_TABLE
+    from drake_mlmpc.report.glossary import DATASET_TABLE
     assert all(column in text for column in DATASET_TABLE)
     # one training condition is not enough for DAIML: refused in one line
     model = tmp_path / "model.npz"

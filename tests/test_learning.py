@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 import torch
 
-from drake_mlmpc.datagen import generate_dataset
+from drake_mlmpc.flight.datagen import generate_dataset
 from drake_mlmpc.learning import (DatasetConfig, DatasetFileError, DisturbanceBasis,
                                   LearnedDisturbance, MetaDataset, ModelFileError, features,
                                   features_jacobian, load_shipped_model, SHIPPED_MODEL)
 from drake_mlmpc.learning.features import FEATURE_LIPSCHITZ, MAX_HEIGHT
 from drake_mlmpc.learning.network import PhiNetwork
 from drake_mlmpc.learning.training import TrainingConfig, evaluate, train_daiml
-from drake_mlmpc.params import QuadrotorParams
+from drake_mlmpc.model.params import QuadrotorParams
 
 
 def random_states(rng, n, low_heights=False):

@@ -13,15 +13,15 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from drake_mlmpc.diagrams import build_ml_mpc, build_nominal_mpc
-from drake_mlmpc.dynamics import thrust_direction
+from drake_mlmpc.model.dynamics import thrust_direction
 from drake_mlmpc.learning.basis import LearnedDisturbance
-from drake_mlmpc.params import MpcParams, QuadrotorParams
-from drake_mlmpc.obstacles import Obstacle
-from drake_mlmpc.planning import MpcProblem, Plan
-from drake_mlmpc.references import Figure8
-from drake_mlmpc.scenarios import figure8
-from drake_mlmpc.simulation import simulate
-from drake_mlmpc.sqp import SqpSolver
+from drake_mlmpc.model.params import MpcParams, QuadrotorParams
+from drake_mlmpc.model.obstacles import Obstacle
+from drake_mlmpc.planner.problem import MpcProblem, Plan
+from drake_mlmpc.model.trajectories import Figure8
+from drake_mlmpc.scenario.scenario import figure8
+from drake_mlmpc.flight.simulation import simulate
+from drake_mlmpc.planner.sqp import SqpSolver
 from drake_mlmpc.systems.mpc import SOLVER_STATS, MlMpc, NominalMpc
 
 PARAMS = QuadrotorParams()

@@ -12,8 +12,8 @@ onnx = pytest.importorskip("onnx")
 from drake_mlmpc.learning import onnx_export  # noqa: E402
 from drake_mlmpc.learning.basis import DisturbanceBasis, load_shipped_model  # noqa: E402
 from drake_mlmpc.learning.features import MAX_HEIGHT, NUM_FEATURES  # noqa: E402
-from drake_mlmpc.learning.onnx_export import (INPUTS, OUTPUTS, export_onnx,  # noqa: E402
-                                              max_difference, phi_graph)
+from drake_mlmpc.learning.onnx_export import (INPUTS, OUTPUTS, export_onnx, max_difference,
+                                              phi_graph)
 
 TOL = 1e-6
 

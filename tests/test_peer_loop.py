@@ -19,7 +19,7 @@ def test_the_peer_loop_tracks_its_figure8():
 
 
 def test_the_package_never_imports_rotorpy():
-    code = ("import sys, drake_mlmpc.cli, drake_mlmpc.runner, drake_mlmpc.campaign; "
+    code = ("import sys, drake_mlmpc.cli, drake_mlmpc.flight.runner, drake_mlmpc.campaign; "
             "print('rotorpy' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.strip()

@@ -112,7 +112,7 @@ def test_main_without_casadi_names_the_install(monkeypatch, capsys):
 
 
 def test_package_does_not_import_casadi():
-    code = ("import drake_mlmpc, drake_mlmpc.planning, drake_mlmpc.sqp, drake_mlmpc.runner, "
+    code = ("import drake_mlmpc, drake_mlmpc.planner.problem, drake_mlmpc.planner.sqp, drake_mlmpc.flight.runner, "
             "sys; assert 'casadi' not in sys.modules")
     subprocess.run([sys.executable, "-c", code], check=True, cwd=ROOT)
 

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from drake_mlmpc.dynamics import hover_input, rk4_step
-from drake_mlmpc.params import MpcParams, QuadrotorParams
-from drake_mlmpc.planning import MpcProblem, Plan
-from drake_mlmpc.references import Figure8
+from drake_mlmpc.model.dynamics import hover_input, rk4_step
+from drake_mlmpc.model.params import MpcParams, QuadrotorParams
+from drake_mlmpc.planner.problem import MpcProblem, Plan
+from drake_mlmpc.model.trajectories import Figure8
 from drake_mlmpc.systems.mpc import SOLVER_STATS, NominalMpc
 
 PARAMS = QuadrotorParams()

@@ -5,9 +5,9 @@ import pytest
 from numpy.testing import assert_allclose
 from pydrake.systems.analysis import Simulator
 
-from drake_mlmpc.dynamics import full_dynamics, full_dynamics_jacobian
-from drake_mlmpc.params import MpcParams, QuadrotorParams, WindProfile
-from drake_mlmpc.scenarios import Scenario
+from drake_mlmpc.model.dynamics import full_dynamics, full_dynamics_jacobian
+from drake_mlmpc.model.params import MpcParams, QuadrotorParams, WindProfile
+from drake_mlmpc.scenario.scenario import Scenario
 from drake_mlmpc.systems.plant import QuadrotorPlant
 
 PARAMS = QuadrotorParams()

@@ -7,13 +7,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from drake_mlmpc import dynamics as dyn
-from drake_mlmpc.adaptation import kalman_predict, kalman_update
+from drake_mlmpc.model import dynamics as dyn
+from drake_mlmpc.model.adaptation import kalman_predict, kalman_update
 from drake_mlmpc.ccm import load_shipped_metric
 from drake_mlmpc.ccm.bounds import corollary2_error_bound
-from drake_mlmpc.ccm.tube import planning_tube
+from drake_mlmpc.tube.heuristic import planning_tube
 from drake_mlmpc.learning import LearnedDisturbance, load_shipped_model
-from drake_mlmpc.params import QuadrotorParams
+from drake_mlmpc.model.params import QuadrotorParams
 
 PARAMS = QuadrotorParams()
 BASIS = load_shipped_model()

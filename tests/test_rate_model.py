@@ -5,12 +5,12 @@ the per-step coefficients the planner then predicts with."""
 import numpy as np
 import pytest
 
-from drake_mlmpc.adaptation import (kalman_predict, kalman_predict_with_rate, kalman_update,
-                                    predicted_coefficients)
-from drake_mlmpc.dynamics import E3, thrust_direction
+from drake_mlmpc.model.adaptation import (kalman_predict, kalman_predict_with_rate, kalman_update,
+                                          predicted_coefficients)
+from drake_mlmpc.model.dynamics import E3, thrust_direction
 from drake_mlmpc.learning import LearnedDisturbance
-from drake_mlmpc.params import EstimatorParams, MpcParams, QuadrotorParams
-from drake_mlmpc.references import Figure8
+from drake_mlmpc.model.params import EstimatorParams, MpcParams, QuadrotorParams
+from drake_mlmpc.model.trajectories import Figure8
 from drake_mlmpc.systems.estimator import AdaptiveEstimator
 from drake_mlmpc.systems.mpc import MlMpc
 
@@ -163,9 +163,9 @@ def test_per_step_coefficients_give_each_knot_its_own_force(basis):
 
 
 def test_a_cold_start_rolls_out_each_step_with_its_own_coefficients(basis):
-    from drake_mlmpc.dynamics import hover_input, rk4_step
-    from drake_mlmpc.planning import MpcProblem
-    from drake_mlmpc.sqp import SqpSolver
+    from drake_mlmpc.model.dynamics import hover_input, rk4_step
+    from drake_mlmpc.planner.problem import MpcProblem
+    from drake_mlmpc.planner.sqp import SqpSolver
     mpc = MpcParams()
     N = mpc.horizon
     A = np.tile(basis.a_init, (N, 1)) + np.linspace(0, 1, N)[:, None] * 0.3

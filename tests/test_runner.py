@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 from drake_mlmpc.cli import main
-from drake_mlmpc.experiments import experiment_scenarios, run_experiment
-from drake_mlmpc.scenario_files import scenario_from_dict
-from drake_mlmpc.reports import JSON_SCHEMA, RUN_KEYS, results_json
+from drake_mlmpc.scenario.experiments import experiment_scenarios
+from drake_mlmpc.report.comparison import run_experiment
+from drake_mlmpc.scenario.files import scenario_from_dict
+from drake_mlmpc.report.tables import JSON_SCHEMA, RUN_KEYS, results_json
 
 
 def test_json_schema_is_stable(tmp_path, capsys):
@@ -102,7 +103,7 @@ def test_run_flies_a_scenario_file(tmp_path, capsys):
 
 def test_run_tables_fit_100_columns():
     from types import SimpleNamespace
-    from drake_mlmpc.reports import TABLE_WIDTH, format_table
+    from drake_mlmpc.report.tables import TABLE_WIDTH, format_table
     metrics = {k: 0 for k in ("fallbacks", "overruns", "skipped_estimator_updates", "solves")}
     metrics["saturated_samples"] = 3
     metrics.update(rmse=0.0152, max_error=0.083, final_error=0.0043, solve_time_median_ms=93.5,
@@ -119,7 +120,7 @@ def test_run_tables_fit_100_columns():
 
 def test_run_tables_mark_collisions_and_numbers_that_are_not(capsys):
     from types import SimpleNamespace
-    from drake_mlmpc.reports import format_table
+    from drake_mlmpc.report.tables import format_table
     metrics = dict(rmse=0.2, max_error=0.3, final_error=0.1, solve_time_median_ms=float("nan"),
                    solve_time_p90_ms=float("nan"), fallbacks=0, overruns=0, solves=0,
                    realtime_factor=2.0, min_clearance_0=-0.014, min_clearance_1=0.5,

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from drake_mlmpc.ccm.bounds import chi2_radius
-from drake_mlmpc.ccm.tube import planning_tube
-from drake_mlmpc.scenario_files import ScenarioFileError, load_scenario, scenario_from_dict
-from drake_mlmpc.params import MAX_WIND_SPEED, MpcParams, QuadrotorParams, WindProfile
-from drake_mlmpc.references import PlatformMotion
+from drake_mlmpc.tube.heuristic import planning_tube
+from drake_mlmpc.scenario.files import ScenarioFileError, load_scenario, scenario_from_dict
+from drake_mlmpc.model.params import MAX_WIND_SPEED, MpcParams, QuadrotorParams, WindProfile
+from drake_mlmpc.model.trajectories import PlatformMotion
 
 
 def test_a_scenario_file_overrides_its_preset_at_any_depth(tmp_path):
@@ -141,8 +141,8 @@ def test_a_scenario_saved_as_flown_flies_again_to_the_same_numbers(tmp_path, cap
     landings, RTI's period, the shortened flight) and the same RMSE to 1e-9."""
     import json
     from drake_mlmpc.cli import main
-    from drake_mlmpc.experiments import experiment_scenarios
-    from drake_mlmpc.scenario_files import load_scenarios
+    from drake_mlmpc.scenario.experiments import experiment_scenarios
+    from drake_mlmpc.scenario.files import load_scenarios
     saved = tmp_path / "landing.yaml"
     assert main(["run", "landing", "--config", "ml-mpc", "--backend", "rti", "--duration", "0.5",
                  "--save-scenario", str(saved), "--json", str(tmp_path / "a.json")]) == 0

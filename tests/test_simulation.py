@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from drake_mlmpc.diagrams.nominal import build_nominal_mpc
-from drake_mlmpc.scenarios import figure8
-from drake_mlmpc.simulation import simulate
+from drake_mlmpc.scenario.scenario import figure8
+from drake_mlmpc.flight.simulation import simulate
 
 DURATION = 8.0
 CALM_RMSE_LIMIT = 0.05

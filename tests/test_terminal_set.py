@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from drake_mlmpc.params import MpcParams, QuadrotorParams
-from drake_mlmpc.planning import MpcProblem
-from drake_mlmpc.scenarios import figure8, landing_on, obstacle_course
-from drake_mlmpc.sqp import SqpSolver
+from drake_mlmpc.model.params import MpcParams, QuadrotorParams
+from drake_mlmpc.planner.problem import MpcProblem
+from drake_mlmpc.scenario.scenario import figure8, landing_on, obstacle_course
+from drake_mlmpc.planner.sqp import SqpSolver
 
 
 def _solvers(mpc):

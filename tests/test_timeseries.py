@@ -4,9 +4,9 @@ configuration and scenario, the same values read back from npz and from CSV."""
 import numpy as np
 import pytest
 
-from drake_mlmpc.experiments import run_experiment
-from drake_mlmpc.scenarios import obstacle_course
-from drake_mlmpc.timeseries import read_timeseries, write_timeseries
+from drake_mlmpc.report.comparison import run_experiment
+from drake_mlmpc.scenario.scenario import obstacle_course
+from drake_mlmpc.report.timeseries import read_timeseries, write_timeseries
 
 
 @pytest.fixture(scope="module")

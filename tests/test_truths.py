@@ -8,15 +8,15 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from drake_mlmpc.scenario_files import ScenarioFileError, scenario_from_dict
-from drake_mlmpc.disturbances import (crosswind_drag_force, ground_effect_force, rotor_drag_force,
+from drake_mlmpc.scenario.files import ScenarioFileError, scenario_from_dict
+from drake_mlmpc.model.forces import (crosswind_drag_force, ground_effect_force, rotor_drag_force,
                                       translational_lift_force)
-from drake_mlmpc.dynamics import rotation
-from drake_mlmpc.params import QuadrotorParams, TruthModel
-from drake_mlmpc.scenarios import figure8
-from drake_mlmpc.truths import make_source
-from drake_mlmpc.turbulence import (DrydenGusts, dryden_low_altitude, dryden_psd,
-                                    dryden_transfer_functions)
+from drake_mlmpc.model.dynamics import rotation
+from drake_mlmpc.model.params import QuadrotorParams, TruthModel
+from drake_mlmpc.scenario.scenario import figure8
+from drake_mlmpc.scenario.truths import make_source
+from drake_mlmpc.model.turbulence import (DrydenGusts, dryden_low_altitude, dryden_psd,
+                                          dryden_transfer_functions)
 
 PARAMS = QuadrotorParams()
 D = (0.167, 0.167, 0.05)
@@ -45,7 +45,7 @@ def test_rotor_drag_is_linear_in_the_body_frame_airspeed():
 
 
 def _aero():
-    from drake_mlmpc.params import AeroParams
+    from drake_mlmpc.model.params import AeroParams
     return AeroParams()
 
 

@@ -8,11 +8,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from drake_mlmpc.conformal import (CalibratedTube, beta_binomial_interval, binomial_interval,
-                                   calibrate, conformal_quantile, exceeded, flown_path_errors)
-from drake_mlmpc.obstacles import Obstacle
-from drake_mlmpc.params import QuadrotorParams
-from drake_mlmpc.references import hermite_position
+from drake_mlmpc.tube.calibrated import CalibratedTube, calibrate, exceeded
+from drake_mlmpc.tube.intervals import (beta_binomial_interval, binomial_interval,
+                                        conformal_quantile)
+from drake_mlmpc.tube.scores import flown_path_errors
+from drake_mlmpc.model.obstacles import Obstacle
+from drake_mlmpc.model.params import QuadrotorParams
+from drake_mlmpc.model.trajectories import hermite_position
 
 DT = 0.1
 N = 20
@@ -33,9 +35,9 @@ def test_the_planner_keeps_the_body_clear(basis):
     r + R + e from the axis (Ipopt converged; RTI's tangent planes are conservative), and
     a point vehicle's plan (R = 0) passes R closer: the inflation is the body's."""
     from drake_mlmpc.learning import LearnedDisturbance
-    from drake_mlmpc.params import MpcParams
-    from drake_mlmpc.planning import MpcProblem
-    from drake_mlmpc.sqp import SqpSolver
+    from drake_mlmpc.model.params import MpcParams
+    from drake_mlmpc.planner.problem import MpcProblem
+    from drake_mlmpc.planner.sqp import SqpSolver
     pillar = Obstacle((0.0, 0.05, 1.0), 0.2, "cylinder")
     mpc = MpcParams(max_iterations=150)
     x0, goal = np.zeros(9), np.zeros(9)
@@ -152,7 +154,7 @@ def test_a_score_inside_the_margin_implies_no_contact():
 
 
 def test_hermite_is_the_plans_own_interpolation():
-    from drake_mlmpc.planning import Plan
+    from drake_mlmpc.planner.problem import Plan
     rng = np.random.default_rng(4)
     X = rng.normal(size=(N + 1, 9))
     plan = Plan(0.0, DT, X, np.zeros((N, 4)))
@@ -202,9 +204,9 @@ def test_the_run_flag_scores_a_within_tube_on_m0_only(basis):
     its later knots' errors lie far outside: the tube claims m_0 only, so its flag is 0,
     as :func:`conformal.exceeded` says (the flag used to compare every k >= 1 error with
     the one margin and read 1)."""
-    from drake_mlmpc.metrics import plan_error_metrics
-    from drake_mlmpc.scenarios import obstacle_course
-    from drake_mlmpc.simulation import RunResult
+    from drake_mlmpc.tube.calibrated import plan_error_metrics
+    from drake_mlmpc.scenario.scenario import obstacle_course
+    from drake_mlmpc.flight.simulation import RunResult
     times = np.arange(0.0, 3.0, 0.01)
     states = np.zeros((len(times), 12))
     states[:, 2] = 1.0
@@ -237,7 +239,7 @@ def test_the_fixed_point_iterates_to_the_margin_its_flights_give(tmp_path, monke
     """With flights whose scores grow with the margin they fly (q_next = 0.01 + q / 2 up to
     noise), the iteration reports each step, stops once successive quantiles agree, and
     flies all seeds on its last step."""
-    from drake_mlmpc import tubes
+    from drake_mlmpc.campaign import tube as tubes
     flown = []
 
     def fake_fly(spec, output, workers=None, scheduler=None):
@@ -271,7 +273,7 @@ def test_the_fixed_point_iterates_to_the_margin_its_flights_give(tmp_path, monke
 
 
 def test_a_fixed_point_step_too_small_for_delta_fails_before_any_flight(tmp_path, monkeypatch):
-    from drake_mlmpc import tubes
+    from drake_mlmpc.campaign import tube as tubes
     from drake_mlmpc.campaign import CampaignSpecError
     monkeypatch.setattr(tubes, "_fly", lambda *a, **k: pytest.fail("flew"))
     spec = {"name": "fp", "output": str(tmp_path / "fp.csv"), "configurations": ["ml-mpc"],
@@ -284,8 +286,8 @@ def test_a_fixed_point_step_too_small_for_delta_fails_before_any_flight(tmp_path
 
 
 def test_auto_flies_a_calibrated_tube_only_inside_its_scope(tmp_path, basis, metric):
-    from drake_mlmpc.configurations import planner_tubes, scenario_scope
-    from drake_mlmpc.scenarios import obstacle_passage, obstacle_pillar
+    from drake_mlmpc.tube.scope import planner_tubes, scenario_scope
+    from drake_mlmpc.scenario.scenario import obstacle_passage, obstacle_pillar
     sc = obstacle_pillar(8.0)
     rti = replace(sc, mpc=replace(sc.mpc, backend="rti", period=0.02))
     one = scenario_scope(rti, "ml-mpc")
@@ -328,9 +330,9 @@ def test_the_pillar_binds_and_the_body_stays_clear(tmp_path, basis, metric):
     body touches nothing, the goal is reached, and the flown score is a real prediction
     error (measured 0.011 m), not the 2e-5 m of knot 0's noise-free "within" error."""
     from drake_mlmpc.campaign.spec import with_backend
-    from drake_mlmpc.runner import fly
-    from drake_mlmpc.scenarios import obstacle_pillar
-    from drake_mlmpc.tubes import constant_tube
+    from drake_mlmpc.flight.runner import fly
+    from drake_mlmpc.scenario.scenario import obstacle_pillar
+    from drake_mlmpc.campaign.tube import constant_tube
     path = str(tmp_path / "t.npz")
     constant_tube(0.04, DT, N, 0.05, {"configuration": "ml-mpc", "backend": "rti"}).save(path)
     sc = with_backend(obstacle_pillar(8.0), "rti")
@@ -350,7 +352,7 @@ def test_every_shipped_tube_spec_reads():
     import os
     from drake_mlmpc.campaign import expand_campaign
     from drake_mlmpc.campaign.spec import load_campaign
-    from drake_mlmpc.tubes import tube_block
+    from drake_mlmpc.campaign.tube import tube_block
     folder = os.path.join(os.path.dirname(__file__), "..", "examples", "tubes")
     specs = sorted(glob.glob(os.path.join(folder, "*.yaml")))
     assert len(specs) >= 8
@@ -365,10 +367,10 @@ def test_each_back_end_flies_its_own_shipped_tube_inside_its_scope(basis, metric
     converged fixed point; a pillar flight with the campaigns' noise flies RTI's tube on
     RTI and Ipopt's on Ipopt, and the noise-free one flies the heuristic tube, saying so."""
     from drake_mlmpc.campaign.spec import with_backend
-    from drake_mlmpc.conformal import SHIPPED_TUBES, load_tube
-    from drake_mlmpc.configurations import planner_tubes
-    from drake_mlmpc.params import FaultParams
-    from drake_mlmpc.scenarios import obstacle_pillar
+    from drake_mlmpc.tube.calibrated import SHIPPED_TUBES, load_tube
+    from drake_mlmpc.tube.scope import planner_tubes
+    from drake_mlmpc.model.params import FaultParams
+    from drake_mlmpc.scenario.scenario import obstacle_pillar
     noise = FaultParams(position_noise=0.005, velocity_noise=0.02, attitude_noise=0.003,
                         rate_noise=0.02)
     for backend, path in SHIPPED_TUBES.items():

@@ -6,10 +6,10 @@ import re
 
 import numpy as np
 
-from drake_mlmpc.configurations import names
+from drake_mlmpc.flight.configurations import names
 from drake_mlmpc.diagrams import build_nominal_mpc
-from drake_mlmpc.experiments import run_experiment
-from drake_mlmpc.scenarios import figure8, landing_on
+from drake_mlmpc.report.comparison import run_experiment
+from drake_mlmpc.scenario.scenario import figure8, landing_on
 
 
 def embedded_commands(html: str) -> bytes:
@@ -36,8 +36,8 @@ def test_a_run_writes_its_html_recording_and_plots(tmp_path):
         assert f"visualizer/{config}".encode() in commands, config
         assert f"mlmpc/{config}/plan_knots".encode() in commands, config
     # The legend on the page: each configuration in its registry colour, and the clock.
-    from drake_mlmpc.configurations import colour_of
-    from drake_mlmpc.replay import CLOCK_ID, LEGEND_ID
+    from drake_mlmpc.flight.configurations import colour_of
+    from drake_mlmpc.report.replay import CLOCK_ID, LEGEND_ID
     legend = html[html.index(f'id="{LEGEND_ID}"'):]
     assert f'id="{CLOCK_ID}"' in legend and "viewer.animator" in legend
     for config in names():
@@ -70,8 +70,8 @@ def test_landing_scenario_builds_with_a_moving_platform():
 def test_the_planner_draws_the_tube_it_flies(basis):
     """MlMpc's tube_margins: the margins that inflate the obstacles, from the present a_hat
     and P (what PlanVisualizer scales its spheres to); zero without obstacles."""
-    from drake_mlmpc.runner import build
-    from drake_mlmpc.scenarios import obstacle_course
+    from drake_mlmpc.flight.runner import build
+    from drake_mlmpc.scenario.scenario import obstacle_course
     for scenario, inflated in ((obstacle_course(12.0, duration=1.0), True),
                                (figure8(12.0, duration=1.0), False)):
         built = build("ml-mpc", scenario, basis=basis)
@@ -98,9 +98,9 @@ def test_the_error_plot_draws_every_configuration_and_the_tube_it_names(tmp_path
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from drake_mlmpc.plots import _plot_error, disturbance_line
-    from drake_mlmpc.runner import fly
-    from drake_mlmpc.scenarios import obstacle_course
+    from drake_mlmpc.report.plots import _plot_error, disturbance_line
+    from drake_mlmpc.flight.runner import fly
+    from drake_mlmpc.scenario.scenario import obstacle_course
     scenario = obstacle_course(12.0, duration=1.0)
     runs = [fly(c, scenario, basis, metric) for c in ("nominal", "ml-mpc")]
     assert disturbance_line(runs) == "constant wind 12 m/s towards +y, in-class drag, ground effect"

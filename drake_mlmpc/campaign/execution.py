@@ -16,9 +16,10 @@ from typing import Callable, Dict, Iterator, List, Mapping, Optional, Sequence
 
 import numpy as np
 
-from ..artefacts import load_artefacts
-from ..progress import Progress
-from ..runner import fly
+from ..flight.artefacts import load_artefacts
+from ..core.progress import Progress
+from ..flight.runner import fly
+from ..flight.metrics import REGISTRY as METRICS
 from .spec import RunSpec, expand_campaign, run_scenario
 from .table import COLUMNS, check_header, drop_torn_tail, read_table, row_key
 
@@ -52,29 +53,11 @@ def execute_run(run: RunSpec) -> Dict[str, object]:
         flown = fly(run.configuration, scenario, basis, metric)
         result, m = flown.result, flown.metrics
         nan_state = not np.all(np.isfinite(result.states))
-        clearances = [m[k] for k in m if k.startswith("min_clearance_")]
         row.update(nan_state=int(nan_state), crashed=int(nan_state),
-                   error="non-finite state" if nan_state else "",
-                   rmse=m["rmse"], max_error=m["max_error"], final_error=m["final_error"],
-                   startup_error=m["startup_error"],
-                   min_clearance=min(clearances) if clearances else float("nan"),
-                   obstacle_contacts=int(sum(c < 0 for c in clearances)),
-                   bound_coverage=(1.0 - m["tube_violation_fraction"]
-                                   if "tube_violation_fraction" in m else float("nan")),
-                   fallbacks=m["fallbacks"], overruns=m.get("overruns", 0),
-                   saturated_samples=m.get("saturated_samples", 0),
-                   skipped_estimator_updates=m.get("skipped_estimator_updates", float("nan")),
-                   solves=m["solves"], solve_time_median_ms=m["solve_time_median_ms"],
-                   realtime_factor=m["realtime_factor"],
-                   time_to_goal=m.get("time_to_goal", float("nan")),
-                   path_length=m["path_length"],
-                   **{k: m[k] for k in ("flown_error", "flown_sag", "tube_clearance")
-                      if k in m},
-                   **{k: m[k] for k in COLUMNS if k in m and (k.endswith("_tube_exceeded")
-                                                               or k.endswith("_tube_width")
-                                                               or k.startswith("plan_errors"))})
-        row["tube"] = m.get("tube", "")
-        row["tube_note"] = m.get("tube_note", "")
+                   error="non-finite state" if nan_state else "")
+        # Every metric declared as a column, as its declaration reads it from the flight's.
+        row.update({declared.name: declared.row_value(m) for declared in METRICS.entries()
+                    if declared.column and declared.source == "run"})
     except Exception as err:  # a crash is a result, not the end of the campaign
         row.update(crashed=1, error=f"{type(err).__name__}: {err}".replace("\n", " ")[:300])
         traceback.print_exc(file=sys.stderr)

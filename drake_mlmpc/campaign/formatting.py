@@ -6,8 +6,8 @@ from __future__ import annotations
 import math
 from typing import Mapping, Optional, Sequence
 
-from ..configurations import names as registered
-from ..reports import NOT_A_NUMBER, number_cell
+from ..flight.configurations import names as registered
+from ..report.tables import NOT_A_NUMBER, number_cell
 
 #: A cell with fewer runs (or pairs) than this is flagged "*": its interval says little.
 FEW_RUNS = 5

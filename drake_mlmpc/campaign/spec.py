@@ -14,10 +14,10 @@ from typing import List, Mapping, Optional
 
 import numpy as np
 
-from ..backends import names as backend_names
-from ..configurations import names as configuration_names
-from ..experiments import with_backend
-from ..scenario_files import ScenarioFileError, read_yaml, scenario_from_dict
+from ..planner.backends import names as backend_names
+from ..flight.configurations import names as configuration_names
+from ..planner.backends import with_backend
+from ..scenario.files import ScenarioFileError, read_yaml, scenario_from_dict
 
 #: The sensor-noise keys of a spec's ``noise`` (fields of FaultParams).
 NOISE_KEYS = ("position_noise", "velocity_noise", "attitude_noise", "rate_noise", "noise_period")
@@ -280,7 +280,7 @@ def draw_wind(wind: Mapping, seed: int, path: str = "wind") -> dict:
     out = dict(wind)
     speed = out.get("speed")
     if isinstance(speed, (list, tuple)):
-        from ..params import MAX_WIND_SPEED
+        from ..model.params import MAX_WIND_SPEED
         _check(len(speed) == 2 and all(isinstance(v, (int, float)) for v in speed)
                and 0 <= speed[0] <= speed[1] <= MAX_WIND_SPEED,
                f"{path}.speed: expected [lo, hi] with 0 <= lo <= hi <= {MAX_WIND_SPEED:g} "
@@ -292,7 +292,7 @@ def draw_wind(wind: Mapping, seed: int, path: str = "wind") -> dict:
         angle = rng.uniform(0.0, 2.0 * math.pi)
         out["direction"] = [math.cos(angle), math.sin(angle), 0.0]
     try:
-        from ..params import WindProfile
+        from ..model.params import WindProfile
         WindProfile(**{k: tuple(v) if isinstance(v, list) else v for k, v in out.items()})
     except (TypeError, ValueError) as err:
         raise CampaignSpecError(f"{path}: {err}") from err

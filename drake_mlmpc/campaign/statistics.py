@@ -9,6 +9,7 @@ from typing import Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
+from ..flight.metrics import REGISTRY as METRICS
 from .table import row_truth
 
 def _flown_with(row: Mapping) -> tuple:
@@ -70,7 +71,7 @@ def summarize(rows: Iterable[Mapping], reference: Optional[str] = None) -> List[
         by_seed.setdefault((scenario, truth, backend, metric, wind, seed), []).append(r)
     out = []
     for (scenario, truth, config, flown_with), group in sorted(groups.items()):
-        rmse, max_error = _finite(group, "rmse"), _finite(group, "max_error")
+        rmse = _finite(group, "rmse")
         clear, fb, cov = (_finite(group, k) for k in ("min_clearance", "fallbacks",
                                                       "bound_coverage"))
         sat = _finite(group, "saturated_samples")
@@ -88,10 +89,11 @@ def summarize(rows: Iterable[Mapping], reference: Optional[str] = None) -> List[
             "saturated_mean": _stat(np.mean, sat),
             "coverage_mean": _stat(np.mean, cov), "coverage_min": _stat(np.min, cov),
         }
-        entry["rmse_mean"], entry["rmse_lo"], entry["rmse_hi"] = mean_ci(rmse)
-        entry["max_error_mean"], entry["max_error_lo"], entry["max_error_hi"] = mean_ci(max_error)
-        entry["startup_error_mean"], entry["startup_error_lo"], entry["startup_error_hi"] = \
-            mean_ci(_finite(group, "startup_error"))
+        for metric in METRICS.entries():  # the metrics declared with summary "mean_ci"
+            if metric.summary == "mean_ci":
+                name = metric.name
+                entry[f"{name}_mean"], entry[f"{name}_lo"], entry[f"{name}_hi"] = mean_ci(
+                    _finite(group, name))
         if reference is not None:
             logs, crashed_pairs = [], 0
             for r in group:

@@ -1,7 +1,8 @@
 """The results table of a campaign: one CSV row per run, its columns, reading it back
 (malformed rows left out and named) and resuming after an interrupted writer.
 
-Each column is explained in :mod:`drake_mlmpc.glossary` (and the docs' glossary page).
+A metric's column is declared with the metric (:mod:`drake_mlmpc.flight.metrics`); every
+column is explained in :mod:`drake_mlmpc.report.glossary` (and the docs' glossary page).
 """
 
 from __future__ import annotations
@@ -10,27 +11,26 @@ import csv
 import os
 from typing import Dict, List, Mapping, Optional
 
+from ..flight.metrics import REGISTRY as METRICS
+from ..flight.metrics import campaign_columns
+
 
 
 class ResultsTableError(ValueError):
     """A file that is not a results table of this version; the message names it."""
 
-#: Columns of the results table, in order.
-COLUMNS = ("run_id", "scenario", "truth", "configuration", "backend", "wind_index", "seed",
-           "wind_speed", "wind_direction_x", "wind_direction_y", "wind_direction_z",
-           "duration", "crashed", "error", "nan_state", "rmse", "max_error", "final_error",
-           "startup_error", "min_clearance", "obstacle_contacts", "bound_coverage",
-           "fallbacks", "overruns", "saturated_samples", "skipped_estimator_updates", "solves",
-           "solve_time_median_ms", "wall_time", "realtime_factor", "model", "metric",
-           "time_to_goal", "tube", "heuristic_tube_exceeded", "heuristic_tube_width",
-           "calibrated_tube_exceeded", "calibrated_tube_width", "plan_errors",
-           "plan_errors_cov", "flown_error", "flown_sag", "tube_clearance", "path_length",
-           "tube_note")
+#: The columns that say which run a row is and how it ended (the campaign's own).
+RUN_COLUMNS = ("run_id", "scenario", "truth", "configuration", "backend", "wind_index", "seed",
+               "wind_speed", "wind_direction_x", "wind_direction_y", "wind_direction_z",
+               "duration", "crashed", "error", "nan_state")
+#: Columns of the results table, in order: the run's, then every metric declared as a
+#: column (:mod:`drake_mlmpc.flight.metrics`).
+COLUMNS = RUN_COLUMNS + campaign_columns()
 #: Text columns (the rest are numbers).
-TEXT_COLUMNS = ("run_id", "scenario", "truth", "configuration", "backend", "error", "model",
-                "metric", "tube", "plan_errors", "plan_errors_cov", "tube_note")
+TEXT_COLUMNS = (("run_id", "scenario", "truth", "configuration", "backend", "error")
+                + tuple(m.name for m in METRICS.entries() if m.column and m.text))
 #: Columns that depend on the machine, not on the run's inputs.
-TIMING_COLUMNS = ("solve_time_median_ms", "wall_time", "realtime_factor")
+TIMING_COLUMNS = tuple(m.name for m in METRICS.entries() if m.column and m.machine)
 
 
 def read_table(path: str, problems: Optional[List[str]] = None) -> List[Dict[str, object]]:

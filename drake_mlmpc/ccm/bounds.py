@@ -18,7 +18,8 @@ from typing import Optional
 import numpy as np
 from scipy.stats import chi2
 
-from ..dynamics import input_matrix_pseudoinverse
+from ..model.dynamics import input_matrix_pseudoinverse
+from ..core.moved import module_getattr as _module_getattr
 
 
 def state_space_basis(phi: np.ndarray, mass: float) -> np.ndarray:
@@ -73,13 +74,6 @@ def chi2_radius(P: np.ndarray, delta: float) -> float:
     if not 0 < delta < 1:
         raise ValueError(f"delta must lie in (0, 1), got {delta!r}")
     return math.sqrt(chi2.ppf(1 - delta, P.shape[0]) * float(np.linalg.eigvalsh(P)[-1]))
-
-
-def force_std(phi: np.ndarray, P: np.ndarray) -> float:
-    """sigma_F = sqrt(lambda_max(phi P phi^T)) [N]: the largest standard deviation of the
-    estimated force phi a_hat when a_hat has covariance P (phi 3 x h)."""
-    P = 0.5 * (np.asarray(P, dtype=float) + np.asarray(P, dtype=float).T)
-    return math.sqrt(max(float(np.linalg.eigvalsh(phi @ P @ phi.T)[-1]), 0.0))
 
 
 def in_uncertainty_set(a: np.ndarray, a_hat: np.ndarray, P: np.ndarray, delta: float) -> bool:
@@ -144,3 +138,7 @@ def projection_bound(B: np.ndarray) -> float:
     """b_bar = lambda_max(I - B B^dagger) for one B (1 for any B with fewer columns than rows)."""
     Pr = np.eye(B.shape[0]) - B @ input_matrix_pseudoinverse(B)
     return float(np.linalg.eigvalsh(0.5 * (Pr + Pr.T))[-1])
+
+
+# Names this module held before 0.10 (or 0.5) import from their new places, with a warning.
+__getattr__ = _module_getattr(__name__)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 import time
 
-from ..params import QuadrotorParams
+from ..model.params import QuadrotorParams
 from .synthesis import SynthesisConfig, synthesize, verify
 
 

@@ -17,14 +17,13 @@ from __future__ import annotations
 
 import itertools
 import math
-import os
 from dataclasses import dataclass, field
 from typing import Optional, Tuple
 
 import numpy as np
 
-from ..npzfile import load_npz, save_npz
-from ..params import QuadrotorParams
+from ..core.files import load_npz, save_npz, shipped, shipped_or
+from ..model.params import QuadrotorParams
 
 GRID_AXES = ("roll_d", "pitch_d", "roll_error", "pitch_error", "yaw_error", "thrust")
 FORMAT_VERSION = 1
@@ -171,11 +170,9 @@ class ContractionMetric:
     @staticmethod
     def load(path: str) -> "ContractionMetric":
         """Loads a metric file; raises :class:`MetricFileError` naming the file and the problem."""
-        arrays, meta = load_npz(path, MetricFileError, "metric", FORMAT_VERSION)
-        missing = [k for k in [f"axis{i}" for i in range(len(GRID_AXES))]
-                   + ["w_bar", "nu", "input_weight"] if k not in arrays]
-        if missing:
-            raise MetricFileError(f"{path}: missing arrays {missing}")
+        arrays, meta = load_npz(path, MetricFileError, "metric", FORMAT_VERSION,
+                                required=[f"axis{i}" for i in range(len(GRID_AXES))]
+                                + ["w_bar", "nu", "input_weight"])
         try:
             alpha = float(meta["alpha"])
         except (ValueError, KeyError, TypeError) as err:
@@ -234,8 +231,8 @@ def _validate(m: "ContractionMetric", where: str) -> None:
         raise MetricFileError(f"{where}: alpha must be positive, got {m.alpha!r}")
 
 
-SHIPPED_METRIC = os.path.join(os.path.dirname(os.path.dirname(__file__)), "data",
-                              "contraction_metric.npz")
+SHIPPED_NAME = "contraction_metric.npz"
+SHIPPED_METRIC = shipped(SHIPPED_NAME)
 
 
 def load_shipped_metric() -> ContractionMetric:
@@ -246,4 +243,4 @@ def load_shipped_metric() -> ContractionMetric:
 def load_metric(path: Optional[str] = None) -> ContractionMetric:
     """The metric in the file ``path`` (written by ``drake-mlmpc ccm``; None: the shipped
     one); raises :class:`MetricFileError` naming the file if it cannot be used."""
-    return ContractionMetric.load(SHIPPED_METRIC if path is None else os.fspath(path))
+    return ContractionMetric.load(shipped_or(path, SHIPPED_NAME))

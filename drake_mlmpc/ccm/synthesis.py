@@ -28,9 +28,9 @@ import warnings
 import cvxpy as cp
 import numpy as np
 
-from ..dynamics import reduced_input_matrix, sdc_matrix
-from ..params import QuadrotorParams
-from ..progress import Progress
+from ..model.dynamics import reduced_input_matrix, sdc_matrix
+from ..model.params import QuadrotorParams
+from ..core.progress import Progress
 from .metric import GRID_AXES, ContractionMetric
 
 

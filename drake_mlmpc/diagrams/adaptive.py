@@ -8,8 +8,8 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from ..planning import MpcProblem
-from ..scenarios import Scenario
+from ..planner.problem import MpcProblem
+from ..scenario.scenario import Scenario
 from ..systems.cbac import Cbac, NominalEquivalentState
 from ..systems.mpc import MlMpc, NominalMpc
 from .wiring import (BuiltDiagram, DisturbanceFactory, add_estimator, add_loggers, add_reference,

@@ -8,8 +8,8 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from ..planning import MpcProblem
-from ..scenarios import Scenario
+from ..planner.problem import MpcProblem
+from ..scenario.scenario import Scenario
 from ..systems.mpc import NominalMpc
 from .wiring import (BuiltDiagram, DisturbanceFactory, add_estimator, add_loggers, add_reference,
                      add_scenario_vehicle, add_tracking, add_visualization, check_scenario)

@@ -16,8 +16,8 @@ from pydrake.geometry import (Meshcat, MeshcatVisualizer, MeshcatVisualizerParam
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
-from ..params import FaultParams, QuadrotorParams
-from ..scenarios import Scenario
+from ..model.params import FaultParams, QuadrotorParams
+from ..scenario.scenario import Scenario
 from ..systems.attitude import GeometricAttitudeController
 from ..systems.disturbance import WindGroundEffectSource, check_disturbance_source
 from ..systems.faults import SampleCounter, StateSensor
@@ -25,7 +25,8 @@ from ..systems.plant import QuadrotorPlant
 from ..systems.references import Figure8Reference, MovingPlatform, ReferenceSource
 from ..systems.tracking import TrackingController
 from ..systems.visualization import PlanVisualizer, QuadrotorGeometry
-from ..truths import make_source
+from ..scenario.truths import make_source
+from ..core.moved import module_getattr as _module_getattr
 
 #: A builder's ``disturbance`` argument: a callable scenario -> LeafSystem meeting the port
 #: contract of :mod:`drake_mlmpc.systems.disturbance`.
@@ -47,11 +48,11 @@ class BuiltDiagram:
         force_logger: the true disturbance force (the "disturbance" system's output).
         estimate_logger: with an estimator, its disturbance_estimate phi a_hat.
         loggers: further named VectorLogSinks (e.g. "desired_state", "adaptation",
-            "covariance"); :func:`~drake_mlmpc.simulation.simulate` returns their data.
+            "covariance"); :func:`~drake_mlmpc.flight.simulation.simulate` returns their data.
         tube: the position tube the planner claims, a callable (offsets [s], a_hat, P)
             -> e_bar [m] (None: the planner claims none).
         tubes: {name: tube} scored on the run besides the flown one (e.g. "heuristic"
-            and "calibrated" for the ML-MPC), see :func:`~drake_mlmpc.runner.run_metrics`.
+            and "calibrated" for the ML-MPC), see :func:`~drake_mlmpc.flight.runner.run_metrics`.
     """
 
     diagram: Diagram
@@ -80,7 +81,7 @@ def add_reference(builder: DiagramBuilder, scenario: Scenario) -> ReferenceSourc
 
 def make_disturbance(scenario: Scenario, disturbance: Optional[DisturbanceFactory] = None):
     """The disturbance source for ``scenario``: ``disturbance(scenario)``, or with None the
-    source of the scenario's truth (:func:`~drake_mlmpc.truths.make_source`); checked
+    source of the scenario's truth (:func:`~drake_mlmpc.scenario.truths.make_source`); checked
     against the port contract either way."""
     if disturbance is None:
         return make_source(scenario)
@@ -257,7 +258,7 @@ def camera_pose(scenario: Scenario):
     points = scenario.reference.sample(times)[:, 0:3]
     target = 0.5 * (points.min(axis=0) + points.max(axis=0))
     span = max(float(np.ptp(points, axis=0).max()), 2.0)
-    from ..disturbances import wind_velocity
+    from ..model.forces import wind_velocity
     w = wind_velocity(scenario.wind, scenario.duration)
     upwind = -w[0:2] / np.linalg.norm(w[0:2]) if np.linalg.norm(w[0:2]) > 0 else np.array(
         [0.0, -1.0])
@@ -274,14 +275,14 @@ def draw_static_scene(meshcat: Meshcat, scenario: Scenario) -> None:
     reads as the wind it flies in."""
     from pydrake.geometry import Cylinder, Rgba, Sphere
     from pydrake.math import RigidTransform
-    from ..disturbances import wind_velocity
+    from ..model.forces import wind_velocity
     for i, o in enumerate(scenario.obstacles):
         shape = Sphere(o.radius) if o.kind == "sphere" else Cylinder(o.radius, 3.0)
         centre = np.array(o.centre) if o.kind == "sphere" else np.array([*o.centre[:2], 1.5])
         path = f"/drake/mlmpc/obstacles/{i}"
         meshcat.SetObject(path, shape, Rgba(0.85, 0.2, 0.2, 0.5))
         meshcat.SetTransform(path, RigidTransform(centre))
-        grown = o.radius + scenario.quadrotor.body_radius
+        grown = o.grown_radius(scenario.simulated_quadrotor.body_radius)
         if grown > o.radius:
             shell = Sphere(grown) if o.kind == "sphere" else Cylinder(grown, 3.0)
             meshcat.SetObject(f"{path}/grown_by_body", shell, Rgba(0.85, 0.2, 0.2, 0.12))
@@ -339,3 +340,7 @@ def add_estimator(builder: DiagramBuilder, scenario: Scenario, basis, vehicle: V
 def check_scenario(scenario) -> None:
     if not isinstance(scenario, Scenario):
         raise TypeError(f"scenario must be a Scenario, got {type(scenario).__name__}")
+
+
+# Names this module held before 0.10 (or 0.5) import from their new places, with a warning.
+__getattr__ = _module_getattr(__name__)

@@ -2,7 +2,7 @@
 (:mod:`.csvlog`) become :class:`~.records.FlightRecord` s in the library's frames
 (:mod:`.frames`), then one shared path (:mod:`.records`) resamples them, cuts the airborne
 segments and computes the residual y with the simulator's own function. The simulator's
-flights are written as PX4 logs by :func:`drake_mlmpc.datagen.write_flight_logs`, with a
+flights are written as PX4 logs by :func:`drake_mlmpc.flight.datagen.write_flight_logs`, with a
 small ULog writer (:mod:`.ulog_format`).
 
 ``drake-mlmpc dataset ulog FILE.ulg ... --output D.npz`` is :func:`dataset_from_logs`.
@@ -14,24 +14,20 @@ import os
 from typing import List, Optional, Sequence, Tuple
 
 from ..learning.dataset import MetaDataset
-from ..params import QuadrotorParams
+from ..model.params import QuadrotorParams
 from .records import FlightLogError, FlightRecord, LogOptions, to_dataset
 
-#: The log kinds and their readers' modules.
-KINDS = ("ulog", "csv")
+from ..core.moved import module_getattr as _module_getattr
+from .formats import get as get_format
+from .formats import names as format_names
 
 
 def read_flight(path: str, kind: str, params: QuadrotorParams = QuadrotorParams(),
                 hover_thrust: Optional[float] = None) -> FlightRecord:
-    """One flight log of ``kind`` ("ulog" or "csv"; ``hover_thrust`` is a ULog's, see
+    """One flight log of ``kind``, a name of :mod:`~drake_mlmpc.flightlogs.formats`
+    ("ulog", "csv", or one registered there; ``hover_thrust`` is a ULog's, see
     :func:`~.px4.read_ulog`)."""
-    if kind == "ulog":
-        from .px4 import read_ulog
-        return read_ulog(path, params, hover_thrust)
-    if kind == "csv":
-        from .csvlog import read_csv
-        return read_csv(path)
-    raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+    return get_format(kind).read(path, params, hover_thrust)
 
 
 def dataset_from_logs(paths: Sequence[str], kind: str, labels: Optional[Sequence[str]] = None,
@@ -48,13 +44,17 @@ def dataset_from_logs(paths: Sequence[str], kind: str, labels: Optional[Sequence
     elif len(labels) != len(paths):
         raise ValueError(f"--condition names {len(labels)} conditions for {len(paths)} files: "
                          "give one per file (files may share a name)")
-    if hover_thrust is not None and kind != "ulog":
-        raise ValueError(f"--hover-thrust is for PX4 logs (a CSV's thrust is in newtons), "
-                         f"got it with {kind}")
+    if hover_thrust is not None and not get_format(kind).hover_thrust:
+        raise ValueError(f"--hover-thrust is for PX4 logs (a normalised thrust), got it with "
+                         f"{kind} (its thrust is in newtons)")
     records = [read_flight(p, kind, params, hover_thrust) for p in paths]
     return to_dataset(records, labels, params, options, held_out,
                       provenance={"kind": kind, "hover_thrust": hover_thrust})
 
 
-__all__ = ["FlightLogError", "FlightRecord", "LogOptions", "KINDS", "read_flight",
-           "dataset_from_logs"]
+# KINDS (the tuple of kinds before 0.10) imports from the registry, with a warning.
+__getattr__ = _module_getattr(__name__)
+
+
+__all__ = ["FlightLogError", "FlightRecord", "LogOptions", "read_flight", "dataset_from_logs",
+           "format_names"]

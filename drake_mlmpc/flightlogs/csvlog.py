@@ -26,7 +26,7 @@ import os
 
 import numpy as np
 
-from ..dynamics import euler_from_rotation
+from ..model.dynamics import euler_from_rotation
 from .frames import quaternion_to_rotation
 from .records import FlightLogError, FlightRecord, Signal
 
@@ -98,7 +98,7 @@ def write_csv(path: str, record: FlightRecord) -> None:
     """Writes a record whose signals share one time base as a CSV :func:`read_csv` reads
     (for tests and for converting a flight to the documented columns)."""
     from .frames import rotation_to_quaternion
-    from ..dynamics import rotation
+    from ..model.dynamics import rotation
     t = record.position.time
     for name, sig in record.signals().items():
         if len(sig.time) != len(t) or not np.array_equal(sig.time, t):
@@ -116,7 +116,7 @@ def write_csv(path: str, record: FlightRecord) -> None:
     if record.surface is not None:
         header += ["sx", "sy", "sz", "svx", "svy", "svz"]
         parts.append(record.surface.values)
-    from ..outputs import atomic_path
+    from ..core.files import atomic_path
     with atomic_path(path) as tmp:
         np.savetxt(tmp, np.hstack(parts), delimiter=",", header=",".join(header), comments="",
                    fmt="%.9g")

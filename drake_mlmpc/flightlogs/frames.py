@@ -20,7 +20,7 @@ from typing import Optional, Tuple
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..dynamics import euler_from_rotation, rotation
+from ..model.dynamics import euler_from_rotation, rotation
 
 #: NED <-> ENU (world), its own inverse.
 T_NED_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])

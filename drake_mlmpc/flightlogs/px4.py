@@ -38,7 +38,7 @@ from typing import Dict, Optional
 
 import numpy as np
 
-from ..params import QuadrotorParams
+from ..model.params import QuadrotorParams
 from .frames import ned_from_world, normalized_from_thrust, thrust_from_normalized, world_from_ned
 from .records import FlightLogError, FlightRecord, Signal
 

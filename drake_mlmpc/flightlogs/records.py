@@ -25,7 +25,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from ..learning.dataset import FIELDS, MetaDataset, residual_samples
-from ..params import QuadrotorParams
+from ..model.params import QuadrotorParams
 
 #: Default resampling rate [Hz] (the simulator's D_meta is logged at 100 Hz).
 RATE = 100.0

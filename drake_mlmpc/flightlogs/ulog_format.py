@@ -29,7 +29,7 @@ from typing import Dict, List, Mapping, Sequence, Tuple, Union
 
 import numpy as np
 
-from ..outputs import atomic_path
+from ..core.files import atomic_path
 
 #: ULog basic type -> numpy dtype of its little-endian encoding.
 ULOG_TYPES: Dict[str, str] = {

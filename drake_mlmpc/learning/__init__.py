@@ -2,7 +2,7 @@
 DAIML training and numpy inference.
 
 A pure model package: it imports no system and no diagram (the flights that generate
-D_meta are :mod:`drake_mlmpc.datagen`'s), so :mod:`drake_mlmpc.systems` may import it.
+D_meta are :mod:`drake_mlmpc.flight.datagen`'s), so :mod:`drake_mlmpc.systems` may import it.
 """
 
 from .basis import (SHIPPED_MODEL, DisturbanceBasis, LearnedDisturbance, ModelFileError,

@@ -11,13 +11,12 @@ Model files are ``.npz`` archives read with ``allow_pickle=False``: weights
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, field, replace
 from typing import Optional, Tuple
 
 import numpy as np
 
-from ..npzfile import load_npz, save_npz
+from ..core.files import check_arrays, load_npz, save_npz, shipped, shipped_or
 from .features import (FEATURE_LIPSCHITZ, NUM_FEATURES, features, features_and_jacobian,
                        features_and_jacobian_blocks, pull_back_through_features)
 
@@ -240,10 +239,8 @@ class DisturbanceBasis:
             gamma = float(meta["gamma"])
         except (ValueError, KeyError, TypeError) as err:
             raise ModelFileError(f"{path}: bad metadata ({err})") from err
-        missing = [k for k in [f"W{i}" for i in range(n)] + [f"b{i}" for i in range(n)]
-                   + ["a_init", "p_init"] if k not in arrays]
-        if missing:
-            raise ModelFileError(f"{path}: missing arrays {missing}")
+        check_arrays(path, arrays, [f"W{i}" for i in range(n)] + [f"b{i}" for i in range(n)]
+                     + ["a_init", "p_init"], ModelFileError)
         weights = tuple(arrays[f"W{i}"].astype(float) for i in range(n))
         biases = tuple(arrays[f"b{i}"].astype(float) for i in range(n))
         _validate(weights, biases, h_net, arrays["a_init"], arrays["p_init"], path)
@@ -274,8 +271,8 @@ def _validate(weights, biases, h_net, a_init, p_init, where: str) -> None:
         raise ModelFileError(f"{where}: p_init has shape {np.shape(p_init)}, expected ({h}, {h})")
 
 
-SHIPPED_MODEL = os.path.join(os.path.dirname(os.path.dirname(__file__)), "data",
-                             "disturbance_model.npz")
+SHIPPED_NAME = "disturbance_model.npz"
+SHIPPED_MODEL = shipped(SHIPPED_NAME)
 
 
 def load_shipped_model() -> DisturbanceBasis:
@@ -286,7 +283,7 @@ def load_shipped_model() -> DisturbanceBasis:
 def load_model(path: Optional[str] = None) -> DisturbanceBasis:
     """The model in the file ``path`` (written by ``drake-mlmpc train``; None: the shipped
     one); raises :class:`ModelFileError` naming the file if it cannot be used."""
-    return DisturbanceBasis.load(SHIPPED_MODEL if path is None else os.fspath(path))
+    return DisturbanceBasis.load(shipped_or(path, SHIPPED_NAME))
 
 
 @dataclass

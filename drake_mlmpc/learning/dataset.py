@@ -1,5 +1,5 @@
 """The meta data set D_meta as data: its configuration, its arrays, and how a flight's logs
-become samples (:func:`measure`). The flights themselves are :mod:`drake_mlmpc.datagen`'s.
+become samples (:func:`measure`). The flights themselves are :mod:`drake_mlmpc.flight.datagen`'s.
 
 Each condition i (a constant wind of given speed and direction) flies two
 segments with the nominal tracking stack (position PD + geometric attitude
@@ -26,10 +26,10 @@ from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
-from ..adaptation import measured_residual
-from ..dynamics import thrust_direction
-from ..npzfile import load_npz, save_npz
-from ..params import QuadrotorParams, WindProfile
+from ..model.adaptation import measured_residual
+from ..model.dynamics import thrust_direction
+from ..core.files import load_npz, save_npz
+from ..model.params import QuadrotorParams, WindProfile
 
 FIELDS = ("state", "input", "surface", "residual", "true_force", "condition", "segment", "time")
 #: Layout of a data-set file; bump on any change (2: conditions without a configuration,
@@ -99,7 +99,7 @@ class DatasetConfig:
 class MetaDataset:
     """D_meta as arrays (one row per sample) plus where it came from.
 
-    A simulated D_meta (:func:`drake_mlmpc.datagen.generate_dataset`) carries the
+    A simulated D_meta (:func:`drake_mlmpc.flight.datagen.generate_dataset`) carries the
     configuration that generated it and each condition's wind; one read from flight logs
     (:mod:`drake_mlmpc.flightlogs`) has no configuration, unknown winds (None) and
     ``true_force`` NaN unless the log recorded it, and names its conditions in ``labels``.
@@ -211,7 +211,7 @@ def measure(signals: Dict[str, np.ndarray], params: QuadrotorParams, config: Dat
 def residual_samples(signals: Dict[str, np.ndarray], params: QuadrotorParams,
                      sample_period: float, fd_half_window: int) -> Dict[str, np.ndarray]:
     """The samples of one segment with their residual y
-    (:func:`~drake_mlmpc.adaptation.measured_residual`), from the measured state
+    (:func:`~drake_mlmpc.model.adaptation.measured_residual`), from the measured state
     (``signals["state"]``, (n, 12) on a uniform time base of ``sample_period``) and the
     applied input: the velocity central-differenced over +-``fd_half_window`` samples,
     the thrust vector R(eta) e3 f_u averaged over the same window. The first and last

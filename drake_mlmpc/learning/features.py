@@ -26,7 +26,7 @@ from typing import Optional
 
 import numpy as np
 
-from ..dynamics import thrust_direction, thrust_direction_and_jacobian
+from ..model.dynamics import thrust_direction, thrust_direction_and_jacobian
 
 NUM_FEATURES = 7
 #: Heights above this carry no ground effect [m]; the feature is clipped there.

@@ -137,7 +137,7 @@ def phi_graph(basis: DisturbanceBasis) -> "onnx.ModelProto":
 def export_onnx(basis: DisturbanceBasis, path: Union[str, os.PathLike]) -> None:
     """Writes :func:`phi_graph` of ``basis`` to the file ``path`` (conventionally ``.onnx``),
     atomically."""
-    from ..outputs import atomic_path
+    from ..core.files import atomic_path
     onnx = _import("onnx")
     model = phi_graph(basis)
     with atomic_path(os.fspath(path)) as tmp:

@@ -138,7 +138,7 @@ def train_daiml(dataset: MetaDataset, config: TrainingConfig = TrainingConfig(),
                              nn.Linear(32, len(conditions))).double()
         disc_opt = torch.optim.Adam(disc.parameters(), lr=config.learning_rate)
     losses = []
-    from ..progress import Progress
+    from ..core.progress import Progress
     bar, bar_done = Progress(config.steps, "DAIML", "step", enabled=progress), 0
     for step in range(config.steps):
         opt.zero_grad()

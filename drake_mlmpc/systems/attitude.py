@@ -6,8 +6,8 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
-from ..dynamics import cross3, euler_rate_matrix_inverse, rotation, vee
-from ..params import AttitudeGains, QuadrotorParams
+from ..model.dynamics import cross3, euler_rate_matrix_inverse, rotation, vee
+from ..model.params import AttitudeGains, QuadrotorParams
 
 #: Layout of the attitude command: [f_u, roll, pitch, yaw, roll_rate, pitch_rate, yaw_rate].
 ATTITUDE_COMMAND_SIZE = 7

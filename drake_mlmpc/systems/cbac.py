@@ -8,10 +8,10 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from ..ccm.metric import ContractionMetric
-from ..dynamics import (euler_from_thrust_direction, reduced_input_matrix,
-                        reduced_input_pseudoinverse, reduced_state, thrust_direction)
+from ..model.dynamics import (euler_from_thrust_direction, reduced_input_matrix,
+                              reduced_input_pseudoinverse, reduced_state, thrust_direction)
 from ..learning.basis import DisturbanceBasis
-from ..params import CbacParams, QuadrotorParams
+from ..model.params import CbacParams, QuadrotorParams
 from .attitude import ATTITUDE_COMMAND_SIZE
 
 

@@ -2,7 +2,7 @@
 
 Every configuration's diagram has one system named "disturbance" between the plant's
 state and its ``disturbance_force`` input: the source of the scenario's truth
-(``Scenario.truth.kind``, a name of :mod:`drake_mlmpc.truths` or a user's factory by import
+(``Scenario.truth.kind``, a name of :mod:`drake_mlmpc.scenario.truths` or a user's factory by import
 path), whose built-in ones are :class:`WindGroundEffectSource`; a builder's
 ``disturbance`` argument (a callable ``scenario -> LeafSystem``) puts any other in its place. The contract such a system
 meets (checked by :func:`check_disturbance_source` when the diagram is built):
@@ -54,8 +54,8 @@ def check_disturbance_source(system) -> None:
         raise ValueError(f"{label}: output port {name!r} has size "
                          f"{system.GetOutputPort(name).size()}, expected {size}")
 
-from ..disturbances import crosswind_drag_force, ground_effect_force, wind_velocity
-from ..params import AeroParams, GroundEffectParams, QuadrotorParams, WindProfile
+from ..model.forces import crosswind_drag_force, ground_effect_force, wind_velocity
+from ..model.params import AeroParams, GroundEffectParams, QuadrotorParams, WindProfile
 
 
 class WindGroundEffectSource(LeafSystem):
@@ -63,10 +63,10 @@ class WindGroundEffectSource(LeafSystem):
     Cheeseman-Bennett ground effect.
 
     ``drag`` is the aerodynamic law, a callable (velocity (3,), eta (3,), wind (3,), thrust
-    f_u) -> force [N]; None: :func:`~drake_mlmpc.disturbances.crosswind_drag_force` with
+    f_u) -> force [N]; None: :func:`~drake_mlmpc.model.forces.crosswind_drag_force` with
     ``aero`` (the in-class law, which generated D_meta). ``gusts`` (an object with
-    ``velocity(t)``, e.g. :class:`~drake_mlmpc.turbulence.DrydenGusts`) adds to the wind
-    profile's velocity. The named truths of :mod:`drake_mlmpc.truths` build it.
+    ``velocity(t)``, e.g. :class:`~drake_mlmpc.model.turbulence.DrydenGusts`) adds to the wind
+    profile's velocity. The named truths of :mod:`drake_mlmpc.scenario.truths` build it.
 
     .. pydrake_system::
 

@@ -7,11 +7,11 @@ from typing import Callable, Optional
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from ..adaptation import (kalman_predict, kalman_predict_with_rate, kalman_update,
-                          measured_residual, tracking_term)
-from ..dynamics import reduced_state, thrust_direction
+from ..model.adaptation import (kalman_predict, kalman_predict_with_rate, kalman_update,
+                                measured_residual, tracking_term)
+from ..model.dynamics import reduced_state, thrust_direction
 from ..learning.basis import DisturbanceBasis
-from ..params import EstimatorParams, QuadrotorParams
+from ..model.params import EstimatorParams, QuadrotorParams
 
 #: A contraction metric M(x, x_d) (9 x 9) for the tracking term of eq. (adapt_law).
 Metric = Callable[[np.ndarray, np.ndarray], np.ndarray]
@@ -22,11 +22,11 @@ class AdaptiveEstimator(LeafSystem):
 
     Every ``period`` the measured residual over the last interval,
     y = m (v_k - v_{k-1}) / dt - (mean R(eta) e3 f_u - m g e3), updates a_hat and
-    P (see :mod:`drake_mlmpc.adaptation`). With a ``metric`` and a connected
+    P (see :mod:`drake_mlmpc.model.adaptation`). With a ``metric`` and a connected
     ``desired_state`` the tracking term P (B B^dagger phi_tilde)^T M e is added;
     without them it is left out. With ``estimator.rate_time_constant`` > 0 the filter
     runs on [a; a_dot] with a first-order model of a_dot
-    (:func:`~drake_mlmpc.adaptation.kalman_predict_with_rate`) and outputs a_dot too.
+    (:func:`~drake_mlmpc.model.adaptation.kalman_predict_with_rate`) and outputs a_dot too.
     A sample with non-finite inputs, or an update that would make a_hat or P
     non-finite, is skipped and counted; a_hat and P keep their last good values.
     The filter starts at ``estimator.prior`` with P(0) = ``initial_covariance_scale``

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from ..params import FaultParams
+from ..model.params import FaultParams
 
 
 def sensor_noise(faults: FaultParams, step: int) -> np.ndarray:

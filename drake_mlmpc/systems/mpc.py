@@ -11,10 +11,10 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from ..backends import make_solver
-from ..dynamics import reduced_state
-from ..params import FaultParams, MpcParams, QuadrotorParams
-from ..planning import MpcProblem, Plan
+from ..planner.backends import make_solver
+from ..model.dynamics import reduced_state
+from ..model.params import FaultParams, MpcParams, QuadrotorParams
+from ..planner.problem import MpcProblem, Plan
 
 #: Layout of the ``solver_stats`` output.
 SOLVER_STATS = ("solves", "failures", "last_solve_time", "last_defect", "overruns")
@@ -55,10 +55,10 @@ class PlannerState:
 class NominalMpc(LeafSystem):
     """Problem 2 of the paper without disturbance knowledge, re-solved every ``mpc.period``.
 
-    The MathematicalProgram (:class:`~drake_mlmpc.planning.MpcProblem`) is built
+    The MathematicalProgram (:class:`~drake_mlmpc.planner.problem.MpcProblem`) is built
     once; a periodic unrestricted update (and one at initialization) solves it
     from the measured state with the back end of ``mpc.backend``
-    (:func:`~drake_mlmpc.backends.make_solver`: Ipopt, or the SQP of :mod:`drake_mlmpc.sqp`), warm-started from the previous plan
+    (:func:`~drake_mlmpc.planner.backends.make_solver`: Ipopt, or the SQP of :mod:`drake_mlmpc.planner.sqp`), warm-started from the previous plan
     shifted to the current time, and stores the plan in abstract state. A
     failed or over-time solve keeps the previous plan, which the interpolating
     outputs fly on shifted in time, and counts a failure.
@@ -82,7 +82,7 @@ class NominalMpc(LeafSystem):
         reference_horizon (9 (N+1)): x_r(t + k dt), k = 0..N.
         desired_state (9): x_d(t) interpolated from the plan.
         desired_input (4): u_d(t) = [f_u, eta_u] from the plan.
-        plan (abstract :class:`~drake_mlmpc.planning.Plan`): the current plan.
+        plan (abstract :class:`~drake_mlmpc.planner.problem.Plan`): the current plan.
         plan_positions (1 + 3 (N+1)): [t_0, p_0, ..., p_N], the current plan's start time
             [s] and knot positions [m], for logging (the tube's calibration scores it).
         plan_velocities (3 (N+1)): [v_0, ..., v_N], the same plan's knot velocities [m/s]
@@ -91,7 +91,7 @@ class NominalMpc(LeafSystem):
 
     The outputs depend only on time and the plan: no direct feedthrough.
 
-    ``faults`` (:class:`~drake_mlmpc.params.FaultParams`) models a computation delay
+    ``faults`` (:class:`~drake_mlmpc.model.params.FaultParams`) models a computation delay
     (``planner_delay``: a plan takes effect that long after the state it was solved
     from; re-planning instants while a solve is in flight are skipped and counted in
     ``overruns``) and injected solver failures (``fail_every``).
@@ -265,12 +265,12 @@ class MlMpc(NominalMpc):
         adaptation_rate (h): a_dot_hat of an estimator with a first-order model of a_dot;
             with ``rate_time_constant`` > 0 and this input connected, step k predicts with
             a(t_k) = a_hat + a_dot_hat tau (1 - exp(-t_k / tau)) at its midpoint t_k
-            (:func:`~drake_mlmpc.adaptation.predicted_coefficients`); unconnected: a_hat
+            (:func:`~drake_mlmpc.model.adaptation.predicted_coefficients`); unconnected: a_hat
             throughout, the paper's planner.
 
     Args:
         basis: the learned basis phi.
-        obstacles: :class:`~drake_mlmpc.planning.Obstacle` s.
+        obstacles: :class:`~drake_mlmpc.planner.problem.Obstacle` s.
         tube: callable (offsets (N,) [s], a_hat, P) -> e_bar_k (N,), the margins
             that inflate the obstacles; None: no inflation.
         rate_time_constant: tau of the estimator's model of a_dot [s] (0: no rate).
@@ -322,7 +322,7 @@ class MlMpc(NominalMpc):
         output.SetFromVector(margins if ok else np.zeros(self._mpc.horizon))
 
     def _before_solve(self, context, t: float) -> None:
-        from ..adaptation import predicted_coefficients
+        from ..model.adaptation import predicted_coefficients
         disturbance = self._problem.disturbance
         a = self._adaptation.Eval(context)
         if np.all(np.isfinite(a)):

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from ..dynamics import FULL_INPUT_SIZE, FULL_STATE_SIZE, full_dynamics
-from ..params import QuadrotorParams, check_vector
+from ..model.dynamics import FULL_INPUT_SIZE, FULL_STATE_SIZE, full_dynamics
+from ..model.params import QuadrotorParams, check_vector
 
 
 class QuadrotorPlant(LeafSystem):

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from ..params import MpcParams
-from ..references import Figure8, PlatformMotion
+from ..model.params import MpcParams
+from ..model.trajectories import Figure8, PlatformMotion
 
 
 class ReferenceSource(LeafSystem):
@@ -51,7 +51,7 @@ class ReferenceSource(LeafSystem):
 
 
 class Figure8Reference(ReferenceSource):
-    """The paper's rotated figure-8 in the x-z plane (see :class:`~drake_mlmpc.references.Figure8`).
+    """The paper's rotated figure-8 in the x-z plane (see :class:`~drake_mlmpc.model.trajectories.Figure8`).
 
     .. pydrake_system::
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from ..dynamics import E3, euler_from_thrust_direction, thrust_direction
-from ..params import QuadrotorParams, TrackingGains
+from ..model.dynamics import E3, euler_from_thrust_direction, thrust_direction
+from ..model.params import QuadrotorParams, TrackingGains
 from .attitude import ATTITUDE_COMMAND_SIZE
 
 

@@ -1,7 +1,7 @@
 """The vehicle's own geometry for SceneGraph, and Meshcat drawings of the reference and the plan.
 
 No model is downloaded: the airframe is built from boxes and cylinders sized by
-:class:`~drake_mlmpc.params.QuadrotorParams`.
+:class:`~drake_mlmpc.model.params.QuadrotorParams`.
 """
 
 from __future__ import annotations
@@ -16,9 +16,9 @@ from pydrake.geometry import (Box, Cylinder, FramePoseVector, GeometryFrame, Geo
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem
 
-from ..dynamics import rotation
-from ..params import QuadrotorParams
-from ..planning import Plan
+from ..model.dynamics import rotation
+from ..model.params import QuadrotorParams
+from ..planner.problem import Plan
 
 
 def _add(scene_graph: SceneGraph, source_id, frame_id, name: str, shape, X, rgba) -> None:
@@ -117,7 +117,7 @@ class PlanVisualizer(LeafSystem):
         - tube_margins (optional)
 
     Ports:
-        plan (abstract :class:`~drake_mlmpc.planning.Plan`): from the planner.
+        plan (abstract :class:`~drake_mlmpc.planner.problem.Plan`): from the planner.
         tube_margins (N): the planner's tube e_bar_k [m] at knots 1..N, drawn as
             translucent spheres of that radius around the knots (recorded); unconnected
             or zero: no tube drawn.

@@ -1,0 +1,145 @@
+"""What a run reports: the tables printed on stdout, the results JSON and the exports.
+
+:func:`format_table` prints the runs within 100 columns (each column explained in
+:mod:`drake_mlmpc.report.glossary`), :func:`results_json` / :func:`write_json` the stable JSON
+layout :data:`JSON_SCHEMA`, whose ``scenario_data`` loads back with
+:func:`~drake_mlmpc.scenario.files.scenario_from_dict`.
+"""
+
+from __future__ import annotations
+
+import json as _json
+import math
+from typing import List, Optional
+
+import numpy as np
+
+from ..core.files import write_text
+from ..flight.runner import Run
+from ..model.obstacles import is_contact
+from ..scenario.files import scenario_to_dict
+
+#: Identifier of the JSON layout written by :func:`results_json`; bump on any change.
+JSON_SCHEMA = "drake-mlmpc/run/5"
+#: The keys every run carries in the JSON (landing and obstacle runs add their own, and
+#: a configuration whose planner claims a tube adds ``tube_violation_fraction``).
+RUN_KEYS = ("configuration", "scenario", "rmse", "max_error", "final_error", "startup_error",
+            "solve_time_median_ms", "solve_time_p90_ms", "fallbacks", "solves",
+            "realtime_factor", "overruns", "saturated_samples", "skipped_estimator_updates",
+            "path_length")
+
+
+def results_json(runs: List[Run], experiment: str, backend: str) -> dict:
+    """The results in the stable layout of :data:`JSON_SCHEMA`: the package version, and per
+    run its metrics (non-finite numbers as null), its wall time [s] and the whole scenario
+    it flew as data (:func:`~drake_mlmpc.scenario.files.scenario_to_dict`, portable: it
+    loads back with :func:`~drake_mlmpc.scenario.files.scenario_from_dict`)."""
+    from .. import __version__
+    return {"schema": JSON_SCHEMA, "version": __version__, "experiment": experiment,
+            "backend": backend,
+            "runs": [{"configuration": r.configuration, "scenario": r.scenario.name,
+                      **{k: _jsonable(v) for k, v in r.metrics.items()},
+                      "wall_time_s": float(r.result.wall_time),
+                      "scenario_data": scenario_to_dict(r.scenario, portable=True)}
+                     for r in runs]}
+
+
+def _jsonable(value):
+    """``value`` with tuples as lists, numpy numbers as Python ones, inf and NaN as None."""
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value) if np.isfinite(value) else None
+    return value
+
+
+def write_json(runs: List[Run], path: str, experiment: str, backend: str) -> None:
+    """Writes :func:`results_json` to ``path`` atomically."""
+    write_text(path, _json.dumps(results_json(runs, experiment, backend), indent=2,
+                                 sort_keys=True))
+
+
+def write_outputs(runs: List[Run], experiment: str, backend: str, json: Optional[str] = None,
+                  scenarios: Optional[str] = None, timeseries: Optional[str] = None) -> List[str]:
+    """Writes what a run was asked to save: the results JSON to ``json``, each scenario as
+    flown to ``scenarios`` (YAML, :func:`~drake_mlmpc.scenario.files.save_scenarios`) and
+    every logged signal to ``timeseries`` (:func:`~drake_mlmpc.report.timeseries.write_timeseries`);
+    returns the paths written."""
+    written = []
+    if json:
+        write_json(runs, json, experiment, backend)
+        written.append(json)
+    if scenarios:
+        from ..scenario.files import save_scenarios
+        save_scenarios(list({r.scenario.name: r.scenario for r in runs}.values()), scenarios)
+        written.append(scenarios)
+    if timeseries:
+        from .timeseries import write_timeseries
+        write_timeseries(runs, timeseries)
+        written.append(timeseries)
+    return written
+
+
+#: Width the run tables keep within [characters].
+TABLE_WIDTH = 100
+#: Counters the second table shows only when they are not zero.
+QUIET_WHEN_ZERO = ("saturated_samples", "skipped_estimator_updates")
+#: The metrics of the main run table; every other number follows in the second table.
+TABLE_KEYS = ("rmse", "max_error", "final_error", "solve_time_median_ms", "solve_time_p90_ms",
+              "fallbacks", "overruns", "realtime_factor")
+#: What a cell holds for a number that is not finite (no solves, nothing to score).
+NOT_A_NUMBER = "n/a"
+
+
+def number_cell(value: float, width: int, digits: int, missing: str = NOT_A_NUMBER) -> str:
+    """``value`` right-aligned in ``width`` with ``digits`` decimals; ``missing`` (default
+    "n/a") when it is not finite. Every table of the project prints its numbers with it."""
+    value = float(value)
+    return f"{value:>{width}.{digits}f}" if math.isfinite(value) else f"{missing:>{width}}"
+
+
+def format_table(runs: List[Run]) -> str:
+    """The runs as tables within :data:`TABLE_WIDTH` columns: tracking errors [m], the
+    planner's solve times [ms], fallbacks, overruns and the real-time factor; every further
+    number (what landings, obstacles and tubes add; saturated samples and skipped estimator
+    updates when there are any) follows in a second table, one row per run and metric. A
+    number that is not finite reads "n/a"; an obstacle clearance below zero (the vehicle's
+    body touching the obstacle) is marked "COLLISION" and listed below the tables, and a
+    run whose calibrated tube was out of scope says so below them."""
+    head = (f"{'configuration':<14}{'scenario':<18}{'RMSE m':>8}{'max m':>7}{'final m':>8}"
+            f"{'solve ms':>9}{'p90 ms':>8}{'fallbacks':>10}{'overruns':>9}{'RTF':>7}")
+    lines = [head]
+    for r in runs:
+        m = r.metrics
+        lines.append(f"{r.configuration[:13]:<14}{r.scenario.name[:17]:<18}"
+                     f"{number_cell(m['rmse'], 8, 4)}{number_cell(m['max_error'], 7, 3)}"
+                     f"{number_cell(m['final_error'], 8, 4)}"
+                     f"{number_cell(m['solve_time_median_ms'], 9, 1)}"
+                     f"{number_cell(m['solve_time_p90_ms'], 8, 1)}"
+                     f"{m['fallbacks']:>10d}{m['overruns']:>9d}{number_cell(m['realtime_factor'], 7, 2)}")
+    extra = [(r, k, v) for r in runs for k, v in sorted(r.metrics.items())
+             if k not in TABLE_KEYS and k != "solves" and isinstance(v, (int, float, np.number))
+             and not (k in QUIET_WHEN_ZERO and v == 0)]
+    collisions = []
+    if extra:
+        lines += ["", f"{'configuration':<14}{'scenario':<18}{'metric':<40}{'value':>12}"]
+        for r, k, v in extra:
+            line = (f"{r.configuration[:13]:<14}{r.scenario.name[:17]:<18}{k[:39]:<40}"
+                    f"{number_cell(v, 12, 4)}")
+            if k.startswith("min_clearance_") and is_contact(float(v)):
+                line += "  COLLISION"
+                collisions.append(f"collision: {r.configuration} on {r.scenario.name}: its "
+                                  f"body entered obstacle {k.rsplit('_', 1)[1]} "
+                                  f"({-float(v):.3f} m deep)")
+            lines.append(line)
+    notes = [f"tube: {r.configuration} on {r.scenario.name}: {r.metrics['tube_note']}"
+             for r in runs if r.metrics.get("tube_note")]
+    if collisions or notes:
+        lines += [""] + collisions + notes
+    return "\n".join(lines)

@@ -1,0 +1,107 @@
+"""Which tube a run flies: a calibrated tube's scope (what its guarantee is conditioned on),
+whether a run lies inside it, the shipped tube of each back end, and the choice the
+ML-MPC configurations make (``MpcParams.tube``: heuristic, calibrated, auto, none).
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Optional
+
+import numpy as np
+
+
+def scenario_scope(scenario, configuration: str) -> dict:
+    """What a calibrated tube's guarantee is conditioned on, for one run: the
+    configuration, back end and re-planning period, the course (its obstacles), the wind's
+    kind and speed, the truth, the sensor noise and the body's collision radius."""
+    f = scenario.faults
+    return {"configuration": configuration, "backend": scenario.mpc.backend,
+            "period": float(scenario.mpc.period),
+            "course": [[*o.centre, o.radius, o.kind] for o in scenario.obstacles],
+            "wind_kind": scenario.wind.kind, "wind_speed": float(scenario.wind.speed),
+            "truth": scenario.truth.kind,
+            "noise": [float(f.position_noise), float(f.velocity_noise),
+                      float(f.attitude_noise), float(f.rate_noise)],
+            "body_radius": float(scenario.quadrotor.body_radius)}
+
+
+def out_of_scope(scope: Optional[dict], run: dict) -> str:
+    """Why a run (:func:`scenario_scope`) lies outside a tube's calibrated ``scope`` (as
+    :func:`~drake_mlmpc.campaign.tube.campaign_scope` writes it), or "" when it lies inside."""
+    if not scope:
+        return "the tube file records no scope (calibrated before scopes were recorded)"
+    for key in ("configuration", "backend", "period", "body_radius"):
+        mine, theirs = run[key], scope.get(key)
+        same = (np.isclose(mine, theirs, rtol=0, atol=1e-9) if isinstance(mine, float)
+                and isinstance(theirs, (int, float)) else mine == theirs)
+        if not same:
+            return f"{key} {mine!r} is not the calibration's {theirs!r}"
+    if not any(_same_course(run["course"], c) for c in scope.get("courses", [])):
+        return "this course was not among the calibration's courses"
+    for key, many in (("wind_kind", "wind_kinds"), ("truth", "truths")):
+        if run[key] not in scope.get(many, []):
+            return f"{key} {run[key]!r} is not among the calibration's {scope.get(many)}"
+    lo, hi = scope.get("wind_speed", [0.0, 0.0])
+    if not lo - 1e-9 <= run["wind_speed"] <= hi + 1e-9:
+        return f"wind speed {run['wind_speed']:g} m/s outside the calibration's [{lo:g}, {hi:g}]"
+    if not any(np.allclose(run["noise"], n, rtol=0, atol=1e-12) for n in scope.get("noise", [])):
+        return f"sensor noise {run['noise']} is not the calibration's {scope.get('noise')}"
+    return ""
+
+
+def _same_course(a, b) -> bool:
+    if len(a) != len(b):
+        return False
+    return all(x[4] == y[4] and np.allclose(x[:4], y[:4], rtol=0, atol=1e-9)
+               for x, y in zip(a, b))
+
+
+def shipped_tube(backend: str) -> str:
+    """The shipped tube file for a back end (:data:`~drake_mlmpc.tube.calibrated.SHIPPED_TUBES`;
+    the RTI one for a back end without its own)."""
+    from .calibrated import SHIPPED_TUBE, SHIPPED_TUBES
+    return SHIPPED_TUBES.get(backend, SHIPPED_TUBE)
+
+
+def planner_tubes(scenario, basis, metric, configuration: str = "ml-mpc"):
+    """(the tube the planner flies, {name: tube} to score, a note) for an ML-MPC
+    configuration.
+
+    ``scenario.mpc.tube``: "heuristic" (:func:`~drake_mlmpc.tube.heuristic.planning_tube`),
+    "calibrated" (:func:`~drake_mlmpc.tube.calibrated.load_tube` of ``tube_file``, by default
+    the back end's shipped file, :func:`shipped_tube`; an error if
+    it was calibrated for another configuration or back end; flown outside its scope as
+    asked), "none", or "auto": the calibrated tube where the run lies inside the scope
+    its file was calibrated for (:func:`out_of_scope`), else the heuristic one, and the
+    note says why. Both tubes are scored on every run where they apply (the calibrated
+    one only for its own configuration)."""
+    from .calibrated import load_tube
+    from .heuristic import planning_tube
+    mpc = scenario.mpc
+    heuristic = planning_tube(metric, basis, mass=scenario.quadrotor.mass)
+    tubes = {"heuristic": heuristic}
+    calibrated, note = None, ""
+    path = mpc.tube_file or shipped_tube(mpc.backend)
+    if mpc.tube == "calibrated" or mpc.tube_file is not None or os.path.exists(path):
+        calibrated = load_tube(path)
+        if calibrated.normalisation == "covariance":
+            calibrated = calibrated.with_basis(heuristic.phi_hover)
+        meta = calibrated.metadata
+        made_for = (meta.get("configuration"), meta.get("backend"))
+        if made_for[0] == configuration:
+            tubes["calibrated"] = calibrated
+        if mpc.tube == "calibrated" and made_for != (configuration, mpc.backend):
+            raise ValueError(f"{path}: calibrated for configuration {made_for[0]!r} on back end "
+                             f"{made_for[1]!r}, not {configuration!r} on {mpc.backend!r}; "
+                             f"calibrate one (drake-mlmpc tube calibrate) or use tube: heuristic")
+        if mpc.tube == "auto" and scenario.obstacles:
+            why = out_of_scope(meta.get("scope"), scenario_scope(scenario, configuration))
+            if why:
+                note = f"flew the heuristic tube: {os.path.basename(path)} is out of scope ({why})"
+                calibrated = None
+        elif mpc.tube == "auto" and made_for != (configuration, mpc.backend):
+            calibrated = None
+    flown = {"heuristic": heuristic, "calibrated": calibrated, "none": None,
+             "auto": calibrated if calibrated is not None else heuristic}[mpc.tube]
+    return flown, tubes, note
