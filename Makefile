@@ -50,9 +50,10 @@ benchmark: $(STAMP)
 	$(PY) benchmarks/cbac_benchmark.py
 
 # The documentation site in out/site (the generated pages first; --strict: a warning fails).
+# Not --quiet: mkdocs 1.6 counts only the warnings it shows, so --quiet --strict passes them.
 docs: $(STAMP)
 	$(PY) docs/generate.py
-	NO_MKDOCS_2_WARNING=1 $(PY) -m mkdocs build --strict --quiet
+	NO_MKDOCS_2_WARNING=1 $(PY) -m mkdocs build --strict
 
 # Regenerates the disturbance model shipped in the package (D_meta + DAIML, about a minute).
 model: $(STAMP)

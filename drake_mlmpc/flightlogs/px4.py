@@ -9,7 +9,8 @@ Topics read (uORB message definitions of PX4's ``msg/``); each sample's time is 
 =============================  =============================================================
 ``vehicle_local_position``     x, y, z [m], vx, vy, vz [m/s]: NED, the estimator's origin
 ``vehicle_attitude``           q[0..3]: Hamilton (w, x, y, z), FRD body to NED
-``vehicle_angular_velocity``   xyz[0..2] [rad/s], FRD (else ``sensor_combined.gyro_rad``)
+``vehicle_angular_velocity``   xyz[0..2]: body rates [rad/s], FRD (else
+                               ``sensor_combined.gyro_rad``)
 ``vehicle_thrust_setpoint``    xyz[2]: normalised thrust along FRD z (negative up), instance 0
                                (older logs: ``actuator_controls_0.control[3]``, positive up)
 ``hover_thrust_estimate``      hover_thrust: the normalised thrust that hovers (else the

@@ -155,7 +155,7 @@ class PlatformMotion:
 class SumOfSines:
     """A smooth random-looking trajectory: per axis a sum of sines.
 
-    p_i(t) = centre_i + sum_j amplitudes[i][j] sin(frequencies[i][j] t + phases[i][j]).
+    ``p_i(t) = centre_i + sum_j amplitudes[i][j] sin(frequencies[i][j] t + phases[i][j])``.
     :func:`random_sum_of_sines` draws one that dips to a given height.
 
     Fields:

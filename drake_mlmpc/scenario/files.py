@@ -8,7 +8,13 @@ A scenario file names a preset and overrides any field, at any depth::
     mpc: {backend: rti, period: 0.02}
     faults: {position_noise: 0.01, seed: 4}
     obstacles:
-      - {centre: [0.0, 0.35, 1.0], radius: 0.2, kind: cylinder}
+      - {centre: [0.0, 0.35, 1.0], radius: 0.2, kind: cylinder}   # or center: [...]
+
+An obstacle's ``centre`` [m] may also be spelt ``center`` (not both); ``kind`` is
+``cylinder`` (vertical, the default) or ``sphere``. The vehicle's body is a sphere of
+radius ``quadrotor: {collision_radius: R}`` [m] (null, the default: arm_length +
+rotor_radius), which the property
+:attr:`~drake_mlmpc.model.params.QuadrotorParams.body_radius` gives.
 
 ``true_quadrotor`` is the simulated vehicle, given as the fields in which it differs
 from the believed ``quadrotor`` (e.g. ``true_quadrotor: {mass: 1.1}``: a 1.1 kg vehicle
@@ -117,7 +123,8 @@ def _value(current, value, path: str, annotation: str = ""):
     if path.endswith(".obstacles"):
         if not isinstance(value, (list, tuple)):
             raise ScenarioFileError(f"{path}: expected a list of obstacles, got {value!r}")
-        return tuple(_build(Obstacle, item, f"{path}[{i}]") for i, item in enumerate(value))
+        return tuple(_build(Obstacle, _obstacle_keys(item, f"{path}[{i}]"), f"{path}[{i}]")
+                     for i, item in enumerate(value))
     if dataclasses.is_dataclass(current) and not isinstance(current, type):
         return _merge(current, value, path)
     if isinstance(value, Mapping):
@@ -126,6 +133,25 @@ def _value(current, value, path: str, annotation: str = ""):
         return float(value)  # "inf" where JSON, which has no infinity, holds one
     _check_type(annotation, value, path)
     return _plain(value)
+
+
+#: An obstacle's other spellings of its fields: the file's key -> the dataclass's field.
+OBSTACLE_SPELLINGS = {"center": "centre"}
+
+
+def _obstacle_keys(item, path: str):
+    """An obstacle's entry with the American ``center`` read as :class:`Obstacle`'s
+    ``centre``; an entry that gives both spellings of one field is refused, naming both."""
+    if not isinstance(item, Mapping):
+        return item  # _build names what it expected
+    item = dict(item)
+    for other, field in OBSTACLE_SPELLINGS.items():
+        if other in item:
+            if field in item:
+                raise ScenarioFileError(f"{path}: give {field!r} or {other!r}, not both "
+                                        f"(two spellings of one field)")
+            item[field] = item.pop(other)
+    return item
 
 
 #: The spellings of a non-finite number a float field accepts as text: JSON has none.
