@@ -138,3 +138,38 @@ def test_run_tables_mark_collisions_and_numbers_that_are_not(capsys):
     assert lines[-1] == ("tube: nominal on obstacles: flew the heuristic tube: t.npz is out of "
                          "scope (...)")
     assert "nan" not in "\n".join(lines) and max(len(line) for line in lines) <= 100
+
+
+def test_the_run_table_says_when_the_true_vehicle_is_not_the_believed_one():
+    import dataclasses
+    from types import SimpleNamespace
+    from drake_mlmpc.report.tables import TABLE_WIDTH, format_table
+    from drake_mlmpc.scenario.scenario import figure8
+    metrics = dict(rmse=0.2, max_error=0.3, final_error=0.1, solve_time_median_ms=5.0,
+                   solve_time_p90_ms=6.0, fallbacks=0, overruns=0, solves=10,
+                   realtime_factor=2.0)
+    base = figure8(12.0)
+    heavy = dataclasses.replace(base, true_quadrotor=dataclasses.replace(base.quadrotor,
+                                                                         mass=1.2))
+    runs = [SimpleNamespace(configuration=c, scenario=s, metrics=metrics)
+            for s in (base, heavy) for c in ("nominal", "ml-mpc")]
+    assert heavy.name == base.name == "figure8_wind12"  # the name does not say it
+    lines = format_table(runs).splitlines()
+    note = "true vehicle: scenario figure8_wind12 flies a vehicle of mass 1.2 kg (believed 1 kg)"
+    assert lines.count(note) == 1 and lines[-1] == note  # once for the two runs of it
+    # The rows themselves are as without a true vehicle.
+    plain = format_table([r for r in runs if r.scenario is base]).splitlines()
+    assert lines[1:3] == plain[1:3] == lines[3:5]
+    # A true vehicle equal to the believed one, or none at all, is not a note.
+    same = dataclasses.replace(base, true_quadrotor=base.quadrotor)
+    assert "true vehicle" not in format_table(
+        [SimpleNamespace(configuration="nominal", scenario=same, metrics=metrics)])
+    # Every parameter that differs is named, within the table's width.
+    odd = dataclasses.replace(base, name="odd", true_quadrotor=dataclasses.replace(
+        base.quadrotor, mass=1.3, inertia=(0.01, 0.01, 0.02), max_thrust=30.0))
+    text = format_table([SimpleNamespace(configuration="nominal", scenario=odd,
+                                         metrics=metrics)])
+    assert "mass 1.3 kg (believed 1 kg)" in text and "max_thrust 30 N (believed 25 N)" in text
+    assert "inertia (0.01, 0.01, 0.02) kg m^2 (believed (0.0082, 0.0082, 0.0149) kg m^2)" in \
+        text.replace("\n  ", " ")
+    assert max(len(line) for line in text.splitlines()) <= TABLE_WIDTH

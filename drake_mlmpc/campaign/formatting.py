@@ -4,7 +4,8 @@ the configuration x truth pivots, each within 100 columns."""
 from __future__ import annotations
 
 import math
-from typing import Mapping, Optional, Sequence
+import textwrap
+from typing import List, Mapping, Optional, Sequence
 
 from ..flight.configurations import names as registered
 from ..report.tables import NOT_A_NUMBER, number_cell
@@ -21,10 +22,46 @@ def _interval(mean: float, lo: float, hi: float, head: int, digits: int) -> str:
     return f"{mean:>{head}.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
 
 
-def format_summary(summary: Sequence[Mapping]) -> str:
+#: What the reference's own row reads in the ratio column: its ratio to itself is 1 by
+#: definition, not a result.
+REFERENCE_CELL = "1 (reference)"
+
+
+def _self_paired(summary: Sequence[Mapping]) -> list:
+    """The configurations whose every paired cell is exactly 1 [1, 1] with none below 1:
+    what the reference's own rows read (each of its runs pairs with itself)."""
+    exact, other = set(), set()
+    for s in summary:
+        if not s.get("ratio_pairs"):
+            continue
+        ones = (s["ratio_mean"] == s["ratio_lo"] == s["ratio_hi"] == 1.0
+                and s["ratio_better"] == 0.0)
+        (exact if ones else other).add(s["configuration"])
+    return sorted(exact - other)
+
+
+def _reference_line(reference: Optional[str], candidates: Sequence[str]) -> List[str]:
+    """The line above the accuracy table that names the reference of "RMSE / ref" (wrapped
+    within 100 columns)."""
+    if reference is not None:
+        line = (f"ref = {reference}: RMSE / ref pairs each run with {reference}'s on the same "
+                f"seed and wind")
+    elif candidates:
+        line = (f"ref = the reference configuration, one of {', '.join(candidates)} (their "
+                f"RMSEs are identical on every pair)")
+    else:
+        line = "ref = the reference configuration (none of its runs paired)"
+    return textwrap.wrap(line, 100, subsequent_indent="  ")
+
+
+def format_summary(summary: Sequence[Mapping], reference: Optional[str] = None) -> str:
     """The summary as two fixed-width tables within 100 columns. First the accuracy: RMSE
     [m] as mean [95 % interval] and the paired RMSE ratio to the reference (where there is
-    one) with the fraction of pairs it was below 1; then the worst case and the faults:
+    one) with the fraction of pairs it was below 1, under a line that names the reference;
+    the reference's own rows read :data:`REFERENCE_CELL` there, not their ratio to
+    themselves. ``reference`` is the configuration the ratios were paired against (None:
+    the one configuration whose every ratio is exactly 1 [1, 1], what a configuration
+    paired with itself reads). Then the worst case and the faults:
     the maximum error [m] as mean [95 % interval], crashes, obstacle contacts, fallbacks
     and saturated samples per run (means), and the tube coverage (mean; "-" for a
     configuration that claims no tube). A cell of fewer than :data:`FEW_RUNS` runs (or
@@ -32,6 +69,12 @@ def format_summary(summary: Sequence[Mapping]) -> str:
     (:func:`~drake_mlmpc.campaign.statistics.grid_notes` says what the flags mean, and
     which runs crashed or touched an obstacle)."""
     paired = any("ratio_mean" in s for s in summary)
+    candidates = _self_paired(summary) if paired and reference is None else []
+    if paired and reference is None and len(candidates) == 1:
+        reference = candidates[0]
+    # The reference's rows, marked before the configurations are labelled with back ends.
+    summary = [dict(s, is_reference=paired and s["configuration"] == reference)
+               for s in summary]
     several_backends = len({s.get("backend") for s in summary}) > 1
     if several_backends:  # label each row with its back end
         summary = [dict(s, configuration=f"{s['configuration']}/{s['backend']}") for s in summary]
@@ -42,18 +85,21 @@ def format_summary(summary: Sequence[Mapping]) -> str:
     head = f"{'scenario':<15}{'truth':<11}{'configuration':<19}{'runs':>5}{'RMSE mean [95% CI]':>25}"
     if paired:
         head += f"{'RMSE / ref [95% CI]':>20}{'<1':>5}"
-    lines = [head]
+    lines = (_reference_line(reference, candidates) if paired else []) + [head]
     for s in summary:
         pairs = s.get("ratio_pairs") or 0
         few = s["runs"] < FEW_RUNS or (paired and 0 < pairs < FEW_RUNS)
         runs = f"{s['runs']:>4d}*" if few else f"{s['runs']:>5d}"
         line = f"{key(s)}{runs}{_interval(s['rmse_mean'], s['rmse_lo'], s['rmse_hi'], 9, 4)}"
         if paired:
-            if pairs:
+            # The ratio's interval is 19 characters wide (the runs' cell is 5, the RMSE's 26).
+            if s["is_reference"]:
+                line += f"{REFERENCE_CELL:>19}{'-':>5}"
+            elif pairs:
                 line += (_interval(s["ratio_mean"], s["ratio_lo"], s["ratio_hi"], 6, 2)
                          + f"{s['ratio_better']:>5.2f}")
             else:
-                line += f"{'-':>20}{'-':>5}"
+                line += f"{'-':>19}{'-':>5}"
         lines.append(line)
     lines += ["", f"{'scenario':<15}{'truth':<11}{'configuration':<19}"
               f"{'max err mean [95% CI]':>23}{'crash':>6}{'cont':>5}{'fallb':>6}{'sat':>6}"

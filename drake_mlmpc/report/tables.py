@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json as _json
 import math
+import textwrap
 from typing import List, Optional
 
 import numpy as np
@@ -104,6 +105,43 @@ def number_cell(value: float, width: int, digits: int, missing: str = NOT_A_NUMB
     return f"{value:>{width}.{digits}f}" if math.isfinite(value) else f"{missing:>{width}}"
 
 
+#: Units of the vehicle parameters a true vehicle's note names.
+VEHICLE_UNITS = {"mass": "kg", "inertia": "kg m^2", "arm_length": "m", "rotor_radius": "m",
+                 "min_thrust": "N", "max_thrust": "N", "max_torque": "N m",
+                 "collision_radius": "m", "gravity": "m/s^2"}
+
+
+def _parameter(value) -> str:
+    """A vehicle parameter as text: a number with ``:g``, a vector as "(a, b, c)", a
+    diagonal matrix as its diagonal."""
+    array = np.asarray(value, dtype=float)
+    if array.ndim == 2 and np.array_equal(array, np.diag(np.diag(array))):
+        array = np.diag(array)
+    if array.ndim == 0:
+        return f"{float(array):g}"
+    return "(" + ", ".join(f"{v:g}" for v in array.ravel()) + ")"
+
+
+def true_vehicle_note(scenario) -> Optional[str]:
+    """A line saying that ``scenario`` simulates a vehicle other than the one its
+    controllers believe (``true_quadrotor``), naming every parameter that differs with
+    its believed value, e.g. "true vehicle: scenario heavy flies a vehicle of mass 1.2 kg
+    (believed 1 kg)"; None when the two are one."""
+    true = getattr(scenario, "true_quadrotor", None)
+    believed = getattr(scenario, "quadrotor", None)
+    if true is None or believed is None or true == believed:
+        return None
+    from dataclasses import fields
+
+    def value(params, name: str) -> str:
+        v = getattr(params, name)
+        return "None" if v is None else f"{_parameter(v)} {VEHICLE_UNITS.get(name, '')}".rstrip()
+
+    differ = [f"{f.name} {value(true, f.name)} (believed {value(believed, f.name)})"
+              for f in fields(true) if getattr(true, f.name) != getattr(believed, f.name)]
+    return f"true vehicle: scenario {scenario.name} flies a vehicle of {', '.join(differ)}"
+
+
 def format_table(runs: List[Run]) -> str:
     """The runs as tables within :data:`TABLE_WIDTH` columns: tracking errors [m], the
     planner's solve times [ms], fallbacks, overruns and the real-time factor; every further
@@ -111,7 +149,10 @@ def format_table(runs: List[Run]) -> str:
     updates when there are any) follows in a second table, one row per run and metric. A
     number that is not finite reads "n/a"; an obstacle clearance below zero (the vehicle's
     body touching the obstacle) is marked "COLLISION" and listed below the tables, and a
-    run whose calibrated tube was out of scope says so below them."""
+    run whose calibrated tube was out of scope says so below them, as does a scenario
+    whose true vehicle (``true_quadrotor``) differs from the believed one
+    (:func:`true_vehicle_note`: its name stays the same, the table's numbers are of the
+    vehicle simulated)."""
     head = (f"{'configuration':<14}{'scenario':<18}{'RMSE m':>8}{'max m':>7}{'final m':>8}"
             f"{'solve ms':>9}{'p90 ms':>8}{'fallbacks':>10}{'overruns':>9}{'RTF':>7}")
     lines = [head]
@@ -140,6 +181,10 @@ def format_table(runs: List[Run]) -> str:
             lines.append(line)
     notes = [f"tube: {r.configuration} on {r.scenario.name}: {r.metrics['tube_note']}"
              for r in runs if r.metrics.get("tube_note")]
-    if collisions or notes:
-        lines += [""] + collisions + notes
+    # One note per scenario flown (several configurations share it), wrapped to the width.
+    flown = dict.fromkeys(true_vehicle_note(r.scenario) for r in runs)
+    vehicles = [wrapped for note in flown if note
+                for wrapped in textwrap.wrap(note, TABLE_WIDTH, subsequent_indent="  ")]
+    if vehicles or collisions or notes:
+        lines += [""] + vehicles + collisions + notes
     return "\n".join(lines)
