@@ -14,7 +14,7 @@ import argparse
 import logging
 import sys
 from dataclasses import dataclass
-from typing import Callable, Dict
+from typing import Callable, Dict, Optional, Sequence
 
 from . import __version__
 from .report import glossary
@@ -36,18 +36,23 @@ def _global_flags(parser: argparse.ArgumentParser, default) -> None:
 
 
 def _add_run(p: argparse.ArgumentParser) -> None:
-    from .planner.backends import names as backend_names
-    from .flight.configurations import names
-    from .scenario.experiments import EXPERIMENTS
-    p.add_argument("experiment", choices=list(EXPERIMENTS))
+    # The names below are the registries' (checked by _run_choices when run runs, so that
+    # the parser imports none of them); tests/test_cli_speed.py keeps the help's lists whole.
+    p.add_argument("experiment",
+                   help="the experiment: figure8, landing, obstacles or binding (those of "
+                        "drake_mlmpc.scenario.experiments)")
     p.add_argument("--config", nargs="+", default=["all"], metavar="NAME",
-                   help=f"configurations to fly: {', '.join(names())}, 'all' (default), or "
-                        f"'list' to print their descriptions")
-    p.add_argument("--backend", default=None, choices=list(backend_names()),
-                   help="planner back end (default: ipopt; with --scenario, the file's)")
+                   help="configurations to fly: names of drake_mlmpc.flight.configurations "
+                        "('--config list' prints them with their descriptions), or 'all' "
+                        "(default)")
+    p.add_argument("--backend", default=None, metavar="NAME",
+                   help="planner back end: ipopt, sqp or rti (those of "
+                        "drake_mlmpc.planner.backends; default: ipopt; with --scenario, the "
+                        "file's)")
     p.add_argument("--truth", default=None, metavar="KIND",
-                   help="fly the scenarios under this truth: a name of drake_mlmpc.scenario.truths, a "
-                        "factory 'package.module:function', or 'list' to print the truths "
+                   help="fly the scenarios under this truth: a name of "
+                        "drake_mlmpc.scenario.truths, a factory 'package.module:function', "
+                        "or 'list' to print the truths "
                         "(default: each scenario's own, in-class)")
     p.add_argument("--scenario", default=None, metavar="FILE",
                    help="fly this scenario file (YAML: one scenario or a list, see "
@@ -126,7 +131,8 @@ def _add_summary(p: argparse.ArgumentParser) -> None:
                         "when the table holds it; '' for none)")
     p.add_argument("--pivot", nargs="*", default=[],
                    choices=["rmse", "max_error", "startup_error", "ratio"],
-                   help="also print a configuration x truth table per scenario of these")
+                   help="print a configuration x truth table per scenario of each of these "
+                        "instead of the summary's tables")
 
 
 def _add_train(p: argparse.ArgumentParser) -> None:
@@ -148,14 +154,24 @@ def _add_train(p: argparse.ArgumentParser) -> None:
                    help="train without DAIML's adversarial condition discriminator")
 
 
+#: ``dataset simulate``'s noise levels and default lag: flight.datagen's LOG_NOISE and
+#: ESTIMATOR_LAG, written here because flight.datagen imports the simulator and the
+#: learning stack (tests/test_cli_speed.py checks that they agree).
+SIMULATED_LOG_NOISE = ("campaign", "dataset", "none")
+SIMULATED_LOG_LAG = 0.01
+
+
 def _add_dataset(p: argparse.ArgumentParser) -> None:
-    from .flight.datagen import ESTIMATOR_LAG, LOG_NOISE
+    from .flightlogs import formats  # the registry of log kinds, light (numpy at most)
     from .flightlogs.records import GAP_POLICIES, MAX_GAP, RATE, TRIM
-    p.add_argument("source", choices=["ulog", "csv", "simulate"],
-                   help="ulog: PX4 logs (.ulg); csv: motion-capture CSV (the columns are in "
-                        "docs/flight-logs.md); simulate: fly D_meta's conditions and write "
-                        "each as a PX4 log into --output (a folder)")
-    p.add_argument("files", nargs="*", metavar="FILE", help="the flight logs (ulog, csv)")
+    kinds = list(formats.names())
+    p.add_argument("source", choices=kinds + ["simulate"],
+                   help="".join(f"{k}: {formats.get(k).description}; " for k in kinds)
+                        .replace("%", "%%")
+                        + "simulate: fly D_meta's conditions and write each as a PX4 log into "
+                          "--output (a folder)")
+    p.add_argument("files", nargs="*", metavar="FILE",
+                   help=f"the flight logs ({', '.join(kinds)})")
     p.add_argument("--output", required=True,
                    help="the D_meta file (.npz) that 'train --dataset' reads; simulate: the "
                         "folder of the logs")
@@ -182,11 +198,11 @@ def _add_dataset(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fd-half-window", type=int, default=2, metavar="N",
                    help="samples each side of y's central velocity difference (default 2: "
                         "+-20 ms at 100 Hz)")
-    p.add_argument("--noise", choices=sorted(LOG_NOISE), default="dataset",
+    p.add_argument("--noise", choices=SIMULATED_LOG_NOISE, default="dataset",
                    help="simulate: the sensor noise (none; dataset: D_meta's own, the "
                         "default; campaign: the campaigns')")
-    p.add_argument("--lag", type=float, default=ESTIMATOR_LAG, metavar="S",
-                   help=f"simulate: the estimator's lag (default {ESTIMATOR_LAG:g} s)")
+    p.add_argument("--lag", type=float, default=None, metavar="S",
+                   help=f"simulate: the estimator's lag (default {SIMULATED_LOG_LAG:g} s)")
     p.add_argument("--seed", type=int, default=0,
                    help="simulate: D_meta's seed (default 0, the shipped model's)")
 
@@ -220,6 +236,15 @@ def _check_outputs(*outputs) -> None:
     for path, label, folder in outputs:
         if path is not None:
             check_writable(path, label, folder)
+
+
+def _run_choices(args) -> list:
+    """(argument, value, the names it takes) for each of ``run``'s arguments that names an
+    entry of a registry, read when ``run`` runs (its parser imports no registry)."""
+    from .planner.backends import names as backend_names
+    from .scenario.experiments import EXPERIMENTS
+    return [("experiment", args.experiment, list(EXPERIMENTS)),
+            ("--backend", args.backend, list(backend_names()))]
 
 
 def _cmd_run(args) -> int:
@@ -271,8 +296,9 @@ def _cmd_campaign(args) -> int:
     finally:
         if hasattr(executor, "close"):
             executor.close()
-    summary = summarize(rows, campaign_reference(spec))
-    print(format_summary(summary))
+    reference = campaign_reference(spec)
+    summary = summarize(rows, reference)
+    print(format_summary(summary, reference))
     for line in grid_notes(rows, summary, expected=len(expand_campaign(spec))):
         print(line)
     print(f"wrote {output} ({len(rows)} runs)")
@@ -301,16 +327,18 @@ def _cmd_summary(args) -> int:
         print(line, file=sys.stderr)
     reference = paired_reference(rows, args.reference)
     summary = summarize(rows, reference)
-    print(format_summary(summary))
-    for line in grid_notes(rows, summary):
-        print(line)
-    for value in args.pivot:
-        print()
+    if not args.pivot:
+        print(format_summary(summary, reference))
+    for i, value in enumerate(args.pivot):  # --pivot: the pivots in place of the summary
+        if i:
+            print()
         if value == "ratio" and reference is None:
             print("(no ratio pivot: the table holds no reference configuration; name one with "
                   "--reference)")
             continue
         print(format_pivot(summary, value, list(dict.fromkeys(row_truth(r) for r in rows))))
+    for line in grid_notes(rows, summary):
+        print(line)
     return 0
 
 
@@ -333,13 +361,13 @@ def _cmd_dataset(args) -> int:
     from .model.params import QuadrotorParams
     params = QuadrotorParams() if args.mass is None else QuadrotorParams(mass=args.mass)
     if args.source == "simulate":
-        from .flight.datagen import write_flight_logs
+        from .flight.datagen import ESTIMATOR_LAG, write_flight_logs
         from .learning.dataset import DatasetConfig
         if args.files:
             raise ValueError(f"simulate takes no files, got {args.files}")
         _check_outputs((args.output, "--output", True))
         logs = write_flight_logs(args.output, DatasetConfig(seed=args.seed), params,
-                                 args.noise, args.lag)
+                                 args.noise, ESTIMATOR_LAG if args.lag is None else args.lag)
         for log in logs:
             print(f"wrote {log.path}" + ("   (held out in D_meta)" if log.held_out else ""))
         held = [log.label for log in logs if log.held_out]
@@ -401,21 +429,24 @@ def _cmd_benchmark(args) -> int:
 
 @dataclass(frozen=True)
 class Command:
-    """A subcommand: its name, one line of help, its options, what it does and the tables it
-    prints (explained at the end of its --help)."""
+    """A subcommand: its name, one line of help, its options, what it does, the tables it
+    prints (explained at the end of its --help) and, for the arguments that take a
+    registry's names, ``choices(args)``: (argument, value, names) each, checked before it
+    runs (argparse's usage error on a name not among them)."""
 
     name: str
     help: str
     add_arguments: Callable[[argparse.ArgumentParser], None]
     handler: Callable[[argparse.Namespace], int]
     tables: tuple = ()
+    choices: Optional[Callable[[argparse.Namespace], Sequence[tuple]]] = None
 
 
 #: The subcommands, in the order --help lists them.
 COMMANDS = (
     Command("run", "the paper's experiments (figure8, landing, obstacles) and the binding "
                    "courses (binding)", _add_run, _cmd_run,
-            (glossary.RUN_TABLE, glossary.RUN_METRICS)),
+            (glossary.RUN_TABLE, glossary.RUN_METRICS), _run_choices),
     Command("campaign", "a Monte-Carlo campaign from a YAML spec (scenarios x truths x winds x "
             "seeds x configurations)", _add_campaign, _cmd_campaign,
             (glossary.SUMMARY_ACCURACY, glossary.SUMMARY_FAULTS)),
@@ -439,7 +470,9 @@ COMMANDS = (
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The command's parser, every subcommand on it."""
+    """The command's parser, every subcommand on it (``subcommand_parsers``: each by name).
+    Building it imports no registry, and so neither Drake nor torch nor a solver: each
+    subcommand imports what it needs when it runs."""
     parser = argparse.ArgumentParser(
         prog="drake-mlmpc", description="drake-mlmpc: disturbance-aware quadrotor planning "
         "and control (meta-learning augmented MPC on Drake)",
@@ -448,6 +481,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     _global_flags(parser, False)
     sub = parser.add_subparsers(dest="command", required=True)
+    parser.subcommand_parsers = sub.choices
     import textwrap
     for command in COMMANDS:
         epilog = textwrap.fill(EXIT_CODES, 96)
@@ -487,12 +521,13 @@ def main(argv=None) -> int:
         argv = ["run"] + argv
     parser = build_parser()
     args = parser.parse_args(argv)
+    command = next(c for c in COMMANDS if c.name == args.command)
+    _check_choices(parser.subcommand_parsers[command.name], command, args)
     if args.quiet and args.verbose:
         parser.error("--quiet and --verbose exclude each other")
     _configure_output(args.quiet, args.verbose)
-    handler = next(c.handler for c in COMMANDS if c.name == args.command)
     try:
-        return handler(args)
+        return command.handler(args)
     except (ValueError, OSError) as err:
         if args.debug:
             raise
@@ -504,6 +539,15 @@ def main(argv=None) -> int:
         print("\ninterrupted: rerun the same command to resume (campaigns keep every "
               "finished run)", file=sys.stderr)
         return 130
+
+
+def _check_choices(parser: argparse.ArgumentParser, command: Command, args) -> None:
+    """A value of ``command.choices`` not among its names: ``parser``'s usage error, worded
+    as argparse words an invalid choice (exit 2)."""
+    for argument, value, names in (command.choices(args) if command.choices else ()):
+        if value is not None and value not in names:
+            parser.error(f"argument {argument}: invalid choice: {value!r} (choose from "
+                         f"{', '.join(map(repr, names))})")
 
 
 class _StderrHandler(logging.StreamHandler):

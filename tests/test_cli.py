@@ -170,10 +170,10 @@ def test_outputs_are_written_atomically(tmp_path):
     assert path.stat().st_mode & 0o777 == 0o666 & ~umask  # not mkstemp's private 0600
 
 
-def test_progress_is_drawn_on_a_terminal_only(monkeypatch):
+def test_progress_is_a_bar_on_a_terminal_and_plain_lines_elsewhere(monkeypatch):
     import io
     import sys
-    from drake_mlmpc.core.progress import Progress
+    from drake_mlmpc.core.progress import Progress, set_quiet
 
     class Terminal(io.StringIO):
         def isatty(self):
@@ -182,17 +182,75 @@ def test_progress_is_drawn_on_a_terminal_only(monkeypatch):
     for stream, drawn in ((Terminal(), True), (io.StringIO(), False)):
         monkeypatch.setattr(sys, "stderr", stream)
         with Progress(4, "campaign", "run") as bar:
-            assert bar.shown == drawn
+            assert bar.shown
             for _ in range(4):
                 bar.update(1, crashed=0)
         text = stream.getvalue()
-        assert ("campaign" in text and "4/4" in text and "crashed=0" in text) == drawn, text
-        assert (text == "") != drawn
+        assert "campaign" in text and "4/4" in text and "crashed=0" in text, text
+        assert ("\r" in text) == drawn, text  # a bar redraws itself; lines never do
+    monkeypatch.setattr(sys, "stderr", io.StringIO())
+    for quiet, enabled in ((True, True), (False, False)):
+        set_quiet(quiet)
+        try:
+            with Progress(4, "campaign", "run", enabled=enabled) as bar:
+                assert not bar.shown
+                bar.update(4)
+        finally:
+            set_quiet(False)
+    assert sys.stderr.getvalue() == ""
     monkeypatch.setattr(sys, "stderr", Terminal())
     with Progress(16.0, "figure8", "s simulated", fractional=True) as bar:
         bar.set(8.0)
         bar.set(16.0)
     assert "16.0/16 s simulated" in sys.stderr.getvalue()
+
+
+def test_progress_lines_off_a_terminal_come_first_every_30_s_and_last(monkeypatch):
+    import io
+    import sys
+    from drake_mlmpc.core.progress import LINE_INTERVAL, Progress
+    assert LINE_INTERVAL == 30.0
+    now = [100.0]
+    monkeypatch.setattr(sys, "stderr", io.StringIO())
+    with Progress(40, "campaign", "run", clock=lambda: now[0]) as bar:
+        for i in range(40):  # 40 runs of 7 s: 280 s, one line at least 30 s after another
+            now[0] += 7.0
+            bar.update(1, crashed=i // 20)
+    lines = sys.stderr.getvalue().splitlines()
+    assert lines[0] == "campaign: 0/40 run (0%), 0:00 elapsed, ? left"
+    assert lines[1] == "campaign: 5/40 run (12%), 0:35 elapsed, 4:05 left, crashed=0"
+    assert lines[-1] == "campaign: 40/40 run (100%), 4:40 elapsed, 0:00 left, crashed=1"
+    assert len(lines) == 9  # the first, then one every 35 s (5 runs), the last among them
+    assert "\r" not in sys.stderr.getvalue()
+    # Simulated seconds, set by a monitor each step: the last line is the end, once.
+    monkeypatch.setattr(sys, "stderr", io.StringIO())
+    with Progress(16.0, "figure8", "s simulated", fractional=True, clock=lambda: now[0]) as bar:
+        for k in range(1, 1601):
+            now[0] += 0.1
+            bar.set(round(0.01 * k, 2))
+        bar.close()
+    lines = sys.stderr.getvalue().splitlines()
+    assert lines == ["figure8: 0.0/16 s simulated (0%), 0:00 elapsed, ? left",
+                     "figure8: 3.0/16 s simulated (19%), 0:30 elapsed, 2:10 left",
+                     "figure8: 6.0/16 s simulated (38%), 1:00 elapsed, 1:40 left",
+                     "figure8: 9.0/16 s simulated (56%), 1:30 elapsed, 1:10 left",
+                     "figure8: 12.0/16 s simulated (75%), 2:00 elapsed, 0:40 left",
+                     "figure8: 15.0/16 s simulated (94%), 2:30 elapsed, 0:10 left",
+                     "figure8: 16.0/16 s simulated (100%), 2:40 elapsed, 0:00 left"]
+    # An hour and more reads h:mm:ss; nothing to do writes nothing.
+    monkeypatch.setattr(sys, "stderr", io.StringIO())
+    with Progress(2, "DAIML", "step", clock=lambda: now[0]) as bar:
+        now[0] += 3725.0
+        bar.update(1)
+        now[0] += 3725.0
+        bar.update(1)
+    assert sys.stderr.getvalue().splitlines()[1:] == [
+        "DAIML: 1/2 step (50%), 1:02:05 elapsed, 1:02:05 left",
+        "DAIML: 2/2 step (100%), 2:04:10 elapsed, 0:00 left"]
+    monkeypatch.setattr(sys, "stderr", io.StringIO())
+    with Progress(0, "campaign", "run", clock=lambda: now[0]):
+        pass
+    assert sys.stderr.getvalue() == ""
 
 
 @pytest.mark.parametrize("command", [[], ["run"], ["campaign"], ["tube"], ["summary"],
@@ -272,7 +330,7 @@ def test_summary_flags_small_cells_an_incomplete_grid_crashes_and_contacts(tmp_p
                results_row("nominal", 4, 0.03, obstacle_contacts=1)])
     table = tmp_path / "t.csv"
     write_results(table, rows)
-    assert main(["summary", str(table), "--pivot", "ratio"]) == 0
+    assert main(["summary", str(table)]) == 0
     out = capsys.readouterr().out
     lines = out.splitlines()
     nominal = next(line for line in lines if line.startswith("figure8") and "nominal" in line)
@@ -288,6 +346,15 @@ def test_summary_flags_small_cells_an_incomplete_grid_crashes_and_contacts(tmp_p
     assert len(worst) == 2  # no tube claimed: coverage "-", not "nan"
     assert "nan" not in out
     assert max(len(line) for line in lines) <= 100
+    # --pivot: the pivots in place of the summary's tables, then the same notes.
+    notes = lines[lines.index(next(line for line in lines if line.startswith("* "))):]
+    assert main(["summary", str(table), "--pivot", "ratio", "rmse"]) == 0
+    pivot = capsys.readouterr().out
+    assert "RMSE mean [95% CI]" not in pivot and "max err mean" not in pivot
+    ratio, rmse = pivot.split("\n\nfigure8: rmse mean [95% CI]\n")
+    assert ratio.startswith("figure8: ratio mean [95% CI]\nconfiguration ")
+    assert rmse.startswith("configuration ") and "ml-mpc" in rmse and "nominal" in rmse
+    assert pivot.splitlines()[-len(notes):] == notes
 
 
 def test_every_column_a_user_sees_is_explained():

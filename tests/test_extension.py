@@ -158,7 +158,7 @@ def test_a_back_end_is_one_registry_entry(scratch_registries):
     and the command line take."""
     from drake_mlmpc.planner import backends
     from drake_mlmpc.campaign import expand_campaign
-    from drake_mlmpc.cli import build_parser
+    from drake_mlmpc.cli import main
     from drake_mlmpc.planner.backends import with_backend
     from drake_mlmpc.planner.sqp import SqpSolver
     made = []
@@ -176,9 +176,11 @@ def test_a_back_end_is_one_registry_entry(scratch_registries):
     runs = expand_campaign({"backend": "sqp2", "configurations": ["nominal"],
                             "scenarios": [{"preset": "figure8", "duration": 0.2}]})
     assert runs[0].backend == "sqp2"
-    run_parser = build_parser()._subparsers._group_actions[0].choices["run"]
-    backend_choices = next(a.choices for a in run_parser._actions if a.dest == "backend")
-    assert "sqp2" in backend_choices
+    # The command line takes the new name (its check reads the registry when run runs).
+    assert main(["run", "figure8", "--backend", "sqp2", "--config", "list"]) == 0
+    with pytest.raises(SystemExit) as refused:
+        main(["run", "figure8", "--backend", "sqp3", "--config", "list"])
+    assert refused.value.code == 2
     with pytest.raises(ValueError, match="unknown planner back end 'sqp3'; choose from"):
         fly("nominal", dataclasses.replace(HOVER, mpc=dataclasses.replace(HOVER.mpc,
                                                                           backend="sqp3")))
