@@ -33,9 +33,15 @@ FLIGHT = """
 import json, logging, sys
 from dataclasses import replace
 logging.getLogger("drake").setLevel(logging.ERROR)
-from drake_mlmpc.flight.artefacts import load_artefacts
-from drake_mlmpc.flight.runner import fly
-from drake_mlmpc.scenario.scenario import figure8
+import os, drake_mlmpc
+if os.path.isdir(os.path.join(os.path.dirname(drake_mlmpc.__file__), "flight")):  # 0.10 on
+    from drake_mlmpc.flight.artefacts import load_artefacts
+    from drake_mlmpc.flight.runner import fly
+    from drake_mlmpc.scenario.scenario import figure8
+else:  # a tree before 0.10, its modules still flat
+    from drake_mlmpc.artefacts import load_artefacts
+    from drake_mlmpc.runner import fly
+    from drake_mlmpc.scenarios import figure8
 basis, metric = load_artefacts()
 duration, qp = float(sys.argv[1]), sys.argv[2]
 sc = figure8(12.0, duration=duration)
@@ -64,7 +70,10 @@ def _run(tree: str, args) -> dict:
 
 
 def _has_condensed(tree: str) -> bool:
-    with open(os.path.join(tree, "drake_mlmpc", "params.py"), encoding="utf-8") as f:
+    params = os.path.join(tree, "drake_mlmpc", "model", "params.py")
+    if not os.path.exists(params):  # a tree before 0.10
+        params = os.path.join(tree, "drake_mlmpc", "params.py")
+    with open(params, encoding="utf-8") as f:
         return '"condensed"' in f.read()
 
 

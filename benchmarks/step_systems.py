@@ -17,6 +17,7 @@ call. ``us/sim-s`` is the cost per simulated second, the product of the two colu
 
 import argparse
 import logging
+import os
 import time
 from dataclasses import replace
 
@@ -39,17 +40,32 @@ CALLBACKS = (
 )
 
 
+def _in_wings() -> bool:
+    """Whether the package on the path has its modules in wings (0.10 on); before_after.py
+    also runs this script on an older tree, whose modules are flat."""
+    import drake_mlmpc
+    return os.path.isdir(os.path.join(os.path.dirname(drake_mlmpc.__file__), "flight"))
+
+
 def _scenario(duration):
-    from drake_mlmpc.scenario.scenario import figure8
+    if _in_wings():
+        from drake_mlmpc.scenario.scenario import figure8
+    else:
+        from drake_mlmpc.scenarios import figure8
     sc = figure8(12.0, duration=duration)
     return replace(sc, mpc=replace(sc.mpc, backend="rti", period=0.02))
 
 
 def measure(at: float = 4.0, repeats: int = 400, qp: str = "osqp"):
     """({label: (us per call, calls per simulated second)}, re-plans per simulated second)."""
-    from drake_mlmpc.flight.artefacts import load_artefacts
-    from drake_mlmpc.flight.runner import build
-    from drake_mlmpc.flight.simulation import configure_integrator
+    if _in_wings():
+        from drake_mlmpc.flight.artefacts import load_artefacts
+        from drake_mlmpc.flight.runner import build
+        from drake_mlmpc.flight.simulation import configure_integrator
+    else:
+        from drake_mlmpc.artefacts import load_artefacts
+        from drake_mlmpc.runner import build
+        from drake_mlmpc.simulation import configure_integrator
     from drake_mlmpc.systems import attitude, cbac, disturbance, estimator, mpc, plant, references
     classes = {"plant": plant.QuadrotorPlant, "attitude": attitude.GeometricAttitudeController,
                "disturbance": disturbance.WindGroundEffectSource,

@@ -141,25 +141,25 @@ def _resolve(dotted: str):
 
 
 def lookup(old_module: str, name: str):
-    """(the new place, the object) of ``name`` in ``old_module`` (both without the
-    package's name), or None when no table holds it."""
+    """(what the warning says of the new place, the object) of ``name`` in ``old_module``
+    (both without the package's name), or None when no table holds it."""
     key = f"{old_module}.{name}"
     if key in NAMES:
-        return _full(NAMES[key]), _resolve(_full(NAMES[key]))
+        return f"moved to {_full(NAMES[key])}", _resolve(_full(NAMES[key]))
     if key in REPLACED:
         place, make = REPLACED[key]
-        return _full(place), make(_resolve(_full(place)))
+        return f"was replaced by {_full(place)}", make(_resolve(_full(place)))
     if key in REMOVED:
         raise AttributeError(f"{_full(key)} was {REMOVED[key]}")
     if old_module in MODULES:
         new = importlib.import_module(_full(MODULES[old_module]))
         if hasattr(new, name):
-            return f"{new.__name__}.{name}", getattr(new, name)
+            return f"moved to {new.__name__}.{name}", getattr(new, name)
     return None
 
 
-def _warn(old: str, new: str) -> None:
-    warnings.warn(f"{old} moved to {new}; the old name will be removed in a later release",
+def _warn(old: str, where: str) -> None:
+    warnings.warn(f"{old} {where}; the old name will be removed in a later release",
                   DeprecationWarning, stacklevel=3)
 
 

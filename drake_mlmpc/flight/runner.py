@@ -3,8 +3,8 @@
 :func:`fly` builds a configuration (:mod:`drake_mlmpc.flight.configurations`) for a scenario,
 simulates it (:func:`~drake_mlmpc.flight.simulation.simulate`) and scores it
 (:func:`~drake_mlmpc.flight.metrics.run_metrics`); :func:`build` gives the diagram itself. The
-paper's experiments (:mod:`drake_mlmpc.scenario.experiments`), campaigns, tubes and benchmarks all
-fly through it.
+paper's comparison (:func:`~drake_mlmpc.report.comparison.run_experiment`), campaigns, tubes
+and benchmarks all fly through it.
 """
 
 from __future__ import annotations

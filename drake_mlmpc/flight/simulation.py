@@ -1,4 +1,5 @@
-"""Running a built diagram and scoring the run."""
+"""Running a built diagram: Drake's Simulator over the scenario's flight, its logs gathered
+into a :class:`RunResult` (scoring it is :func:`~drake_mlmpc.flight.metrics.run_metrics`'s)."""
 
 from __future__ import annotations
 

@@ -1,9 +1,7 @@
-"""The paper's experiments: named lists of scenarios, flown by every requested configuration.
-
-``drake-mlmpc run figure8|landing|obstacles`` is :func:`run_experiment`: each scenario of
-the experiment (or of a scenario file) with the planner back end applied, flown by each
-configuration with the same learned model and metric, as in the paper; the results as
-:class:`~drake_mlmpc.flight.runner.Run` s, and optionally PNG plots and one Meshcat replay.
+"""The paper's experiments as data: named lists of presets, and the scenarios a
+``drake-mlmpc run`` flies (an experiment's, or a scenario file's, with a back end and a
+truth applied). Flying them with every configuration, with plots and a replay, is
+:func:`~drake_mlmpc.report.comparison.run_experiment`.
 """
 
 from __future__ import annotations
