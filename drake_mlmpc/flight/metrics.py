@@ -4,8 +4,9 @@ A :class:`Metric` says what a number is (name, unit, meaning), whether a campaig
 as a column of its results table (and how that column's value comes from the flight's
 numbers), and what the campaign summary makes of it. The campaign table's columns
 (:mod:`drake_mlmpc.campaign.table`), each campaign row (:func:`~drake_mlmpc.campaign.execution.execute_run`),
-the summary's means and intervals (:func:`~drake_mlmpc.campaign.statistics.summarize`), and
-the glossary every ``--help`` prints (:mod:`drake_mlmpc.report.glossary`) all read these
+the summary's means and intervals (:func:`~drake_mlmpc.campaign.statistics.summarize`), the
+run table's headers (:func:`~drake_mlmpc.report.tables.format_table`) and the glossary
+every ``--help`` prints (:mod:`drake_mlmpc.report.glossary`) all read these
 declarations; adding a metric is computing it in :func:`run_metrics` and one
 :func:`register` call::
 

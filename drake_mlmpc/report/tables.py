@@ -16,6 +16,7 @@ from typing import List, Optional
 import numpy as np
 
 from ..core.files import write_text
+from ..flight.metrics import REGISTRY as METRICS
 from ..flight.runner import Run
 from ..model.obstacles import is_contact
 from ..scenario.files import scenario_to_dict
@@ -91,9 +92,13 @@ def write_outputs(runs: List[Run], experiment: str, backend: str, json: Optional
 TABLE_WIDTH = 100
 #: Counters the second table shows only when they are not zero.
 QUIET_WHEN_ZERO = ("saturated_samples", "skipped_estimator_updates")
-#: The metrics of the main run table; every other number follows in the second table.
-TABLE_KEYS = ("rmse", "max_error", "final_error", "solve_time_median_ms", "solve_time_p90_ms",
-              "fallbacks", "overruns", "realtime_factor")
+#: The main run table's metrics, each with its cell's width and digits (None: a count);
+#: their headers are their declarations' labels (:mod:`drake_mlmpc.flight.metrics`). Every
+#: other number follows in the second table.
+TABLE_CELLS = (("rmse", 8, 4), ("max_error", 7, 3), ("final_error", 8, 4),
+               ("solve_time_median_ms", 9, 1), ("solve_time_p90_ms", 8, 1),
+               ("fallbacks", 10, None), ("overruns", 9, None), ("realtime_factor", 7, 2))
+TABLE_KEYS = tuple(key for key, _, _ in TABLE_CELLS)
 #: What a cell holds for a number that is not finite (no solves, nothing to score).
 NOT_A_NUMBER = "n/a"
 
@@ -153,17 +158,14 @@ def format_table(runs: List[Run]) -> str:
     whose true vehicle (``true_quadrotor``) differs from the believed one
     (:func:`true_vehicle_note`: its name stays the same, the table's numbers are of the
     vehicle simulated)."""
-    head = (f"{'configuration':<14}{'scenario':<18}{'RMSE m':>8}{'max m':>7}{'final m':>8}"
-            f"{'solve ms':>9}{'p90 ms':>8}{'fallbacks':>10}{'overruns':>9}{'RTF':>7}")
+    head = f"{'configuration':<14}{'scenario':<18}" + "".join(
+        f"{METRICS.get(key).label:>{width}}" for key, width, _ in TABLE_CELLS)
     lines = [head]
     for r in runs:
         m = r.metrics
-        lines.append(f"{r.configuration[:13]:<14}{r.scenario.name[:17]:<18}"
-                     f"{number_cell(m['rmse'], 8, 4)}{number_cell(m['max_error'], 7, 3)}"
-                     f"{number_cell(m['final_error'], 8, 4)}"
-                     f"{number_cell(m['solve_time_median_ms'], 9, 1)}"
-                     f"{number_cell(m['solve_time_p90_ms'], 8, 1)}"
-                     f"{m['fallbacks']:>10d}{m['overruns']:>9d}{number_cell(m['realtime_factor'], 7, 2)}")
+        lines.append(f"{r.configuration[:13]:<14}{r.scenario.name[:17]:<18}" + "".join(
+            f"{m[key]:>{width}d}" if digits is None else number_cell(m[key], width, digits)
+            for key, width, digits in TABLE_CELLS))
     extra = [(r, k, v) for r in runs for k, v in sorted(r.metrics.items())
              if k not in TABLE_KEYS and k != "solves" and isinstance(v, (int, float, np.number))
              and not (k in QUIET_WHEN_ZERO and v == 0)]
