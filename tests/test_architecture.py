@@ -202,3 +202,16 @@ def test_the_chain_check_can_fail():
     line = {f"{PACKAGE}.w{i}.m": ({f"{PACKAGE}.w{i + 1}.m"} if i < 10 else set())
             for i in range(11)}
     assert len(longest_chain(room_graph(line))) == 11 > MAX_ROOMS
+
+
+
+if __name__ == "__main__":  # python tests/test_architecture.py: the house's numbers
+    graph = import_graph()
+    rooms = room_graph(graph)
+    chain = longest_chain(rooms)
+    flat = sorted(m for m in rooms if m.count(".") == 1
+                  and not (ROOT / PACKAGE / m.split(".")[1]).is_dir())
+    print(f"modules {len(graph)}, import edges {sum(len(d) for d in graph.values())}; rooms "
+          f"{len(rooms)}, {len(flat)} of them flat modules; edges between rooms "
+          f"{sum(len(d) for d in rooms.values())}")
+    print(f"longest chain: {len(chain)} rooms: " + " -> ".join(chain))
