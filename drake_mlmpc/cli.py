@@ -43,8 +43,8 @@ def _add_run(p: argparse.ArgumentParser) -> None:
                         "drake_mlmpc.scenario.experiments)")
     p.add_argument("--config", nargs="+", default=["all"], metavar="NAME",
                    help="configurations to fly: names of drake_mlmpc.flight.configurations "
-                        "('--config list' prints them with their descriptions), or 'all' "
-                        "(default)")
+                        "('--config list' prints them with their descriptions), a builder's "
+                        "import path 'package.module:function', or 'all' (default)")
     p.add_argument("--backend", default=None, metavar="NAME",
                    help="planner back end: ipopt, sqp or rti (those of "
                         "drake_mlmpc.planner.backends; default: ipopt; with --scenario, the "

@@ -222,3 +222,75 @@ def test_a_truth_is_one_registry_entry_or_an_import_path(scratch_registries, mon
     with pytest.raises(CampaignSpecError, match=r"campaign.truths\[0\] \('down'\).*no_module"):
         run_campaign(dict(spec, truths=[{"name": "down", "truth": {"kind": "no_module:f"}}]),
                      str(tmp_path / "u.csv"), LocalExecutor(1), progress=False)
+
+
+CONTROLLER_MODULE = '''
+"""A configuration of a user's own, in a file of its own."""
+from drake_mlmpc.diagrams import build_nominal_mpc
+
+
+def build(scenario, *, meshcat=None, basis=None, metric=None, disturbance=None):
+    """the nominal stack, built from a user's file"""
+    return build_nominal_mpc(scenario, meshcat=meshcat, estimator_basis=basis,
+                             disturbance=disturbance)
+'''
+
+
+def test_a_configuration_is_named_by_its_import_path_on_the_command_line_and_in_a_campaign(
+        tmp_path, monkeypatch, capsys):
+    """Like a truth, a configuration of one's own flies by import path, unregistered: from
+    ``fly``, ``drake-mlmpc run --config module:function`` and a campaign's configurations."""
+    import json
+
+    from drake_mlmpc.campaign import CampaignSpecError, LocalExecutor, expand_campaign, run_campaign
+    from drake_mlmpc.cli import main
+    (tmp_path / "user_controller_x.py").write_text(CONTROLLER_MODULE)
+    monkeypatch.chdir(tmp_path)
+    path = "user_controller_x:build"
+    found = configurations.get(path)
+    assert found.name == path and found.description == "the nominal stack, built from a user's file"
+    assert path not in configurations.names()  # named, not registered
+    out = tmp_path / "run.json"
+    assert main(["run", "figure8", "--backend", "rti", "--config", "nominal", path,
+                 "--duration", "0.3", "--quiet", "--json", str(out)]) == 0
+    runs = {r["configuration"]: r for r in json.loads(out.read_text())["runs"]}
+    assert set(runs) == {"nominal", path}
+    assert runs[path]["rmse"] == runs["nominal"]["rmse"]  # the same stack, the same flight
+    spec = {"name": "own", "backend": "rti", "seeds": 1, "configurations": [path],
+            "scenarios": [{"preset": "figure8", "duration": 0.3}]}
+    rows = run_campaign(spec, str(tmp_path / "own.csv"), LocalExecutor(1), progress=False)
+    assert [r["configuration"] for r in rows] == [path] and rows[0]["crashed"] == 0
+    with pytest.raises(CampaignSpecError, match="no_such_module_y"):
+        expand_campaign(dict(spec, configurations=["no_such_module_y:build"]))
+    with pytest.raises(ValueError, match="import path"):
+        configurations.register(Configuration("user:build", "a registered path", found.builder))
+
+
+def test_a_configurations_own_parameters_change_from_fly_and_from_a_campaign(tmp_path):
+    """nominal-pid's integral gain is its parameter: zero flies exactly the nominal stack,
+    the default does not; a campaign variant's params fly it, and a wrong name is refused."""
+    from drake_mlmpc.campaign import CampaignSpecError, LocalExecutor, expand_campaign, run_campaign
+    from drake_mlmpc.flight.configurations import PidParams
+    from drake_mlmpc.scenario.scenario import figure8
+    assert configurations.get("nominal-pid").params == PidParams()
+    sc = dataclasses.replace(figure8(12.0, duration=1.0), mpc=dataclasses.replace(
+        figure8().mpc, backend="rti", period=0.02))
+    nominal = fly("nominal", sc).metrics["rmse"]
+    zero = fly("nominal-pid", sc, params={"k_integral": [0.0, 0.0, 0.0]}).metrics["rmse"]
+    default = fly("nominal-pid", sc).metrics["rmse"]
+    assert zero == nominal and default != nominal
+    with pytest.raises(ValueError, match="unknown parameter.*k_p"):
+        fly("nominal-pid", sc, params={"k_p": 3.0})
+    with pytest.raises(ValueError, match="'nominal' has no parameters"):
+        fly("nominal", sc, params={"k_integral": [1, 1, 1]})
+    spec = {"name": "gains", "backend": "rti", "seeds": 1, "scenarios": [
+        {"preset": "figure8", "duration": 1.0}], "configurations": [
+        "nominal", {"name": "pid-zero", "configuration": "nominal-pid",
+                    "params": {"k_integral": [0, 0, 0]}}]}
+    rows = {r["configuration"]: r for r in run_campaign(spec, str(tmp_path / "g.csv"),
+                                                        LocalExecutor(1), progress=False)}
+    assert rows["pid-zero"]["rmse"] == rows["nominal"]["rmse"]
+    bad = dict(spec, configurations=[{"name": "pid-x", "configuration": "nominal-pid",
+                                      "params": {"k_i": [1, 1, 1]}}])
+    with pytest.raises(CampaignSpecError, match=r"configurations\[0\]\.params.*k_i"):
+        expand_campaign(bad)

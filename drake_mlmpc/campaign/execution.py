@@ -50,7 +50,7 @@ def execute_run(run: RunSpec) -> Dict[str, object]:
                    wind_direction_y=direction[1], wind_direction_z=direction[2],
                    duration=scenario.duration)
         basis, metric = _artefacts(run.model, run.metric)
-        flown = fly(run.configuration, scenario, basis, metric)
+        flown = fly(run.configuration, scenario, basis, metric, params=run.params or None)
         result, m = flown.result, flown.metrics
         nan_state = not np.all(np.isfinite(result.states))
         row.update(nan_state=int(nan_state), crashed=int(nan_state),

@@ -15,6 +15,7 @@ from typing import List, Mapping, Optional
 import numpy as np
 
 from ..planner.backends import names as backend_names
+from ..flight.configurations import get as get_configuration
 from ..flight.configurations import names as configuration_names
 from ..planner.backends import with_backend
 from ..scenario.files import ScenarioFileError, read_yaml, scenario_from_dict
@@ -46,6 +47,7 @@ class RunSpec:
     truth: dict = field(default_factory=dict)
     label: str = ""
     changes: dict = field(default_factory=dict)
+    params: dict = field(default_factory=dict)
 
     @property
     def name(self) -> str:
@@ -136,12 +138,13 @@ def expand_campaign(spec: Mapping) -> List[RunSpec]:
             overrides = {k: v for k, v in truth.items() if k != "name"}
             for wi, w in enumerate(sc_winds):
                 for seed in seeds:
-                    for label, config, changes, model in variants:
+                    for label, config, changes, model, params in variants:
                         runs.append(RunSpec(
                             f"{name}|{truth['name']}|{label}|{backend}|wind{wi}|seed{seed}",
                             sc, name, config, backend, wi, dict(w), int(seed), noise,
                             truth_name=truth["name"], truth=overrides,
                             label=label if label != config else "", changes=changes,
+                            params=params,
                             **{**files, **({"model": model} if model else {})}))
             # Every (scenario, truth, wind) combination must make a valid run for every value
             # its draws can take: each choice, both ends of each range (and the first seed's
@@ -155,7 +158,7 @@ def expand_campaign(spec: Mapping) -> List[RunSpec]:
                         run_scenario(replace(first, truth=variant))
                     except (ScenarioFileError, ValueError, TypeError) as err:
                         raise CampaignSpecError(f"{where} on {name!r}: {err}") from err
-    for i, (label, _, changes, _) in enumerate(variants):
+    for i, (label, _, changes, _, _) in enumerate(variants):
         if changes:  # a variant's changes must make a valid scenario of every scenario
             for name in names:
                 first = next(r for r in runs if r.scenario_name == name and r.name == label)
@@ -167,39 +170,60 @@ def expand_campaign(spec: Mapping) -> List[RunSpec]:
     return runs
 
 
+def _importable(name) -> bool:
+    """Whether ``name`` is a configuration's import path that imports."""
+    if not (isinstance(name, str) and ":" in name):
+        return False
+    try:
+        get_configuration(name)
+    except ValueError as err:
+        raise CampaignSpecError(f"campaign.configurations: {err}") from None
+    return True
+
+
 def _variant(entry, i: int) -> tuple:
-    """(label, registered configuration, scenario changes, model file or None) of one
-    ``configurations`` entry: a registered name, or a variant ``{name: LABEL, configuration:
-    NAME, changes: {...}, model: FILE}`` that flies NAME with the changes merged into every
-    scenario (e.g. ``{cbac: {through: pseudoinverse}}`` or ``{mpc: {position_weight: [50,
-    50, 50]}}``) and, if given, its own disturbance model instead of the campaign's (two
+    """(label, configuration, scenario changes, model file or None, parameter changes) of one
+    ``configurations`` entry: a registered name (or an import path), or a variant ``{name:
+    LABEL, configuration: NAME, changes: {...}, params: {...}, model: FILE}`` that flies NAME
+    with the changes merged into every scenario (e.g. ``{cbac: {through: pseudoinverse}}``
+    or ``{mpc: {position_weight: [50, 50, 50]}}``), its own parameters changed by ``params``
+    (e.g. ``{k_integral: [12, 12, 12]}`` for nominal-pid: a controller's gains tuned from a
+    campaign) and, if given, its own disturbance model instead of the campaign's (two
     models flown side by side on the same seeds)."""
     known = configuration_names()
     where = f"campaign.configurations[{i}]"
     if isinstance(entry, str):
-        _check(entry in known, f"campaign.configurations: unknown configuration {entry!r}; "
-                               f"expected one of {list(known)}")
-        return entry, entry, {}, None
+        _check(entry in known or _importable(entry), f"campaign.configurations: unknown "
+               f"configuration {entry!r}; expected one of {list(known)} or an import path "
+               f"'package.module:function'")
+        return entry, entry, {}, None, {}
     _check(isinstance(entry, Mapping), f"{where}: expected a configuration's name or a "
                                        f"variant mapping, got {entry!r}")
-    extra = set(entry) - {"name", "configuration", "changes", "model"}
+    extra = set(entry) - {"name", "configuration", "changes", "params", "model"}
     _check(not extra, f"{where}: unknown key(s) {sorted(extra)}; a variant has name, "
-                      f"configuration, changes and model")
+                      f"configuration, changes, params and model")
     label, config = entry.get("name"), entry.get("configuration")
     _check(isinstance(label, str) and label and " " not in label,
            f"{where}.name: expected a label without spaces, got {label!r}")
     _check(label not in known or label == config,
            f"{where}.name: {label!r} is a registered configuration; give the variant its own "
            f"name")
-    _check(config in known, f"{where}.configuration: unknown configuration {config!r}; "
-                            f"expected one of {list(known)}")
+    _check(config in known or _importable(config), f"{where}.configuration: unknown "
+           f"configuration {config!r}; expected one of {list(known)} or an import path")
     changes = entry.get("changes", {}) or {}
     _check(isinstance(changes, Mapping), f"{where}.changes: expected a mapping of scenario "
                                          f"fields, got {changes!r}")
     model = entry.get("model")
     _check(model is None or (isinstance(model, str) and model != ""),
            f"{where}.model: expected a file path, got {model!r}")
-    return label, config, dict(changes), model
+    params = entry.get("params", {}) or {}
+    _check(isinstance(params, Mapping), f"{where}.params: expected a mapping of the "
+                                        f"configuration's parameters, got {params!r}")
+    try:
+        get_configuration(config).with_params(params)
+    except ValueError as err:
+        raise CampaignSpecError(f"{where}.params: {err}") from None
+    return label, config, dict(changes), model, dict(params)
 
 
 def _check_winds(winds, path: str) -> list:

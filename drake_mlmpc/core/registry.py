@@ -7,7 +7,11 @@ disturbance truths, of metrics and of flight-log formats
 from __future__ import annotations
 
 import contextlib
-from typing import Dict, Generic, Iterable, Iterator, Tuple, TypeVar
+import functools
+import importlib
+import os
+import sys
+from typing import Callable, Dict, Generic, Iterable, Iterator, Tuple, TypeVar
 
 T = TypeVar("T")
 
@@ -68,3 +72,29 @@ class Registry(Generic[T]):
             yield self
         finally:
             self._entries = saved
+
+
+@functools.lru_cache(maxsize=None)
+def import_object(path: str, what: str) -> Callable:
+    """The callable at ``"module:attribute"`` (a truth's factory, a configuration's builder);
+    the module is found on the Python path or in the current directory (appended to the
+    path, as ``python -m`` would have it, so that a file of one's own next to a scenario
+    file imports from the ``drake-mlmpc`` command too). A ValueError names ``what`` and
+    ``path`` for one that cannot be had."""
+    module_name, _, attribute = path.partition(":")
+    here = os.getcwd()
+    if here not in sys.path and "" not in sys.path:
+        sys.path.append(here)
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as err:
+        raise ValueError(f"{what} {path!r}: cannot import {module_name!r} ({err})") from err
+    found = module
+    for part in attribute.split("."):
+        found = getattr(found, part, None)
+        if found is None:
+            raise ValueError(f"{what} {path!r}: {module_name!r} has no {attribute!r}")
+    if not callable(found):
+        raise ValueError(f"{what} {path!r}: {attribute!r} is not callable")
+    return found
+

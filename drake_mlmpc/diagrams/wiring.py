@@ -43,8 +43,10 @@ class BuiltDiagram:
             "stats_logger", "force_logger" (and "tracking" or "cbac", "estimator",
             "sensor" with sensor noise, "geometry", "plan_visualizer" with Meshcat).
         scenario: the scenario it was built from.
-        state_logger, reference_logger, stats_logger: VectorLogSinks of the
-            plant state, the reference x_r(t) and the planner's solver_stats.
+        state_logger, reference_logger: VectorLogSinks of the plant state and the
+            reference x_r(t).
+        stats_logger: a VectorLogSink of the planner's solver_stats (None: the diagram
+            has no planner, and the run reports no solve).
         force_logger: the true disturbance force (the "disturbance" system's output).
         estimate_logger: with an estimator, its disturbance_estimate phi a_hat.
         loggers: further named VectorLogSinks (e.g. "desired_state", "adaptation",
@@ -59,7 +61,7 @@ class BuiltDiagram:
     scenario: Scenario
     state_logger: VectorLogSink
     reference_logger: VectorLogSink
-    stats_logger: VectorLogSink
+    stats_logger: Optional[VectorLogSink]
     force_logger: Optional[VectorLogSink] = None
     estimate_logger: Optional[VectorLogSink] = None
     loggers: dict = field(default_factory=dict)
@@ -212,10 +214,12 @@ def add_scenario_vehicle(builder: DiagramBuilder, scenario: Scenario, surface_st
                           scenario.simulated_quadrotor)
 
 
-def add_visualization(builder: DiagramBuilder, scenario: Scenario, meshcat, plant, planner,
-                      reference) -> None:
-    """Draws the vehicle, the reference, the plan (and its tube) and the static scene in
-    ``meshcat`` (a :class:`Viewer`, or a bare Meshcat: label "vehicle")."""
+def add_visualization(builder: DiagramBuilder, scenario: Scenario, meshcat, plant,
+                      planner=None, reference=None) -> None:
+    """Draws the vehicle, the reference, the plan (and its tube; none without a
+    ``planner``) and the static scene in ``meshcat`` (a :class:`Viewer`, or a bare Meshcat:
+    label "vehicle"). ``reference``: the reference system, whose ``surface_state`` a
+    landing's platform is drawn from."""
     viewer = as_viewer(meshcat)
     meshcat, label = viewer.meshcat, viewer.label
     scene_graph = builder.AddSystem(SceneGraph())
@@ -237,10 +241,13 @@ def add_visualization(builder: DiagramBuilder, scenario: Scenario, meshcat, plan
     meshcat.SetCameraPose(*camera_pose(scenario))
     times = np.linspace(0.0, scenario.duration, 400)
     points = scenario.reference.sample(times)[:, 0:3].T
+    draw_static_scene(meshcat, scenario)
+    if planner is None:  # the reference alone, drawn once as PlanVisualizer draws it
+        meshcat.SetLine(f"/drake/mlmpc/{label}/reference", points, 2.0, Rgba(0.1, 0.6, 0.1, 1.0))
+        return
     vis = builder.AddSystem(PlanVisualizer(meshcat, scenario.mpc.horizon, scenario.mpc.period,
                                            points, prefix=f"/drake/mlmpc/{label}"))
     vis.set_name("plan_visualizer")
-    draw_static_scene(meshcat, scenario)
     builder.Connect(planner.GetOutputPort("plan"), vis.GetInputPort("plan"))
     if planner.HasOutputPort("tube_margins"):
         builder.Connect(planner.GetOutputPort("tube_margins"), vis.GetInputPort("tube_margins"))
@@ -298,16 +305,21 @@ def draw_static_scene(meshcat: Meshcat, scenario: Scenario) -> None:
 
 
 def add_loggers(builder: DiagramBuilder, scenario: Scenario, vehicle: Vehicle, reference,
-                planner):
+                planner=None):
     """Loggers of the plant state, the reference, the planner's solver_stats and the true
-    disturbance force; returns them in :class:`BuiltDiagram`'s order."""
+    disturbance force; returns them in :class:`BuiltDiagram`'s order (the stats logger None
+    for a diagram without a ``planner``)."""
     loggers = []
     for name, port, period in (
             ("state_logger", vehicle.plant.get_output_port(), scenario.log_period),
             ("reference_logger", reference.GetOutputPort("reference"), scenario.log_period),
-            ("stats_logger", planner.GetOutputPort("solver_stats"), scenario.mpc.period),
+            ("stats_logger", None if planner is None else planner.GetOutputPort("solver_stats"),
+             scenario.mpc.period),
             ("force_logger", vehicle.disturbance.GetOutputPort("disturbance_force"),
              scenario.log_period)):
+        if port is None:
+            loggers.append(None)
+            continue
         logger = LogVectorOutput(port, builder, period)
         logger.set_name(name)
         loggers.append(logger)

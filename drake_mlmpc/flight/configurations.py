@@ -9,14 +9,18 @@ built-in source (the contract is :mod:`drake_mlmpc.systems.disturbance`'s). Addi
 configuration is one :func:`register` call with its builder::
 
     register(Configuration("my-config", "what it is, in one line", build_my_config))
+
+or, without registering it, its import path where a name is asked for (``drake-mlmpc run
+--config my_module:build_my_config``, a campaign's ``configurations``), as truths are named.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Mapping, Optional
 
-from ..core.registry import Registry
+from ..core.registry import Registry, import_object
 from .artefacts import load_artefacts
 from ..tube.scope import planner_tubes
 
@@ -28,34 +32,90 @@ class Configuration:
     Fields:
         name: lower-case, hyphenated (e.g. "ml-mpc").
         description: one line, shown by ``drake-mlmpc run --config list``.
-        builder: callable (scenario, *, meshcat, basis, metric, disturbance) -> BuiltDiagram.
+        builder: callable (scenario, *, meshcat, basis, metric, disturbance) -> BuiltDiagram;
+            with ``params``, it takes them too (``params=``).
+        params: the controller's own parameters, a frozen dataclass with units (its
+            default values; None: it has none). ``fly(..., params={...})`` and a campaign
+            variant's ``params`` change them, as ``changes`` change the scenario.
     """
 
     name: str
     description: str
     builder: Callable
+    params: Optional[object] = None
 
     def __post_init__(self):
-        if not (isinstance(self.name, str) and self.name and self.name == self.name.lower()
-                and " " not in self.name and "_" not in self.name):
+        if not (isinstance(self.name, str) and self.name and (":" in self.name or (
+                self.name == self.name.lower() and " " not in self.name
+                and "_" not in self.name))):
             raise ValueError(f"a configuration name is lower-case and hyphenated, got "
                              f"{self.name!r}")
         if not callable(self.builder):
             raise TypeError(f"configuration {self.name!r}: builder must be callable, got "
                             f"{self.builder!r}")
 
-    def build(self, scenario, meshcat=None, basis=None, metric=None, disturbance=None):
-        """The diagram of this configuration for ``scenario``."""
+        if self.params is not None and not (dataclasses.is_dataclass(self.params)
+                                            and not isinstance(self.params, type)):
+            raise TypeError(f"configuration {self.name!r}: params must be a dataclass "
+                            f"instance, got {self.params!r}")
+
+    def with_params(self, changes: Optional[Mapping] = None):
+        """Its parameters with ``changes`` (field: value) applied; a ValueError naming the
+        configuration and the field for one it does not have, or when it has none."""
+        if not changes:
+            return self.params
+        if self.params is None:
+            raise ValueError(f"configuration {self.name!r} has no parameters to change, got "
+                             f"{dict(changes)}")
+        known = [f.name for f in dataclasses.fields(self.params)]
+        unknown = sorted(set(changes) - set(known))
+        if unknown:
+            raise ValueError(f"configuration {self.name!r}: unknown parameter(s) {unknown}; "
+                             f"it has {known}")
+        try:
+            return dataclasses.replace(self.params, **{k: tuple(v) if isinstance(v, list)
+                                                       else v for k, v in changes.items()})
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"configuration {self.name!r}: {err}") from None
+
+    def build(self, scenario, meshcat=None, basis=None, metric=None, disturbance=None,
+              params: Optional[Mapping] = None):
+        """The diagram of this configuration for ``scenario``, with its parameters changed
+        by ``params`` (field: value; see :meth:`with_params`)."""
+        chosen = self.with_params(params)  # changes to a configuration without any: an error
+        extra = {} if self.params is None else {"params": chosen}
         return self.builder(scenario, meshcat=meshcat, basis=basis, metric=metric,
-                            disturbance=disturbance)
+                            disturbance=disturbance, **extra)
 
 
 #: The one list of configurations; :func:`register`, :func:`names`, :func:`get` and
 #: :func:`describe` are its methods ("all" and "list" are the command line's words).
 REGISTRY: Registry[Configuration] = Registry("configuration", Configuration,
                                              reserved=("all", "list"))
-register, names, get, describe = (REGISTRY.register, REGISTRY.names, REGISTRY.get,
-                                  REGISTRY.describe)
+names, describe = REGISTRY.names, REGISTRY.describe
+
+
+def register(configuration: Configuration) -> Configuration:
+    """Adds ``configuration`` to the registry (a name registered twice, or one with a ':',
+    which names an import path, is an error)."""
+    if isinstance(configuration, Configuration) and ":" in configuration.name:
+        raise ValueError(f"a registered configuration's name is lower-case and hyphenated (a "
+                         f"':' names an import path), got {configuration.name!r}")
+    return REGISTRY.register(configuration)
+
+
+def get(name: str) -> Configuration:
+    """The configuration ``name`` names: a registered one, or the one at
+    ``"module:function"`` (imported; a :class:`Configuration`, or a builder flown under that
+    name), as a truth's factory is named; a ValueError naming ``name`` and the choices
+    otherwise."""
+    if isinstance(name, str) and ":" in name and name not in REGISTRY:
+        found = import_object(name, "configuration")
+        if isinstance(found, Configuration):
+            return found
+        doc = (getattr(found, "__doc__", None) or "").strip()
+        return Configuration(name, doc.splitlines()[0] if doc else f"the builder {name}", found)
+    return REGISTRY.get(name)
 
 
 #: The colours of the configurations, in registry order (matplotlib's "C0".."C9").
@@ -82,6 +142,24 @@ def colour_of(name: str) -> str:
 PID_INTEGRAL_GAIN = (6.0, 6.0, 6.0)
 
 
+@dataclass(frozen=True)
+class PidParams:
+    """The parameters of ``nominal-pid``.
+
+    Fields:
+        k_integral: the position loop's integral gain per axis [1/s^3] (a scenario's own
+            ``tracking.k_integral``, when it sets one, wins).
+    """
+
+    k_integral: tuple = PID_INTEGRAL_GAIN
+
+    def __post_init__(self):
+        gains = tuple(float(v) for v in self.k_integral)
+        if len(gains) != 3 or not all(v >= 0 for v in gains):
+            raise ValueError(f"k_integral must be 3 values >= 0, got {self.k_integral!r}")
+        object.__setattr__(self, "k_integral", gains)
+
+
 def _shipped(basis, metric):
     return load_artefacts(basis=basis, metric=metric)
 
@@ -97,12 +175,13 @@ def _nominal(scenario, meshcat=None, basis=None, metric=None, disturbance=None):
                              disturbance=disturbance)
 
 
-def _nominal_pid(scenario, meshcat=None, basis=None, metric=None, disturbance=None):
+def _nominal_pid(scenario, meshcat=None, basis=None, metric=None, disturbance=None,
+                 params: PidParams = PidParams()):
     """The nominal stack with integral action (a scenario's own k_integral, if it sets one)."""
     from dataclasses import replace
     if not scenario.tracking.has_integral:
         scenario = replace(scenario, tracking=replace(scenario.tracking,
-                                                      k_integral=PID_INTEGRAL_GAIN))
+                                                      k_integral=params.k_integral))
     return _nominal(scenario, meshcat, basis, metric, disturbance)
 
 
@@ -148,7 +227,8 @@ def _offset_free(scenario, meshcat=None, basis=None, metric=None, disturbance=No
 register(Configuration("nominal", "the paper's configuration 1: nominal MPC + position PD "
                                   "(an estimator only observes)", _nominal))
 register(Configuration("nominal-pid", "nominal MPC + position PID with anti-windup, the "
-                                      "baseline every flight stack ships", _nominal_pid))
+                                      "baseline every flight stack ships", _nominal_pid,
+                       PidParams()))
 register(Configuration("offset-free", "ML-MPC + CBAC with phi = [0 | I3]: one constant "
                                       "adapted force, a disturbance-observer MPC (ablation)",
                        _offset_free))

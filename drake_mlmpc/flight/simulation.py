@@ -119,15 +119,14 @@ def simulate(built: BuiltDiagram, duration: float | None = None, meshcat=None,
         meshcat.PublishRecording()
     states = built.state_logger.FindLog(context)
     refs = built.reference_logger.FindLog(context)
-    stats = built.stats_logger.FindLog(context)
+    stats = built.stats_logger.FindLog(context) if built.stats_logger is not None else None
     X = states.data().T
     R = refs.data().T
     n = min(len(X), len(R))
     X, R = X[:n], R[:n]
     err = np.linalg.norm(X[:, 0:3] - R[:, 0:3], axis=1)
-    S = stats.data().T
-    planner = built.system("planner")
-    final = planner.planner_state(planner.GetMyContextFromRoot(context))
+    S = stats.data().T if stats is not None else np.zeros((0, 5))
+    final = _planner_state(built, context)
     extra = {}
     if built.force_logger is not None:
         extra["true_force"] = built.force_logger.FindLog(context).data().T[:n]
@@ -137,11 +136,11 @@ def simulate(built: BuiltDiagram, duration: float | None = None, meshcat=None,
     extra["signals"] = {k: log.data().T[:n] for k, log in logs.items()}
     extra["signal_times"] = {k: log.sample_times()[:n] for k, log in logs.items()}
     extra["solve_log"] = S
-    extra["solve_log_times"] = stats.sample_times()
+    extra["solve_log_times"] = stats.sample_times() if stats is not None else np.zeros(0)
     extra["disturbance_source"] = type(built.system("disturbance")).__name__
     extra["counters"] = fault_counters(built, context)
     return RunResult(scenario.name, states.sample_times()[:n], X, R, position_rmse(X, R),
-                     float(err.max()), final.solves, final.failures,
+                     float(err.max()), final["solves"], final["failures"],
                      S[:, 2] if len(S) else np.zeros(0), wall, duration / wall, **extra)
 
 
@@ -153,11 +152,20 @@ def configure_integrator(simulator: Simulator, params) -> None:
         integrator.set_target_accuracy(params.accuracy)
 
 
-def fault_counters(built: BuiltDiagram, context) -> dict:
-    """The fault counters (see :class:`RunResult`) of ``built`` in the root ``context``."""
+def _planner_state(built: BuiltDiagram, context) -> dict:
+    """The planner's solves, failures and overruns at the end of a run (zeros for a diagram
+    without a subsystem named "planner")."""
+    if not built.diagram.HasSubsystemNamed("planner"):
+        return {"solves": 0, "failures": 0, "overruns": 0}
     planner = built.system("planner")
     state = planner.planner_state(planner.GetMyContextFromRoot(context))
-    counters = {"fallbacks": int(state.failures), "overruns": int(state.overruns)}
+    return {"solves": state.solves, "failures": state.failures, "overruns": state.overruns}
+
+
+def fault_counters(built: BuiltDiagram, context) -> dict:
+    """The fault counters (see :class:`RunResult`) of ``built`` in the root ``context``."""
+    state = _planner_state(built, context)
+    counters = {"fallbacks": int(state["failures"]), "overruns": int(state["overruns"])}
     diagram = built.diagram
     if diagram.HasSubsystemNamed("estimator"):
         est = built.system("estimator")

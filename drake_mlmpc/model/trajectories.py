@@ -79,11 +79,23 @@ class Figure8:
         out[:, 2] += self.amplitude_z * s2
         out[:, 3] = self.amplitude_x * w * np.cos(w * t)
         out[:, 5] = 2 * w * self.amplitude_z * np.cos(2 * w * t)
-        a = np.zeros((len(t), 3))
+        out[:, 6:9] = flat_attitude(self._acceleration(w, s1, s2), self.gravity)
+        return out
+
+    def _acceleration(self, w: float, s1: np.ndarray, s2: np.ndarray) -> np.ndarray:
+        a = np.zeros((len(s1), 3))
         a[:, 0] = -self.amplitude_x * w**2 * s1
         a[:, 2] = -4 * w**2 * self.amplitude_z * s2
-        out[:, 6:9] = flat_attitude(a, self.gravity)
-        return out
+        return a
+
+    def derivatives(self, times) -> np.ndarray:
+        """(K, 6): the acceleration a_r [m/s^2] and the jerk j_r [m/s^3] at ``times``."""
+        t = np.atleast_1d(np.asarray(times, dtype=float))
+        w = 2.0 * math.pi / self.period
+        jerk = np.zeros((len(t), 3))
+        jerk[:, 0] = -self.amplitude_x * w**3 * np.cos(w * t)
+        jerk[:, 2] = -8 * w**3 * self.amplitude_z * np.cos(2 * w * t)
+        return np.hstack([self._acceleration(w, np.sin(w * t), np.sin(2 * w * t)), jerk])
 
 
 @dataclass(frozen=True)
@@ -146,9 +158,22 @@ class PlatformMotion:
         hdot = np.where(descending, -self.descent_rate, 0.0)
         p = s[:, 0:3] + np.column_stack([np.zeros_like(h), np.zeros_like(h), h])
         v = s[:, 3:6] + np.column_stack([np.zeros_like(h), np.zeros_like(h), hdot])
-        a = np.zeros_like(p)
+        return np.hstack([p, v, flat_attitude(self._acceleration(w, t), self.gravity)])
+
+    def _acceleration(self, w: float, t: np.ndarray) -> np.ndarray:
+        a = np.zeros((len(t), 3))
         a[:, 2] = -self.heave_amplitude * w**2 * np.sin(w * t)
-        return np.hstack([p, v, flat_attitude(a, self.gravity)])
+        return a
+
+    def derivatives(self, times) -> np.ndarray:
+        """(K, 6): the acceleration a_r [m/s^2] and the jerk j_r [m/s^3] at ``times`` (the
+        heave's; the descent is at constant speed, and its end is a kink in p, not a force
+        to fly)."""
+        t = np.atleast_1d(np.asarray(times, dtype=float))
+        w = 2.0 * math.pi * self.heave_frequency
+        jerk = np.zeros((len(t), 3))
+        jerk[:, 2] = -self.heave_amplitude * w**3 * np.cos(w * t)
+        return np.hstack([self._acceleration(w, t), jerk])
 
 
 @dataclass(frozen=True)
@@ -177,6 +202,15 @@ class SumOfSines:
         v = np.sum(A * w * np.cos(arg), axis=2)
         a = -np.sum(A * w * w * np.sin(arg), axis=2)
         return np.hstack([p, v, flat_attitude(a, self.gravity)])
+
+    def derivatives(self, times) -> np.ndarray:
+        """(K, 6): the acceleration a_r [m/s^2] and the jerk j_r [m/s^3] at ``times``."""
+        t = np.atleast_1d(np.asarray(times, dtype=float))
+        A, w, ph = (np.asarray(self.amplitudes), np.asarray(self.frequencies),
+                    np.asarray(self.phases))
+        arg = w[None] * t[:, None, None] + ph[None]
+        return np.hstack([-np.sum(A * w * w * np.sin(arg), axis=2),
+                          -np.sum(A * w * w * w * np.cos(arg), axis=2)])
 
 
 def random_sum_of_sines(rng: np.random.Generator, lowest: float, highest: float,
@@ -231,3 +265,14 @@ class Transit:
         v = np.outer(ds, d)
         a = np.outer(dds, d)
         return np.hstack([p, v, flat_attitude(a, self.gravity)])
+
+    def derivatives(self, times) -> np.ndarray:
+        """(K, 6): the acceleration a_r [m/s^2] and the jerk j_r [m/s^3] at ``times`` (zero
+        at rest, before and after the transit)."""
+        t = np.atleast_1d(np.asarray(times, dtype=float))
+        tau = np.clip(t / self.duration, 0.0, 1.0)
+        inside = (t >= 0) & (t <= self.duration)
+        dds = (60 * tau - 180 * tau**2 + 120 * tau**3) / self.duration**2 * inside
+        ddds = (60 - 360 * tau + 360 * tau**2) / self.duration**3 * inside
+        d = np.asarray(self.goal) - np.asarray(self.start)
+        return np.hstack([np.outer(dds, d), np.outer(ddds, d)])

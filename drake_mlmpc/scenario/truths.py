@@ -19,14 +19,11 @@ parameters and the duration.
 from __future__ import annotations
 
 import functools
-import importlib
-import os
-import sys
 from dataclasses import dataclass
 from typing import Callable
 
 from ..model.forces import aero_shift_force
-from ..core.registry import Registry
+from ..core.registry import Registry, import_object
 from .scenario import Scenario
 from ..systems.disturbance import WindGroundEffectSource, check_disturbance_source
 
@@ -79,27 +76,9 @@ def get(kind: str) -> Truth:
                      f"give a factory as 'package.module:function'")
 
 
-@functools.lru_cache(maxsize=None)
 def _import_factory(path: str) -> Callable:
-    """The callable at ``"module:attribute"``; the module is found on the Python path or in
-    the current directory (appended to the path, as ``python -m`` would have it, so that a
-    file of one's own next to a scenario file imports from the ``drake-mlmpc`` command too)."""
-    module_name, _, attribute = path.partition(":")
-    here = os.getcwd()
-    if here not in sys.path and "" not in sys.path:
-        sys.path.append(here)
-    try:
-        module = importlib.import_module(module_name)
-    except ImportError as err:
-        raise ValueError(f"truth kind {path!r}: cannot import {module_name!r} ({err})") from err
-    factory = module
-    for part in attribute.split("."):
-        factory = getattr(factory, part, None)
-        if factory is None:
-            raise ValueError(f"truth kind {path!r}: {module_name!r} has no {attribute!r}")
-    if not callable(factory):
-        raise ValueError(f"truth kind {path!r}: {attribute!r} is not callable")
-    return factory
+    """The factory at ``"module:function"`` (:func:`~drake_mlmpc.core.registry.import_object`)."""
+    return import_object(path, "truth kind")
 
 
 def check(kind: str, where: str = "truth.kind") -> str:

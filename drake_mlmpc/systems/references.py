@@ -10,9 +10,12 @@ from ..model.trajectories import Figure8, PlatformMotion
 
 
 class ReferenceSource(LeafSystem):
-    """Outputs a reference trajectory at the current time and over the planner's horizon.
+    """Outputs a reference trajectory at the current time and over the planner's horizon,
+    and its acceleration and jerk (what a controller of one's own feeds forward).
 
-    Any object with ``sample(times) -> (K, 9)`` serves as the trajectory.
+    Any object with ``sample(times) -> (K, 9)`` serves as the trajectory; with
+    ``derivatives(times) -> (K, 6)`` (a_r, j_r) too, as the library's trajectories have it,
+    the acceleration and jerk ports give them (NaN otherwise).
 
     .. pydrake_system::
 
@@ -20,11 +23,15 @@ class ReferenceSource(LeafSystem):
         output_ports:
         - reference
         - reference_horizon
+        - acceleration
+        - jerk
 
     Ports:
         reference (9): x_r(t) = [p_r, v_r, eta_r].
         reference_horizon (9 (N+1)): x_r(t + k dt), k = 0..N, row-major, for the
             planner's N and dt.
+        acceleration (3): a_r(t) [m/s^2], inertial.
+        jerk (3): j_r(t) [m/s^3], inertial.
     """
 
     def __init__(self, trajectory, mpc: MpcParams = MpcParams()):
@@ -38,6 +45,10 @@ class ReferenceSource(LeafSystem):
         self.DeclareVectorOutputPort("reference_horizon", 9 * len(self._offsets),
                                      self._calc_horizon,
                                      prerequisites_of_calc={self.time_ticket()})
+        self.DeclareVectorOutputPort("acceleration", 3, self._calc_acceleration,
+                                     prerequisites_of_calc={self.time_ticket()})
+        self.DeclareVectorOutputPort("jerk", 3, self._calc_jerk,
+                                     prerequisites_of_calc={self.time_ticket()})
 
     @property
     def trajectory(self):
@@ -49,6 +60,16 @@ class ReferenceSource(LeafSystem):
     def _calc_horizon(self, context, output: BasicVector) -> None:
         output.SetFromVector(self._trajectory.sample(context.get_time() + self._offsets).ravel())
 
+    def _derivatives(self, time: float) -> np.ndarray:
+        derivatives = getattr(self._trajectory, "derivatives", None)
+        return (derivatives(time)[0] if callable(derivatives) else np.full(6, np.nan))
+
+    def _calc_acceleration(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self._derivatives(context.get_time())[0:3])
+
+    def _calc_jerk(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self._derivatives(context.get_time())[3:6])
+
 
 class Figure8Reference(ReferenceSource):
     """The paper's rotated figure-8 in the x-z plane (see :class:`~drake_mlmpc.model.trajectories.Figure8`).
@@ -59,6 +80,8 @@ class Figure8Reference(ReferenceSource):
         output_ports:
         - reference
         - reference_horizon
+        - acceleration
+        - jerk
     """
 
     def __init__(self, figure8: Figure8 = Figure8(), mpc: MpcParams = MpcParams()):
@@ -75,6 +98,8 @@ class MovingPlatform(ReferenceSource):
         - surface_state
         - reference
         - reference_horizon
+        - acceleration
+        - jerk
 
     Ports:
         surface_state (6): platform position [m] and velocity [m/s]; connect it
