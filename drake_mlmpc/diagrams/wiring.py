@@ -14,9 +14,10 @@ import numpy as np
 from pydrake.geometry import (Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Rgba,
                               SceneGraph)
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
+from pydrake.systems.primitives import DiscreteTimeDelay, LogVectorOutput, VectorLogSink
 
-from ..model.params import FaultParams, QuadrotorParams
+from ..model.params import STATE_DELAY_STEP, FaultParams, QuadrotorParams, VehicleModel
+from ..systems.actuators import Imu, RotorActuators
 from ..scenario.scenario import Scenario
 from ..systems.attitude import GeometricAttitudeController
 from ..systems.disturbance import WindGroundEffectSource, check_disturbance_source
@@ -133,25 +134,33 @@ def as_viewer(meshcat) -> Optional[Viewer]:
 class Vehicle:
     """The flying part of every configuration: plant, disturbance source, position
     feedback and attitude loop, wired together. ``measured`` is the output port the
-    controllers read the state from: the plant's, or a noisy "sensor"'s."""
+    controllers read the state from: the plant's, or a noisy "sensor"'s (delayed on a
+    realistic vehicle); a realistic vehicle also has its ``rotors`` (output
+    ``thrust_torque``: what they give, ``rotor_thrusts``) and its ``imu`` (output ``imu``)."""
 
     plant: QuadrotorPlant
     disturbance: LeafSystem
     tracking: Optional[TrackingController]
     attitude: GeometricAttitudeController
     measured: object = None
+    rotors: Optional[LeafSystem] = None
+    imu: Optional[LeafSystem] = None
 
 
 def add_plant_loop(builder: DiagramBuilder, believed: QuadrotorParams, disturbance: LeafSystem,
                    attitude_gains, surface_state=None, faults: FaultParams = FaultParams(),
-                   simulated: Optional[QuadrotorParams] = None) -> Vehicle:
+                   simulated: Optional[QuadrotorParams] = None,
+                   vehicle: VehicleModel = VehicleModel()) -> Vehicle:
     """Adds the plant ("plant", simulating ``simulated``, default ``believed``), the
     ``disturbance`` source ("disturbance", wired by the contract of
     :mod:`drake_mlmpc.systems.disturbance`), the attitude loop ("attitude", tuned for
     ``believed``) and the count of samples at which it saturated ("saturation_counter",
     100 Hz); with a noisy ``faults``, a StateSensor ("sensor") between the plant and every
     controller. The attitude loop's ``attitude_command`` input is left for the caller's
-    position controller (``Vehicle.tracking`` is None)."""
+    position controller (``Vehicle.tracking`` is None). A ``realistic`` ``vehicle`` puts its
+    rotors ("rotors": the mixer, each rotor's lag and limits) between the attitude loop and
+    the plant, adds its IMU ("imu") and delays the state the position controllers read
+    ("state_delay"; the attitude loop reads it at once, as a rate loop reads its gyro)."""
     plant = builder.AddSystem(QuadrotorPlant(believed if simulated is None else simulated))
     plant.set_name("plant")
     measured = plant.get_output_port()
@@ -168,14 +177,36 @@ def add_plant_loop(builder: DiagramBuilder, believed: QuadrotorParams, disturban
     builder.Connect(dist.GetOutputPort("disturbance_force"), plant.GetInputPort("disturbance_force"))
     if surface_state is not None and dist.HasInputPort("surface_state"):
         builder.Connect(surface_state, dist.GetInputPort("surface_state"))
+    applied, rotors, imu = attitude.GetOutputPort("thrust_torque"), None, None
+    if vehicle.realistic:
+        simulated = believed if simulated is None else simulated
+        rotors = builder.AddSystem(RotorActuators(simulated, vehicle.rotors))
+        rotors.set_name("rotors")
+        builder.Connect(applied, rotors.GetInputPort("command"))
+        applied = rotors.GetOutputPort("thrust_torque")
+        imu = builder.AddSystem(Imu(simulated, vehicle.imu, faults.seed))
+        imu.set_name("imu")
+        builder.Connect(plant.get_output_port(), imu.GetInputPort("state"))
+        builder.Connect(applied, imu.GetInputPort("thrust_torque"))
+        builder.Connect(dist.GetOutputPort("disturbance_force"),
+                        imu.GetInputPort("disturbance_force"))
+    # The attitude loop reads its state at once (a flight stack's rate loop runs on the gyro);
+    # the position controllers read it late on a realistic vehicle (the estimator's output).
     builder.Connect(measured, attitude.GetInputPort("state"))
-    builder.Connect(attitude.GetOutputPort("thrust_torque"), plant.GetInputPort("thrust_torque"))
+    if vehicle.realistic:
+        steps = int(round(vehicle.state_delay / STATE_DELAY_STEP))
+        if steps:
+            delay = builder.AddSystem(DiscreteTimeDelay(STATE_DELAY_STEP, steps, 12))
+            delay.set_name("state_delay")
+            builder.Connect(measured, delay.get_input_port())
+            measured = delay.get_output_port()
+    builder.Connect(applied, plant.GetInputPort("thrust_torque"))
     if dist.HasInputPort("thrust_torque"):
-        builder.Connect(attitude.GetOutputPort("thrust_torque"), dist.GetInputPort("thrust_torque"))
+        builder.Connect(applied, dist.GetInputPort("thrust_torque"))
     counter = builder.AddSystem(SampleCounter(0.01))
     counter.set_name("saturation_counter")
     builder.Connect(attitude.GetOutputPort("saturated"), counter.GetInputPort("flag"))
-    return Vehicle(plant, dist, None, attitude, measured)
+    return Vehicle(plant, dist, None, attitude, measured, rotors, imu)
 
 
 def add_tracking(builder: DiagramBuilder, vehicle: Vehicle, believed: QuadrotorParams,
@@ -208,10 +239,10 @@ def add_vehicle(builder: DiagramBuilder, params, wind, aero, ground_effect, trac
 def add_scenario_vehicle(builder: DiagramBuilder, scenario: Scenario, surface_state=None,
                          disturbance: Optional[DisturbanceFactory] = None) -> Vehicle:
     """:func:`add_plant_loop` for ``scenario``: its believed and true vehicle, its faults,
-    and :func:`make_disturbance`'s source."""
+    :func:`make_disturbance`'s source and its vehicle model (``scenario.vehicle``)."""
     return add_plant_loop(builder, scenario.quadrotor, make_disturbance(scenario, disturbance),
                           scenario.attitude, surface_state, scenario.faults,
-                          scenario.simulated_quadrotor)
+                          scenario.simulated_quadrotor, scenario.vehicle)
 
 
 def add_visualization(builder: DiagramBuilder, scenario: Scenario, meshcat, plant,

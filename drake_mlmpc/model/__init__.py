@@ -9,6 +9,8 @@
 - :mod:`~drake_mlmpc.model.turbulence`: Dryden turbulence.
 - :mod:`~drake_mlmpc.model.trajectories`: the reference trajectories x_r(t) as data.
 - :mod:`~drake_mlmpc.model.obstacles`: obstacles, their clearance from the body, contact.
+- :mod:`~drake_mlmpc.model.actuators`: the realistic vehicle's mixer, rotor lag and the
+  accelerometer's specific force.
 
 The learned basis phi lives in :mod:`drake_mlmpc.learning`; the contraction metric in
 :mod:`drake_mlmpc.ccm`.

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Optional, Tuple
 
 import numpy as np
@@ -763,3 +763,124 @@ class IntegratorParams:
             raise ValueError("integrator scheme 'runge_kutta2' has no error estimate: it needs "
                              "fixed_step true (or choose an error-controlled scheme, e.g. "
                              "'runge_kutta3')")
+
+
+@dataclass(frozen=True)
+class RotorParams:
+    """The rotors of the ``realistic`` vehicle: four in an X, each a first-order lag on its
+    own thrust, with limits, mixed from the collective thrust and the body torques.
+
+    Defaults are PX4's x500 Gazebo model's motor constants (``models/x500/model.sdf`` of
+    PX4-gazebo-models: timeConstantUp 0.0125 s, timeConstantDown 0.025 s, momentConstant
+    0.016 m), with the thrust limit of this vehicle shared by its four rotors.
+
+    Fields:
+        time_constant_up: the lag while a rotor's thrust rises [s].
+        time_constant_down: the lag while it falls [s].
+        min_rotor_thrust: the least thrust of one rotor [N].
+        max_rotor_thrust: the most thrust of one rotor [N] (None: the vehicle's
+            max_thrust / 4).
+        torque_coefficient: yaw torque per newton of a rotor's thrust, kappa [m]; rotors 0
+            and 1 (front right, rear left) spin one way, 2 and 3 the other.
+    """
+
+    time_constant_up: float = 0.0125
+    time_constant_down: float = 0.025
+    min_rotor_thrust: float = 0.0
+    max_rotor_thrust: Optional[float] = None
+    torque_coefficient: float = 0.016
+
+    def __post_init__(self):
+        check_positive("time_constant_up", self.time_constant_up)
+        check_positive("time_constant_down", self.time_constant_down)
+        check_nonnegative("min_rotor_thrust", self.min_rotor_thrust)
+        if self.max_rotor_thrust is not None and not self.max_rotor_thrust > self.min_rotor_thrust:
+            raise ValueError(f"max_rotor_thrust ({self.max_rotor_thrust!r}) must exceed "
+                             f"min_rotor_thrust ({self.min_rotor_thrust!r})")
+        check_positive("torque_coefficient", self.torque_coefficient)
+
+    def rotor_limit(self, params: "QuadrotorParams") -> float:
+        """The most thrust of one rotor [N] for the vehicle ``params``."""
+        return params.max_thrust / 4.0 if self.max_rotor_thrust is None else self.max_rotor_thrust
+
+
+@dataclass(frozen=True)
+class ImuParams:
+    """The IMU of the ``realistic`` vehicle: an accelerometer (specific force, body frame) and
+    a gyroscope, sampled at ``rate``, each with white noise, a bias random walk and (the
+    accelerometer) the frame's vibration.
+
+    Noise defaults are the ADIS16448 values RotorS and PX4's Gazebo IMU plugin use (the
+    datasheet's densities doubled): accelerometer 2 * 2.0e-3 m/s^2/sqrt(Hz) and bias walk
+    2 * 3.0e-3 m/s^3/sqrt(Hz); gyroscope 2 * 35 deg/h/sqrt(Hz) = 3.394e-4 rad/s/sqrt(Hz)
+    and bias walk 2 * 4 deg/h/sqrt(s) = 3.879e-5 rad/s^2/sqrt(Hz). The vibration is an
+    assumption (a rotor-frequency sinusoid of 0.5 m/s^2; measured values depend on the
+    frame and its mounting).
+
+    Fields:
+        rate: samples per second [Hz].
+        accel_noise_density: [m/s^2/sqrt(Hz)]; accel_random_walk: [m/s^3/sqrt(Hz)].
+        gyro_noise_density: [rad/s/sqrt(Hz)]; gyro_random_walk: [rad/s^2/sqrt(Hz)].
+        vibration_amplitude: [m/s^2], each axis; vibration_frequency: [Hz].
+        seed: seed of the noise (sample k drawn from (seed, k)) [-].
+    """
+
+    rate: float = 200.0
+    accel_noise_density: float = 2.0 * 2.0e-3
+    accel_random_walk: float = 2.0 * 3.0e-3
+    gyro_noise_density: float = 2.0 * 35.0 / 3600.0 / 180.0 * math.pi
+    gyro_random_walk: float = 2.0 * 4.0 / 3600.0 / 180.0 * math.pi
+    vibration_amplitude: float = 0.5
+    vibration_frequency: float = 70.0
+    seed: int = 0
+
+    def __post_init__(self):
+        check_positive("rate", self.rate)
+        for name in ("accel_noise_density", "accel_random_walk", "gyro_noise_density",
+                     "gyro_random_walk", "vibration_amplitude", "vibration_frequency"):
+            check_nonnegative(name, getattr(self, name))
+        check_integer("seed", self.seed, 0)
+
+
+#: The vehicles a scenario may fly: ``ideal`` (thrust and torque act the instant they are
+#: commanded; the controllers read the plant's state, with the scenario's sensor noise) and
+#: ``realistic`` (rotors with their lag and limits through a mixer, an IMU, and the state
+#: the controllers read delayed).
+VEHICLE_KINDS = ("ideal", "realistic")
+
+
+@dataclass(frozen=True)
+class VehicleModel:
+    """What of a real vehicle the simulation models beyond the rigid body.
+
+    Fields:
+        kind: one of :data:`VEHICLE_KINDS`; ``ideal`` is every release's vehicle up to 0.10.
+        rotors: the rotors of a ``realistic`` vehicle (:class:`RotorParams`).
+        imu: its IMU (:class:`ImuParams`).
+        state_delay: how late the state reaches the position controllers (planner,
+            position loop, CBAC, estimator) on a ``realistic`` vehicle, a whole number of
+            5 ms steps [s] (a flight stack's estimator output lags the vehicle; its attitude
+            loop reads the state at once, as a rate loop reads its gyro).
+    """
+
+    kind: str = "ideal"
+    rotors: RotorParams = field(default_factory=RotorParams)
+    imu: ImuParams = field(default_factory=ImuParams)
+    state_delay: float = 0.01
+
+    def __post_init__(self):
+        if self.kind not in VEHICLE_KINDS:
+            raise ValueError(f"vehicle kind must be one of {VEHICLE_KINDS}, got {self.kind!r}")
+        check_nonnegative("state_delay", self.state_delay)
+        steps = self.state_delay / STATE_DELAY_STEP
+        if abs(steps - round(steps)) > 1e-9:
+            raise ValueError(f"state_delay must be a whole number of {STATE_DELAY_STEP:g} s "
+                             f"steps, got {self.state_delay!r}")
+
+    @property
+    def realistic(self) -> bool:
+        return self.kind == "realistic"
+
+
+#: The step of a realistic vehicle's state delay [s].
+STATE_DELAY_STEP = 0.005

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..model.params import (AeroParams, AttitudeGains, CbacParams, EstimatorParams, FaultParams,
                             GroundEffectParams, IntegratorParams, MpcParams, QuadrotorParams,
-                            TrackingGains, TruthModel, WindProfile, check_vector)
+                            TrackingGains, TruthModel, VehicleModel, WindProfile, check_vector)
 from ..model.obstacles import Obstacle
 from ..model.trajectories import Figure8, PlatformMotion, Transit
 
@@ -38,6 +38,9 @@ class Scenario:
             reference (its position, velocity and attitude, at rest in rotation).
         log_period: state logging period [s].
         integrator: how the plant's state is integrated (:class:`IntegratorParams`).
+        vehicle: what of a real vehicle is simulated beyond the rigid body
+            (:class:`~drake_mlmpc.model.params.VehicleModel`: ``ideal``, or ``realistic``
+            with its rotors, IMU and state delay).
     """
 
     name: str = "figure8"
@@ -59,6 +62,7 @@ class Scenario:
     initial_state: Optional[tuple] = None
     log_period: float = 0.01
     integrator: IntegratorParams = field(default_factory=IntegratorParams)
+    vehicle: VehicleModel = field(default_factory=VehicleModel)
 
     def __post_init__(self):
         if not self.duration > 0:

@@ -1,0 +1,51 @@
+"""The realistic vehicle's actuators and inertial sensor as equations, pure numpy: the
+mixer from collective thrust and body torques to four rotor thrusts and back, each
+rotor's first-order lag, and the specific force an accelerometer measures.
+
+Rotors in an X, arm length l, at 45 degrees between the body axes (x forward, y left,
+z up): rotor 0 front right (+l/sqrt2, -l/sqrt2), 1 rear left (-, +), 2 front left (+, +),
+3 rear right (-, -); rotors 0 and 1 turn one way (their reaction torque about z is
++kappa T_i), 2 and 3 the other (-kappa T_i).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .dynamics import rotation
+
+
+def mixer_matrix(arm_length: float, torque_coefficient: float) -> np.ndarray:
+    """M (4, 4) with [f_u, tau_x, tau_y, tau_z] = M T for the rotor thrusts T [N]."""
+    d = arm_length / math.sqrt(2.0)
+    k = torque_coefficient
+    #              T0    T1    T2    T3
+    return np.array([[1.0, 1.0, 1.0, 1.0],
+                     [-d, d, d, -d],        # tau_x = y_i T_i
+                     [-d, d, -d, d],        # tau_y = -x_i T_i
+                     [k, k, -k, -k]])
+
+
+def allocate(thrust_torque: np.ndarray, mixer: np.ndarray, low: float,
+             high: float) -> np.ndarray:
+    """The rotor thrusts T [N] that give ``thrust_torque`` (f_u, tau), each clipped to
+    [low, high]: what a real mixer commands when a torque asks for more than a rotor has."""
+    return np.clip(np.linalg.solve(mixer, np.asarray(thrust_torque, dtype=float)), low, high)
+
+
+def rotor_lag_rate(thrust: np.ndarray, command: np.ndarray, time_constant_up: float,
+                   time_constant_down: float) -> np.ndarray:
+    """dT/dt of each rotor's first-order lag toward its command, faster up than down."""
+    thrust, command = np.asarray(thrust, dtype=float), np.asarray(command, dtype=float)
+    tau = np.where(command >= thrust, time_constant_up, time_constant_down)
+    return (command - thrust) / tau
+
+
+def specific_force(x: np.ndarray, thrust: float, disturbance_force: np.ndarray,
+                   mass: float) -> np.ndarray:
+    """What an ideal accelerometer at the centre of mass measures, in the body frame [m/s^2]:
+    R^T (a + g e3) = (f_u e3 + R^T f_dist) / m, the acceleration less gravity."""
+    R = rotation(np.asarray(x, dtype=float)[6:9])
+    return (np.array([0.0, 0.0, thrust]) + R.T @ np.asarray(disturbance_force, dtype=float)) / mass

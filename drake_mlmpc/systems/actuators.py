@@ -1,0 +1,140 @@
+"""The realistic vehicle's rotors and IMU as LeafSystems (their equations are
+:mod:`drake_mlmpc.model.actuators`')."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from ..model.actuators import allocate, mixer_matrix, rotor_lag_rate, specific_force
+from ..model.params import ImuParams, QuadrotorParams, RotorParams
+
+
+class RotorActuators(LeafSystem):
+    """Four rotors through a mixer: the commanded collective thrust and torques become four
+    rotor thrusts (clipped to the rotors' limits), each reached through its first-order lag;
+    the vehicle feels what the rotors give.
+
+    .. pydrake_system::
+
+        name: RotorActuators
+        input_ports:
+        - command
+        output_ports:
+        - thrust_torque
+        - rotor_thrusts
+
+    Ports:
+        command (4): the commanded collective thrust f_u [N] and body torque tau [N m] (the
+            attitude loop's ``thrust_torque``).
+        thrust_torque (4): what the rotors give, M T: [f_u, tau] [N, N m]. No direct
+            feedthrough.
+        rotor_thrusts (4): each rotor's thrust T_i [N] (the continuous state).
+
+    The state starts at hover, m g / 4 each.
+    """
+
+    def __init__(self, params: QuadrotorParams, rotors: RotorParams = RotorParams()):
+        super().__init__()
+        if not isinstance(rotors, RotorParams):
+            raise TypeError(f"rotors must be RotorParams, got {type(rotors).__name__}")
+        self._rotors = rotors
+        self._mixer = mixer_matrix(params.arm_length, rotors.torque_coefficient)
+        self._low, self._high = rotors.min_rotor_thrust, rotors.rotor_limit(params)
+        hover = params.mass * params.gravity / 4.0
+        if not self._low <= hover <= self._high:
+            raise ValueError(f"the rotors cannot hover this vehicle: m g / 4 = {hover:.3g} N "
+                             f"outside [{self._low:g}, {self._high:g}] N")
+        self.DeclareContinuousState(BasicVector(np.full(4, hover)))
+        self._command = self.DeclareVectorInputPort("command", 4)
+        self.DeclareVectorOutputPort("thrust_torque", 4, self._calc_thrust_torque,
+                                     prerequisites_of_calc={self.xc_ticket()})
+        self.DeclareVectorOutputPort("rotor_thrusts", 4, self._calc_rotor_thrusts,
+                                     prerequisites_of_calc={self.xc_ticket()})
+
+    @property
+    def mixer(self) -> np.ndarray:
+        return self._mixer.copy()
+
+    def _thrusts(self, context) -> np.ndarray:
+        return context.get_continuous_state_vector().CopyToVector()
+
+    def _calc_thrust_torque(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self._mixer @ self._thrusts(context))
+
+    def _calc_rotor_thrusts(self, context, output: BasicVector) -> None:
+        output.SetFromVector(self._thrusts(context))
+
+    def DoCalcTimeDerivatives(self, context, derivatives) -> None:
+        target = allocate(self._command.Eval(context), self._mixer, self._low, self._high)
+        derivatives.get_mutable_vector().SetFromVector(rotor_lag_rate(
+            self._thrusts(context), target, self._rotors.time_constant_up,
+            self._rotors.time_constant_down))
+
+
+class Imu(LeafSystem):
+    """An accelerometer and a gyroscope at the centre of mass, sampled at ``imu.rate``: the
+    specific force (:func:`~drake_mlmpc.model.actuators.specific_force`) and the body rates,
+    each with its bias (a random walk) and white noise, and the frame's vibration on the
+    accelerometer.
+
+    .. pydrake_system::
+
+        name: Imu
+        input_ports:
+        - state
+        - thrust_torque
+        - disturbance_force (optional)
+        output_ports:
+        - imu
+
+    Ports:
+        state (12): the plant's true state.
+        thrust_torque (4): the thrust and torque the rotors give [N, N m].
+        disturbance_force (3): the inertial disturbance force [N]; zero when unconnected.
+        imu (6): [specific force (body) [m/s^2], body rates [rad/s]], held from the last
+            sample.
+
+    The samples and the biases are discrete state, drawn at each sample k from
+    (imu.seed, seed, k) with the densities of :class:`~drake_mlmpc.model.params.ImuParams`:
+    a white-noise sample has deviation density * sqrt(rate), a bias step walk * sqrt(1/rate).
+    """
+
+    def __init__(self, params: QuadrotorParams, imu: ImuParams = ImuParams(), seed: int = 0):
+        super().__init__()
+        if not isinstance(imu, ImuParams):
+            raise TypeError(f"imu must be ImuParams, got {type(imu).__name__}")
+        self._params, self._imu, self._seed = params, imu, int(seed)
+        self._period = 1.0 / imu.rate
+        self._state = self.DeclareVectorInputPort("state", 12)
+        self._thrust_torque = self.DeclareVectorInputPort("thrust_torque", 4)
+        self._disturbance = self.DeclareVectorInputPort("disturbance_force", 3)
+        # [sample (6), accelerometer bias (3), gyroscope bias (3)]
+        self.DeclareDiscreteState(12)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._sample)
+        self.DeclareVectorOutputPort("imu", 6, self._calc,
+                                     prerequisites_of_calc={self.xd_ticket()})
+
+    def _sample(self, context, values) -> None:
+        imu, dt = self._imu, self._period
+        step = round(context.get_time() / dt)
+        rng = np.random.default_rng((imu.seed, self._seed, step))
+        old = context.get_discrete_state(0).get_value()
+        bias_a = old[6:9] + imu.accel_random_walk * math.sqrt(dt) * rng.standard_normal(3)
+        bias_g = old[9:12] + imu.gyro_random_walk * math.sqrt(dt) * rng.standard_normal(3)
+        x = self._state.Eval(context)
+        f_dist = (self._disturbance.Eval(context) if self._disturbance.HasValue(context)
+                  else np.zeros(3))
+        t = context.get_time()
+        vibration = imu.vibration_amplitude * np.sin(
+            2.0 * math.pi * imu.vibration_frequency * t + np.array([0.0, 2.1, 4.2]))
+        accel = (specific_force(x, self._thrust_torque.Eval(context)[0], f_dist,
+                                self._params.mass) + bias_a + vibration
+                 + imu.accel_noise_density / math.sqrt(dt) * rng.standard_normal(3))
+        gyro = x[9:12] + bias_g + imu.gyro_noise_density / math.sqrt(dt) * rng.standard_normal(3)
+        values.get_mutable_vector(0).SetFromVector(np.concatenate([accel, gyro, bias_a, bias_g]))
+
+    def _calc(self, context, output: BasicVector) -> None:
+        output.SetFromVector(context.get_discrete_state(0).get_value()[0:6])

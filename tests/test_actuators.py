@@ -1,0 +1,131 @@
+"""The realistic vehicle's rotors, mixer and IMU: the mixer's geometry and its inverse, each
+rotor's lag and limits, the accelerometer's specific force against the dynamics module, the
+noise at the datasheet's densities, and the systems wired into a scenario's vehicle."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+from drake_mlmpc.model.actuators import allocate, mixer_matrix, rotor_lag_rate, specific_force
+from drake_mlmpc.model.dynamics import E3, full_dynamics, rotation
+from drake_mlmpc.model.params import (ImuParams, QuadrotorParams, RotorParams, VehicleModel)
+from drake_mlmpc.systems.actuators import Imu, RotorActuators
+
+PARAMS = QuadrotorParams()
+
+
+def test_the_mixer_is_the_rotors_geometry_and_allocation_inverts_it():
+    M = mixer_matrix(PARAMS.arm_length, 0.016)
+    d = PARAMS.arm_length / math.sqrt(2)
+    positions = np.array([[d, -d], [-d, d], [d, d], [-d, -d]])  # front right, rear left, ...
+    for i, (x, y) in enumerate(positions):  # r x (T e3) = (y T, -x T, 0)
+        np.testing.assert_allclose(M[1:3, i], [y, -x])
+    command = np.array([10.0, 0.05, -0.03, 0.01])
+    thrusts = allocate(command, M, 0.0, 6.25)
+    np.testing.assert_allclose(M @ thrusts, command, atol=1e-12)
+    # A roll torque raises the left rotors (y > 0) and lowers the right ones.
+    roll = allocate([10.0, 0.2, 0.0, 0.0], M, 0.0, 6.25)
+    assert roll[1] > 2.5 and roll[2] > 2.5 and roll[0] < 2.5 and roll[3] < 2.5
+    clipped = allocate([10.0, 5.0, 0.0, 0.0], M, 0.0, 6.25)  # beyond what rotors have
+    assert clipped.min() == 0.0 and clipped.max() == 6.25
+
+
+def test_a_rotor_lags_its_command_faster_up_than_down():
+    rate = rotor_lag_rate(np.array([2.0, 2.0]), np.array([3.0, 1.0]), 0.0125, 0.025)
+    np.testing.assert_allclose(rate, [1.0 / 0.0125, -1.0 / 0.025])
+    builder = DiagramBuilder()
+    rotors = builder.AddSystem(RotorActuators(PARAMS, RotorParams()))
+    hover = PARAMS.mass * PARAMS.gravity
+    command = builder.AddSystem(ConstantVectorSource([hover + 4.0, 0.0, 0.0, 0.0]))
+    builder.Connect(command.get_output_port(), rotors.GetInputPort("command"))
+    log = LogVectorOutput(rotors.GetOutputPort("thrust_torque"), builder, 0.0005)
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    simulator.AdvanceTo(0.15)  # 12 rising time constants
+    data = log.FindLog(simulator.get_context())
+    t, f = data.sample_times(), data.data()[0]
+    assert f[0] == pytest.approx(hover)  # starts at hover
+    at_tau = np.interp(0.0125, t, f)
+    assert (at_tau - hover) / 4.0 == pytest.approx(1 - math.exp(-1), abs=0.01)
+    assert f[-1] == pytest.approx(hover + 4.0, abs=1e-3)
+
+
+def test_rotors_that_cannot_hover_the_vehicle_are_refused():
+    with pytest.raises(ValueError, match="cannot hover"):
+        RotorActuators(PARAMS, RotorParams(max_rotor_thrust=2.0))
+
+
+def test_the_specific_force_is_the_dynamics_acceleration_less_gravity_in_the_body_frame():
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        x = np.concatenate([rng.normal(size=6), rng.uniform(-0.6, 0.6, 3), rng.normal(size=3)])
+        u = np.concatenate([[rng.uniform(5, 15)], rng.normal(scale=0.05, size=3)])
+        f_dist = rng.normal(size=3)
+        v_dot = full_dynamics(x, u, f_dist, PARAMS)[3:6]
+        expected = rotation(x[6:9]).T @ (v_dot + PARAMS.gravity * E3)
+        np.testing.assert_allclose(specific_force(x, u[0], f_dist, PARAMS.mass), expected,
+                                   atol=1e-12)
+
+
+def _imu_log(imu: ImuParams, duration: float):
+    builder = DiagramBuilder()
+    sensor = builder.AddSystem(Imu(PARAMS, imu, seed=3))
+    state = builder.AddSystem(ConstantVectorSource(np.zeros(12)))  # level, at rest
+    thrust = builder.AddSystem(ConstantVectorSource([PARAMS.mass * PARAMS.gravity, 0, 0, 0]))
+    builder.Connect(state.get_output_port(), sensor.GetInputPort("state"))
+    builder.Connect(thrust.get_output_port(), sensor.GetInputPort("thrust_torque"))
+    log = LogVectorOutput(sensor.GetOutputPort("imu"), builder, 1.0 / imu.rate)
+    simulator = Simulator(builder.Build())
+    simulator.AdvanceTo(duration)
+    return log.FindLog(simulator.get_context()).data().T[2:]
+
+
+def test_the_imu_measures_gravity_in_hover_with_the_datasheets_white_noise():
+    imu = ImuParams(accel_random_walk=0.0, gyro_random_walk=0.0, vibration_amplitude=0.0)
+    samples = _imu_log(imu, 10.0)
+    np.testing.assert_allclose(samples[:, 0:3].mean(axis=0), [0, 0, PARAMS.gravity], atol=0.01)
+    np.testing.assert_allclose(samples[:, 3:6].mean(axis=0), 0.0, atol=2e-3)
+    std_a = imu.accel_noise_density * math.sqrt(imu.rate)
+    std_g = imu.gyro_noise_density * math.sqrt(imu.rate)
+    np.testing.assert_allclose(samples[:, 0:3].std(axis=0), std_a, rtol=0.1)
+    np.testing.assert_allclose(samples[:, 3:6].std(axis=0), std_g, rtol=0.1)
+
+
+def test_the_imu_biases_walk_and_the_frame_vibrates():
+    walking = _imu_log(ImuParams(accel_noise_density=0.0, gyro_noise_density=0.0,
+                                 vibration_amplitude=0.0, accel_random_walk=0.5), 4.0)
+    drift = walking[-1, 0:3] - walking[0, 0:3]
+    assert np.all(np.abs(drift) > 1e-3) and np.all(np.abs(drift) < 5 * 0.5 * math.sqrt(4.0))
+    shaking = _imu_log(ImuParams(accel_noise_density=0.0, accel_random_walk=0.0,
+                                 gyro_noise_density=0.0, gyro_random_walk=0.0,
+                                 vibration_amplitude=0.5, vibration_frequency=7.0), 2.0)
+    assert shaking[:, 0].max() == pytest.approx(0.5, abs=0.02)
+
+
+def test_a_realistic_vehicle_is_wired_in_and_ideal_is_left_as_it_was(basis, metric):
+    from drake_mlmpc.flight.runner import build, fly
+    from drake_mlmpc.scenario.scenario import figure8
+    sc = figure8(12.0, duration=2.0)
+    sc = replace(sc, mpc=replace(sc.mpc, backend="rti", period=0.02))
+    realistic = replace(sc, vehicle=VehicleModel(kind="realistic"))
+    names = {s.get_name() for s in build("nominal", realistic, basis=basis,
+                                         metric=metric).diagram.GetSystems()}
+    assert {"rotors", "imu", "state_delay"} <= names
+    ideal_names = {s.get_name() for s in build("nominal", sc, basis=basis,
+                                               metric=metric).diagram.GetSystems()}
+    assert not {"rotors", "imu", "state_delay"} & ideal_names
+    ideal = fly("nominal", sc, basis, metric).metrics["rmse"]
+    lagged = fly("nominal", realistic, basis, metric).metrics["rmse"]
+    assert lagged != ideal and lagged < 2 * ideal  # the rotors lag; the nominal stack copes
+
+
+def test_a_vehicle_kind_or_delay_that_cannot_be_is_refused():
+    with pytest.raises(ValueError, match="vehicle kind"):
+        VehicleModel(kind="heavy")
+    with pytest.raises(ValueError, match="state_delay"):
+        VehicleModel(kind="realistic", state_delay=0.007)
