@@ -31,10 +31,15 @@ def test_a_run_writes_its_html_recording_and_plots(tmp_path):
     commands = embedded_commands(html)
     for name in (b"quadrotor", b"rotor0", b"reference", b"plan_knots", b"set_animation"):
         assert name in commands, name
-    # Every configuration's vehicle is in the one replay, each under its own path.
+    # Every configuration's vehicle is in the one replay, each under its own path, with its
+    # reference, and its plan where it has a planner (indi flies the reference itself).
+    planned = {r.configuration for r in runs if r.metrics["solves"] > 0}
+    assert planned == set(names()) - {"indi"}
     for config in names():
         assert f"visualizer/{config}".encode() in commands, config
-        assert f"mlmpc/{config}/plan_knots".encode() in commands, config
+        assert f"mlmpc/{config}/reference".encode() in commands, config
+        if config in planned:
+            assert f"mlmpc/{config}/plan_knots".encode() in commands, config
     # The legend on the page: each configuration in its registry colour, and the clock.
     from drake_mlmpc.flight.configurations import colour_of
     from drake_mlmpc.report.replay import CLOCK_ID, LEGEND_ID

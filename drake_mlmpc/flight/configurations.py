@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from typing import Callable, Mapping, Optional
 
 from ..core.registry import Registry, import_object
+from ..model.params import IndiParams
 from .artefacts import load_artefacts
 from ..tube.scope import planner_tubes
 
@@ -244,3 +245,26 @@ register(Configuration("ml-mpc", "the full method: ML-MPC (phi a_hat in the pred
 register(Configuration("ml-mpc-paper", "the paper's configuration 3 as Theorem 1 reads: "
                                        "ML-MPC + CBAC cancelling phi(x) a_hat - phi(x_d) a_hat",
                        _ml_mpc_paper))
+
+
+def _indi(scenario, meshcat=None, basis=None, metric=None, disturbance=None,
+          params: IndiParams = IndiParams()):
+    """INDI on the reference; on a course with obstacles (which the reference crosses), on
+    the nominal planner's plan, as indi-mpc."""
+    from ..diagrams.indi import build_indi
+    return build_indi(scenario, meshcat, disturbance, params,
+                      planner=bool(scenario.obstacles))
+
+
+def _indi_mpc(scenario, meshcat=None, basis=None, metric=None, disturbance=None,
+              params: IndiParams = IndiParams()):
+    from ..diagrams.indi import build_indi
+    return build_indi(scenario, meshcat, disturbance, params, planner=True)
+
+
+register(Configuration("indi", "INDI on the thrust vector flying the reference, from the "
+                               "IMU's acceleration (Smeur et al.; Tal & Karaman): the "
+                               "practitioners' wind controller (with obstacles: as indi-mpc)",
+                       _indi, IndiParams()))
+register(Configuration("indi-mpc", "nominal MPC + an INDI position loop on its plan, from the "
+                                   "IMU's acceleration", _indi_mpc, IndiParams()))

@@ -884,3 +884,27 @@ class VehicleModel:
 
 #: The step of a realistic vehicle's state delay [s].
 STATE_DELAY_STEP = 0.005
+
+
+@dataclass(frozen=True)
+class IndiParams:
+    """The INDI position loop's parameters (:mod:`drake_mlmpc.systems.indi`).
+
+    Fields:
+        k_p: position gain [1/s^2]; k_d: velocity gain [1/s] (Tal & Karaman's textbook loop
+            flies 64 and 16).
+        cutoff: the low-pass filter's cutoff on the measured acceleration and the applied
+            thrust, the same on both [Hz] (second-order Butterworth).
+        increment: False flies the same loop without the increment (T_c = m (a_des + g e3),
+            a PD with the plan's feed-forward): what INDI adds, measured.
+    """
+
+    k_p: float = 64.0
+    k_d: float = 16.0
+    cutoff: float = 30.0
+    increment: bool = True
+
+    def __post_init__(self):
+        check_nonnegative("k_p", self.k_p)
+        check_nonnegative("k_d", self.k_d)
+        check_positive("cutoff", self.cutoff)

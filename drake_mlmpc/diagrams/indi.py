@@ -1,0 +1,94 @@
+"""The practitioners' INDI configurations: an INDI position loop that reads the IMU
+(:class:`~drake_mlmpc.systems.indi.IndiPositionController`) flying the reference itself
+(``indi``, as it is flown on a trajectory planned offline), or the nominal planner's plan
+(``indi-mpc``)."""
+
+from __future__ import annotations
+
+from typing import Optional
+
+from pydrake.geometry import Meshcat
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
+
+from ..planner.problem import MpcProblem
+from ..scenario.scenario import Scenario
+from ..systems.actuators import Imu
+from ..model.params import IndiParams
+from ..systems.indi import IndiPositionController, ReferenceFeedForward
+from ..systems.mpc import NominalMpc
+from .wiring import (BuiltDiagram, DisturbanceFactory, add_loggers, add_reference,
+                     add_scenario_vehicle, add_visualization, check_scenario)
+
+
+def build_indi(scenario: Scenario, meshcat: Optional[Meshcat] = None,
+               disturbance: Optional[DisturbanceFactory] = None,
+               params: IndiParams = IndiParams(), planner: bool = True) -> BuiltDiagram:
+    """reference -> NominalMpc -> INDI position loop -> geometric attitude loop -> plant, or
+    with ``planner=False`` reference -> INDI position loop (the reference's state and its
+    acceleration as the plan, :class:`~drake_mlmpc.systems.indi.ReferenceFeedForward`);
+    without a planner, a course with obstacles is refused (the reference crosses them).
+
+    The INDI loop reads the vehicle's IMU ("imu"; on the ideal vehicle, which has none, an
+    IMU of ``scenario.vehicle.imu`` is added, reading the commanded thrust as applied) and the
+    applied thrust: the rotors' on a realistic vehicle (their measured thrust), the attitude
+    loop's command on the ideal one. Obstacles are kept out of the plan as the nominal
+    configuration keeps them."""
+    check_scenario(scenario)
+    obstacles = scenario.obstacles
+    if obstacles and not planner:
+        raise ValueError(f"scenario {scenario.name!r} has obstacles, which the reference "
+                         f"crosses: INDI on the reference cannot fly it (fly indi-mpc, INDI on "
+                         f"the nominal planner's plan)")
+    builder = DiagramBuilder()
+    reference = add_reference(builder, scenario)
+    if planner:
+        planner = builder.AddSystem(NominalMpc(
+            scenario.quadrotor, scenario.mpc,
+            MpcProblem(scenario.quadrotor, scenario.mpc, None, obstacles) if obstacles
+            else None, scenario.faults))
+        planner.set_name("planner")
+        desired_state = planner.GetOutputPort("desired_state")
+        desired_input = planner.GetOutputPort("desired_input")
+    else:
+        planner = None
+        feed = builder.AddSystem(ReferenceFeedForward(scenario.quadrotor))
+        feed.set_name("feed_forward")
+        builder.Connect(reference.GetOutputPort("acceleration"), feed.GetInputPort("acceleration"))
+        desired_state = reference.GetOutputPort("reference")
+        desired_input = feed.GetOutputPort("desired_input")
+    surface = reference.GetOutputPort("surface_state") if scenario.is_landing else None
+    vehicle = add_scenario_vehicle(builder, scenario, surface, disturbance)
+    applied = (vehicle.rotors.GetOutputPort("thrust_torque") if vehicle.rotors is not None
+               else vehicle.attitude.GetOutputPort("thrust_torque"))
+    imu = vehicle.imu
+    if imu is None:
+        imu = builder.AddSystem(Imu(scenario.simulated_quadrotor, scenario.vehicle.imu,
+                                    scenario.faults.seed))
+        imu.set_name("imu")
+        builder.Connect(vehicle.plant.get_output_port(), imu.GetInputPort("state"))
+        builder.Connect(applied, imu.GetInputPort("thrust_torque"))
+        builder.Connect(vehicle.disturbance.GetOutputPort("disturbance_force"),
+                        imu.GetInputPort("disturbance_force"))
+    indi = builder.AddSystem(IndiPositionController(scenario.quadrotor, params,
+                                                    scenario.vehicle.imu.rate))
+    indi.set_name("indi")
+    builder.Connect(vehicle.measured, indi.GetInputPort("state"))
+    builder.Connect(desired_state, indi.GetInputPort("desired_state"))
+    builder.Connect(desired_input, indi.GetInputPort("desired_input"))
+    builder.Connect(imu.GetOutputPort("imu"), indi.GetInputPort("imu"))
+    builder.Connect(applied, indi.GetInputPort("applied"))
+    builder.Connect(indi.GetOutputPort("attitude_command"),
+                    vehicle.attitude.GetInputPort("attitude_command"))
+    if planner is not None:
+        builder.Connect(vehicle.measured, planner.GetInputPort("state"))
+        builder.Connect(reference.GetOutputPort("reference_horizon"),
+                        planner.GetInputPort("reference_horizon"))
+    loggers = add_loggers(builder, scenario, vehicle, reference, planner)
+    desired = LogVectorOutput(desired_state, builder, scenario.log_period)
+    desired.set_name("desired_state_logger")
+    if meshcat is not None:
+        add_visualization(builder, scenario, meshcat, vehicle.plant, planner, reference)
+    diagram = builder.Build()
+    diagram.set_name(f"indi:{scenario.name}")
+    return BuiltDiagram(diagram, scenario, *loggers, loggers={"desired_state": desired})
