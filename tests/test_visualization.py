@@ -32,9 +32,9 @@ def test_a_run_writes_its_html_recording_and_plots(tmp_path):
     for name in (b"quadrotor", b"rotor0", b"reference", b"plan_knots", b"set_animation"):
         assert name in commands, name
     # Every configuration's vehicle is in the one replay, each under its own path, with its
-    # reference, and its plan where it has a planner (indi flies the reference itself).
+    # reference, and its plan where it has a planner (indi and l1 fly the reference itself).
     planned = {r.configuration for r in runs if r.metrics["solves"] > 0}
-    assert planned == set(names()) - {"indi"}
+    assert planned == set(names()) - {"indi", "l1"}
     for config in names():
         assert f"visualizer/{config}".encode() in commands, config
         assert f"mlmpc/{config}/reference".encode() in commands, config

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from typing import Callable, Mapping, Optional
 
 from ..core.registry import Registry, import_object
-from ..model.params import IndiParams
+from ..model.params import IndiParams, L1Params
 from .artefacts import load_artefacts
 from ..tube.scope import planner_tubes
 
@@ -251,14 +251,14 @@ def _indi(scenario, meshcat=None, basis=None, metric=None, disturbance=None,
           params: IndiParams = IndiParams()):
     """INDI on the reference; on a course with obstacles (which the reference crosses), on
     the nominal planner's plan, as indi-mpc."""
-    from ..diagrams.indi import build_indi
+    from ..diagrams.loops import build_indi
     return build_indi(scenario, meshcat, disturbance, params,
                       planner=bool(scenario.obstacles))
 
 
 def _indi_mpc(scenario, meshcat=None, basis=None, metric=None, disturbance=None,
               params: IndiParams = IndiParams()):
-    from ..diagrams.indi import build_indi
+    from ..diagrams.loops import build_indi
     return build_indi(scenario, meshcat, disturbance, params, planner=True)
 
 
@@ -268,3 +268,17 @@ register(Configuration("indi", "INDI on the thrust vector flying the reference, 
                        _indi, IndiParams()))
 register(Configuration("indi-mpc", "nominal MPC + an INDI position loop on its plan, from the "
                                    "IMU's acceleration", _indi_mpc, IndiParams()))
+
+
+def _l1(scenario, meshcat=None, basis=None, metric=None, disturbance=None,
+        params: L1Params = L1Params()):
+    """L1 on the reference; on a course with obstacles, on the nominal planner's plan."""
+    from ..diagrams.loops import build_l1
+    return build_l1(scenario, meshcat, disturbance, params, planner=bool(scenario.obstacles))
+
+
+register(Configuration("l1", "L1 adaptive augmentation of the geometric controller (a state "
+                             "predictor, the piecewise-constant law, a low-pass filter; Wu et "
+                             "al.) flying the reference (with obstacles: the nominal plan)",
+                       _l1, L1Params()))
+

@@ -908,3 +908,30 @@ class IndiParams:
         check_nonnegative("k_p", self.k_p)
         check_nonnegative("k_d", self.k_d)
         check_positive("cutoff", self.cutoff)
+
+
+@dataclass(frozen=True)
+class L1Params:
+    """The L1 adaptive augmentation's parameters (:mod:`drake_mlmpc.systems.l1`).
+
+    Fields:
+        k_p: position gain [1/s^2]; k_d: velocity gain [1/s] of the baseline loop (as INDI's).
+        predictor_pole: a, the state predictor's error dynamics A_s = -a I [1/s].
+        cutoff: the low-pass filter C(s) on the adapted force, first order [Hz].
+        rate: the adaptation's sampling rate, T_s = 1 / rate [Hz].
+        adaptation: False flies the baseline loop alone (no compensation): what L1 adds,
+            measured.
+    """
+
+    k_p: float = 64.0
+    k_d: float = 16.0
+    predictor_pole: float = 20.0
+    cutoff: float = 5.0
+    rate: float = 200.0
+    adaptation: bool = True
+
+    def __post_init__(self):
+        check_nonnegative("k_p", self.k_p)
+        check_nonnegative("k_d", self.k_d)
+        for name in ("predictor_pole", "cutoff", "rate"):
+            check_positive(name, getattr(self, name))

@@ -1,7 +1,8 @@
-"""The practitioners' INDI configurations: an INDI position loop that reads the IMU
-(:class:`~drake_mlmpc.systems.indi.IndiPositionController`) flying the reference itself
-(``indi``, as it is flown on a trajectory planned offline), or the nominal planner's plan
-(``indi-mpc``)."""
+"""The practitioners' position loops as configurations: INDI, which reads the IMU
+(:class:`~drake_mlmpc.systems.indi.IndiPositionController`), and L1 adaptive augmentation
+(:class:`~drake_mlmpc.systems.l1.L1PositionController`), each flying the reference itself
+(``indi``, ``l1``: as they are flown on a trajectory planned offline) or the nominal
+planner's plan (``indi-mpc``)."""
 
 from __future__ import annotations
 
@@ -14,8 +15,9 @@ from pydrake.systems.primitives import LogVectorOutput
 from ..planner.problem import MpcProblem
 from ..scenario.scenario import Scenario
 from ..systems.actuators import Imu
-from ..model.params import IndiParams
+from ..model.params import IndiParams, L1Params
 from ..systems.indi import IndiPositionController, ReferenceFeedForward
+from ..systems.l1 import L1PositionController
 from ..systems.mpc import NominalMpc
 from .wiring import (BuiltDiagram, DisturbanceFactory, add_loggers, add_reference,
                      add_scenario_vehicle, add_visualization, check_scenario)
@@ -24,22 +26,45 @@ from .wiring import (BuiltDiagram, DisturbanceFactory, add_loggers, add_referenc
 def build_indi(scenario: Scenario, meshcat: Optional[Meshcat] = None,
                disturbance: Optional[DisturbanceFactory] = None,
                params: IndiParams = IndiParams(), planner: bool = True) -> BuiltDiagram:
-    """reference -> NominalMpc -> INDI position loop -> geometric attitude loop -> plant, or
-    with ``planner=False`` reference -> INDI position loop (the reference's state and its
-    acceleration as the plan, :class:`~drake_mlmpc.systems.indi.ReferenceFeedForward`);
-    without a planner, a course with obstacles is refused (the reference crosses them).
+    """The INDI loop (named "indi") on the nominal plan or the reference
+    (:func:`build_position_loop`); it reads the vehicle's IMU ("imu"; on the ideal vehicle,
+    which has none, an IMU of ``scenario.vehicle.imu`` is added, reading the commanded
+    thrust as applied)."""
+    return build_position_loop(
+        scenario, "indi", IndiPositionController(scenario.quadrotor, params,
+                                                 scenario.vehicle.imu.rate),
+        True, meshcat, disturbance, planner)
 
-    The INDI loop reads the vehicle's IMU ("imu"; on the ideal vehicle, which has none, an
-    IMU of ``scenario.vehicle.imu`` is added, reading the commanded thrust as applied) and the
-    applied thrust: the rotors' on a realistic vehicle (their measured thrust), the attitude
-    loop's command on the ideal one. Obstacles are kept out of the plan as the nominal
-    configuration keeps them."""
+
+def build_l1(scenario: Scenario, meshcat: Optional[Meshcat] = None,
+             disturbance: Optional[DisturbanceFactory] = None,
+             params: L1Params = L1Params(), planner: bool = True) -> BuiltDiagram:
+    """The L1-augmented loop (named "l1") on the nominal plan or the reference
+    (:func:`build_position_loop`)."""
+    return build_position_loop(scenario, "l1", L1PositionController(scenario.quadrotor, params),
+                               False, meshcat, disturbance, planner)
+
+
+def build_position_loop(scenario: Scenario, name: str, loop, needs_imu: bool,
+                        meshcat: Optional[Meshcat] = None,
+                        disturbance: Optional[DisturbanceFactory] = None,
+                        planner: bool = True) -> BuiltDiagram:
+    """reference -> NominalMpc -> ``loop`` -> geometric attitude loop -> plant, or with
+    ``planner=False`` reference -> ``loop`` (the reference's state and its acceleration as
+    the plan, :class:`~drake_mlmpc.systems.indi.ReferenceFeedForward`); without a planner, a
+    course with obstacles is refused (the reference crosses them).
+
+    ``loop`` is a position loop with inputs state, desired_state, desired_input, applied
+    (and imu, with ``needs_imu``) and the output attitude_command. The applied thrust is the
+    rotors' on a realistic vehicle (their measured thrust), the attitude loop's command on
+    the ideal one. Obstacles are kept out of the plan as the nominal configuration keeps
+    them."""
     check_scenario(scenario)
     obstacles = scenario.obstacles
     if obstacles and not planner:
         raise ValueError(f"scenario {scenario.name!r} has obstacles, which the reference "
-                         f"crosses: INDI on the reference cannot fly it (fly indi-mpc, INDI on "
-                         f"the nominal planner's plan)")
+                         f"crosses: {name} on the reference cannot fly it (fly it on the "
+                         f"nominal planner's plan)")
     builder = DiagramBuilder()
     reference = add_reference(builder, scenario)
     if planner:
@@ -62,7 +87,7 @@ def build_indi(scenario: Scenario, meshcat: Optional[Meshcat] = None,
     applied = (vehicle.rotors.GetOutputPort("thrust_torque") if vehicle.rotors is not None
                else vehicle.attitude.GetOutputPort("thrust_torque"))
     imu = vehicle.imu
-    if imu is None:
+    if imu is None and needs_imu:
         imu = builder.AddSystem(Imu(scenario.simulated_quadrotor, scenario.vehicle.imu,
                                     scenario.faults.seed))
         imu.set_name("imu")
@@ -70,15 +95,15 @@ def build_indi(scenario: Scenario, meshcat: Optional[Meshcat] = None,
         builder.Connect(applied, imu.GetInputPort("thrust_torque"))
         builder.Connect(vehicle.disturbance.GetOutputPort("disturbance_force"),
                         imu.GetInputPort("disturbance_force"))
-    indi = builder.AddSystem(IndiPositionController(scenario.quadrotor, params,
-                                                    scenario.vehicle.imu.rate))
-    indi.set_name("indi")
-    builder.Connect(vehicle.measured, indi.GetInputPort("state"))
-    builder.Connect(desired_state, indi.GetInputPort("desired_state"))
-    builder.Connect(desired_input, indi.GetInputPort("desired_input"))
-    builder.Connect(imu.GetOutputPort("imu"), indi.GetInputPort("imu"))
-    builder.Connect(applied, indi.GetInputPort("applied"))
-    builder.Connect(indi.GetOutputPort("attitude_command"),
+    loop = builder.AddSystem(loop)
+    loop.set_name(name)
+    builder.Connect(vehicle.measured, loop.GetInputPort("state"))
+    builder.Connect(desired_state, loop.GetInputPort("desired_state"))
+    builder.Connect(desired_input, loop.GetInputPort("desired_input"))
+    if needs_imu:
+        builder.Connect(imu.GetOutputPort("imu"), loop.GetInputPort("imu"))
+    builder.Connect(applied, loop.GetInputPort("applied"))
+    builder.Connect(loop.GetOutputPort("attitude_command"),
                     vehicle.attitude.GetInputPort("attitude_command"))
     if planner is not None:
         builder.Connect(vehicle.measured, planner.GetInputPort("state"))
@@ -90,5 +115,5 @@ def build_indi(scenario: Scenario, meshcat: Optional[Meshcat] = None,
     if meshcat is not None:
         add_visualization(builder, scenario, meshcat, vehicle.plant, planner, reference)
     diagram = builder.Build()
-    diagram.set_name(f"indi:{scenario.name}")
+    diagram.set_name(f"{name}:{scenario.name}")
     return BuiltDiagram(diagram, scenario, *loggers, loggers={"desired_state": desired})
