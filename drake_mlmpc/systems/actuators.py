@@ -29,7 +29,7 @@ class RotorActuators(LeafSystem):
     Ports:
         command (4): the commanded collective thrust f_u [N] and body torque tau [N m] (the
             attitude loop's ``thrust_torque``).
-        thrust_torque (4): what the rotors give, M T: [f_u, tau] [N, N m]. No direct
+        thrust_torque (4): what the rotors give, M T: f_u [N] and tau [N m]. No direct
             feedthrough.
         rotor_thrusts (4): each rotor's thrust T_i [N] (the continuous state).
 
