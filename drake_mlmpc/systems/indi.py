@@ -39,6 +39,21 @@ def lowpass_step(x: np.ndarray, z: np.ndarray, b: np.ndarray, a: np.ndarray):
     return y, np.stack([b[1] * x - a[1] * y + z[1], b[2] * x - a[2] * y])
 
 
+def desired_acceleration(x: np.ndarray, x_d: np.ndarray, u_d: np.ndarray,
+                         params: QuadrotorParams, k_p: float, k_d: float) -> np.ndarray:
+    """a_des = a_plan + K_p (p_d - p) + K_d (v_d - v) [m/s^2], with the plan's acceleration
+    a_plan = r3(eta_d) f_u / m - g e3 (the position loops' shared baseline)."""
+    a_plan = thrust_direction(x_d[6:9]) * u_d[0] / params.mass - params.gravity * E3
+    return a_plan + k_p * (x_d[0:3] - x[0:3]) + k_d * (x_d[3:6] - x[3:6])
+
+
+def attitude_command(thrust_vector: np.ndarray, x_d: np.ndarray, u_d: np.ndarray) -> np.ndarray:
+    """[|T|, eta_c, eta_d rates] (7): a thrust vector flown by the attitude loop, at the plan's
+    yaw and with its Euler rates as the feed-forward."""
+    eta_c = euler_from_thrust_direction(thrust_vector, x_d[8])
+    return np.concatenate([[float(np.linalg.norm(thrust_vector))], eta_c, u_d[1:4]])
+
+
 def indi_thrust_vector(applied_filtered: np.ndarray, acceleration_filtered: np.ndarray,
                        desired_acceleration: np.ndarray, mass: float) -> np.ndarray:
     """T_c = T_f + m (a_des - a_f) [N]: the increment of incremental nonlinear dynamic
@@ -118,16 +133,14 @@ class IndiPositionController(LeafSystem):
 
     def _command(self, context, output: BasicVector) -> None:
         x, x_d, u_d = self._state.Eval(context), self._x_d.Eval(context), self._u_d.Eval(context)
-        m, g, indi = self._params.mass, self._params.gravity, self._indi
-        a_plan = thrust_direction(x_d[6:9]) * u_d[0] / m - g * E3
-        a_des = a_plan + indi.k_p * (x_d[0:3] - x[0:3]) + indi.k_d * (x_d[3:6] - x[3:6])
+        m, indi = self._params.mass, self._indi
+        a_des = desired_acceleration(x, x_d, u_d, self._params, indi.k_p, indi.k_d)
         if indi.increment:
             filtered = context.get_discrete_state(0).get_value()
             T = indi_thrust_vector(filtered[3:6], filtered[0:3], a_des, m)
         else:
-            T = m * (a_des + g * E3)
-        eta_c = euler_from_thrust_direction(T, x_d[8])
-        output.SetFromVector(np.concatenate([[float(np.linalg.norm(T))], eta_c, u_d[1:4]]))
+            T = m * (a_des + self._params.gravity * E3)
+        output.SetFromVector(attitude_command(T, x_d, u_d))
 
 
 class ReferenceFeedForward(LeafSystem):

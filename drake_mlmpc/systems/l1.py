@@ -17,8 +17,9 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from ..model.dynamics import E3, euler_from_thrust_direction, thrust_direction
+from ..model.dynamics import E3, thrust_direction
 from ..model.params import L1Params, QuadrotorParams
+from .indi import attitude_command, desired_acceleration
 
 
 def l1_adaptation(velocity_error: np.ndarray, mass: float, pole: float,
@@ -90,11 +91,9 @@ class L1PositionController(LeafSystem):
 
     def _command(self, context, output: BasicVector) -> None:
         x, x_d, u_d = self._state.Eval(context), self._x_d.Eval(context), self._u_d.Eval(context)
-        m, g, l1 = self._params.mass, self._params.gravity, self._l1
-        a_plan = thrust_direction(x_d[6:9]) * u_d[0] / m - g * E3
-        a_des = a_plan + l1.k_p * (x_d[0:3] - x[0:3]) + l1.k_d * (x_d[3:6] - x[3:6])
-        T = m * (a_des + g * E3)
+        l1 = self._l1
+        a_des = desired_acceleration(x, x_d, u_d, self._params, l1.k_p, l1.k_d)
+        T = self._params.mass * (a_des + self._params.gravity * E3)
         if l1.adaptation:
             T = T - context.get_discrete_state(0).get_value()[6:9]
-        eta_c = euler_from_thrust_direction(T, x_d[8])
-        output.SetFromVector(np.concatenate([[float(np.linalg.norm(T))], eta_c, u_d[1:4]]))
+        output.SetFromVector(attitude_command(T, x_d, u_d))
