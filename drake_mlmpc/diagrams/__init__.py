@@ -7,11 +7,11 @@ from ..core.moved import module_getattr as _module_getattr
 from .adaptive import build_ml_mpc, build_mpc_ml_cbac
 from .nominal import build_nominal_mpc
 from .wiring import (BuiltDiagram, DisturbanceFactory, Vehicle, Viewer, add_estimator,
-                     add_loggers, add_plant_loop, add_reference, add_scenario_vehicle,
+                     add_imu, add_loggers, add_plant_loop, add_reference, add_scenario_vehicle,
                      add_tracking, add_visualization, check_scenario, make_disturbance)
 
 __all__ = ["BuiltDiagram", "DisturbanceFactory", "build_nominal_mpc", "build_mpc_ml_cbac",
-           "build_ml_mpc", "Viewer", "Vehicle", "add_estimator", "add_loggers",
+           "build_ml_mpc", "Viewer", "Vehicle", "add_estimator", "add_imu", "add_loggers",
            "add_plant_loop", "add_reference", "add_scenario_vehicle", "add_tracking",
            "add_visualization", "check_scenario", "make_disturbance"]
 

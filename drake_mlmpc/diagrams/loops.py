@@ -14,12 +14,11 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from ..planner.problem import MpcProblem
 from ..scenario.scenario import Scenario
-from ..systems.actuators import Imu
 from ..model.params import IndiParams, L1Params
 from ..systems.indi import IndiPositionController, ReferenceFeedForward
 from ..systems.l1 import L1PositionController
 from ..systems.mpc import NominalMpc
-from .wiring import (BuiltDiagram, DisturbanceFactory, add_loggers, add_reference,
+from .wiring import (BuiltDiagram, DisturbanceFactory, add_imu, add_loggers, add_reference,
                      add_scenario_vehicle, add_visualization, check_scenario)
 
 
@@ -88,13 +87,8 @@ def build_position_loop(scenario: Scenario, name: str, loop, needs_imu: bool,
                else vehicle.attitude.GetOutputPort("thrust_torque"))
     imu = vehicle.imu
     if imu is None and needs_imu:
-        imu = builder.AddSystem(Imu(scenario.simulated_quadrotor, scenario.vehicle.imu,
-                                    scenario.faults.seed))
-        imu.set_name("imu")
-        builder.Connect(vehicle.plant.get_output_port(), imu.GetInputPort("state"))
-        builder.Connect(applied, imu.GetInputPort("thrust_torque"))
-        builder.Connect(vehicle.disturbance.GetOutputPort("disturbance_force"),
-                        imu.GetInputPort("disturbance_force"))
+        imu = add_imu(builder, scenario.simulated_quadrotor, scenario.vehicle.imu,
+                      scenario.faults.seed, vehicle.plant, vehicle.disturbance, applied)
     loop = builder.AddSystem(loop)
     loop.set_name(name)
     builder.Connect(vehicle.measured, loop.GetInputPort("state"))

@@ -184,12 +184,7 @@ def add_plant_loop(builder: DiagramBuilder, believed: QuadrotorParams, disturban
         rotors.set_name("rotors")
         builder.Connect(applied, rotors.GetInputPort("command"))
         applied = rotors.GetOutputPort("thrust_torque")
-        imu = builder.AddSystem(Imu(simulated, vehicle.imu, faults.seed))
-        imu.set_name("imu")
-        builder.Connect(plant.get_output_port(), imu.GetInputPort("state"))
-        builder.Connect(applied, imu.GetInputPort("thrust_torque"))
-        builder.Connect(dist.GetOutputPort("disturbance_force"),
-                        imu.GetInputPort("disturbance_force"))
+        imu = add_imu(builder, simulated, vehicle.imu, faults.seed, plant, dist, applied)
     # The attitude loop reads its state at once (a flight stack's rate loop runs on the gyro);
     # the position controllers read it late on a realistic vehicle (the estimator's output).
     builder.Connect(measured, attitude.GetInputPort("state"))
@@ -207,6 +202,20 @@ def add_plant_loop(builder: DiagramBuilder, believed: QuadrotorParams, disturban
     counter.set_name("saturation_counter")
     builder.Connect(attitude.GetOutputPort("saturated"), counter.GetInputPort("flag"))
     return Vehicle(plant, dist, None, attitude, measured, rotors, imu)
+
+
+def add_imu(builder: DiagramBuilder, simulated: QuadrotorParams, imu_params, seed: int, plant,
+            disturbance, applied) -> Imu:
+    """Adds an IMU ("imu") of ``imu_params`` on the vehicle ``simulated``: it reads the
+    ``plant``'s state, the ``applied`` thrust and torque (an output port) and the
+    ``disturbance`` source's force."""
+    imu = builder.AddSystem(Imu(simulated, imu_params, seed))
+    imu.set_name("imu")
+    builder.Connect(plant.get_output_port(), imu.GetInputPort("state"))
+    builder.Connect(applied, imu.GetInputPort("thrust_torque"))
+    builder.Connect(disturbance.GetOutputPort("disturbance_force"),
+                    imu.GetInputPort("disturbance_force"))
+    return imu
 
 
 def add_tracking(builder: DiagramBuilder, vehicle: Vehicle, believed: QuadrotorParams,
