@@ -129,3 +129,36 @@ def test_a_vehicle_kind_or_delay_that_cannot_be_is_refused():
         VehicleModel(kind="heavy")
     with pytest.raises(ValueError, match="state_delay"):
         VehicleModel(kind="realistic", state_delay=0.007)
+    with pytest.raises(ValueError, match="time constant 0.002 s"):
+        from drake_mlmpc.scenario.scenario import figure8
+        replace(figure8(1.0), vehicle=VehicleModel(
+            kind="realistic", rotors=RotorParams(time_constant_up=0.002)))
+
+
+def test_the_state_delay_holds_its_start_then_hands_on_the_state_late():
+    from drake_mlmpc.systems.actuators import StateDelay
+    builder = DiagramBuilder()
+    ramp = builder.AddSystem(_Ramp())
+    delay = builder.AddSystem(StateDelay(0.005, 2, 1, initial=[7.0]))
+    builder.Connect(ramp.get_output_port(), delay.get_input_port())
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    sub = delay.GetMyContextFromRoot(context)
+    # Before initialization (where the other systems' own initialization reads it): the start.
+    assert delay.get_output_port().Eval(sub)[0] == 7.0
+    simulator = Simulator(diagram, context)
+    simulator.Initialize()
+    assert delay.get_output_port().Eval(sub)[0] == pytest.approx(0.0)  # filled with u(0)
+    simulator.AdvanceTo(0.0301)
+    # Two periods before the last sample, at 0.030: u(0.020) = 0.020.
+    assert delay.get_output_port().Eval(sub)[0] == pytest.approx(0.020)
+    with pytest.raises(ValueError, match="steps"):
+        StateDelay(0.005, 0)
+
+
+class _Ramp(__import__("pydrake.systems.framework", fromlist=["LeafSystem"]).LeafSystem):
+    """u(t) = t."""
+
+    def __init__(self):
+        super().__init__()
+        self.DeclareVectorOutputPort("u", 1, lambda c, o: o.SetFromVector([c.get_time()]))

@@ -71,8 +71,7 @@ def build_adaptive_configuration(scenario: Scenario, planner, basis, metric, lab
         builder.Connect(measured, nominal_state.GetInputPort("state"))
         builder.Connect(estimator.GetOutputPort("adaptation"),
                         nominal_state.GetInputPort("adaptation"))
-        builder.Connect(vehicle.attitude.GetOutputPort("thrust_torque"),
-                        nominal_state.GetInputPort("thrust_torque"))
+        builder.Connect(vehicle.applied, nominal_state.GetInputPort("thrust_torque"))
         if surface is not None:
             builder.Connect(surface, nominal_state.GetInputPort("surface_state"))
         builder.Connect(nominal_state.GetOutputPort("nominal_state"),

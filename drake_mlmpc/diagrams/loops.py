@@ -96,7 +96,9 @@ def build_position_loop(scenario: Scenario, name: str, loop, needs_imu: bool,
     builder.Connect(desired_input, loop.GetInputPort("desired_input"))
     if needs_imu:
         builder.Connect(imu.GetOutputPort("imu"), loop.GetInputPort("imu"))
-    builder.Connect(applied, loop.GetInputPort("applied"))
+    # INDI pairs the thrust with the IMU (both of now); L1's predictor pairs it with the
+    # state it reads (both as late).
+    builder.Connect(applied if needs_imu else vehicle.applied, loop.GetInputPort("applied"))
     builder.Connect(loop.GetOutputPort("attitude_command"),
                     vehicle.attitude.GetInputPort("attitude_command"))
     if planner is not None:

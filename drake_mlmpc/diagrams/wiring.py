@@ -14,10 +14,10 @@ import numpy as np
 from pydrake.geometry import (Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Rgba,
                               SceneGraph)
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import DiscreteTimeDelay, LogVectorOutput, VectorLogSink
+from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from ..model.params import STATE_DELAY_STEP, FaultParams, QuadrotorParams, VehicleModel
-from ..systems.actuators import Imu, RotorActuators
+from ..systems.actuators import Imu, RotorActuators, StateDelay
 from ..scenario.scenario import Scenario
 from ..systems.attitude import GeometricAttitudeController
 from ..systems.disturbance import WindGroundEffectSource, check_disturbance_source
@@ -135,8 +135,10 @@ class Vehicle:
     """The flying part of every configuration: plant, disturbance source, position
     feedback and attitude loop, wired together. ``measured`` is the output port the
     controllers read the state from: the plant's, or a noisy "sensor"'s (delayed on a
-    realistic vehicle); a realistic vehicle also has its ``rotors`` (output
-    ``thrust_torque``: what they give, ``rotor_thrusts``) and its ``imu`` (output ``imu``)."""
+    realistic vehicle), and ``applied`` the thrust and torque in step with it (the attitude
+    loop's command on the ideal vehicle; the rotors' thrust, delayed as the state is, on a
+    realistic one); a realistic vehicle also has its ``rotors`` (output ``thrust_torque``:
+    what they give, ``rotor_thrusts``) and its ``imu`` (output ``imu``)."""
 
     plant: QuadrotorPlant
     disturbance: LeafSystem
@@ -145,12 +147,13 @@ class Vehicle:
     measured: object = None
     rotors: Optional[LeafSystem] = None
     imu: Optional[LeafSystem] = None
+    applied: object = None
 
 
 def add_plant_loop(builder: DiagramBuilder, believed: QuadrotorParams, disturbance: LeafSystem,
                    attitude_gains, surface_state=None, faults: FaultParams = FaultParams(),
                    simulated: Optional[QuadrotorParams] = None,
-                   vehicle: VehicleModel = VehicleModel()) -> Vehicle:
+                   vehicle: VehicleModel = VehicleModel(), start_state=None) -> Vehicle:
     """Adds the plant ("plant", simulating ``simulated``, default ``believed``), the
     ``disturbance`` source ("disturbance", wired by the contract of
     :mod:`drake_mlmpc.systems.disturbance`), the attitude loop ("attitude", tuned for
@@ -160,7 +163,9 @@ def add_plant_loop(builder: DiagramBuilder, believed: QuadrotorParams, disturban
     position controller (``Vehicle.tracking`` is None). A ``realistic`` ``vehicle`` puts its
     rotors ("rotors": the mixer, each rotor's lag and limits) between the attitude loop and
     the plant, adds its IMU ("imu") and delays the state the position controllers read
-    ("state_delay"; the attitude loop reads it at once, as a rate loop reads its gyro)."""
+    ("state_delay"; the attitude loop reads it at once, as a rate loop reads its gyro), and
+    the rotors' thrust with it ("applied_delay", ``Vehicle.applied``); the delays start
+    holding ``start_state`` (default: at rest at the origin) and hover thrust."""
     plant = builder.AddSystem(QuadrotorPlant(believed if simulated is None else simulated))
     plant.set_name("plant")
     measured = plant.get_output_port()
@@ -188,20 +193,28 @@ def add_plant_loop(builder: DiagramBuilder, believed: QuadrotorParams, disturban
     # The attitude loop reads its state at once (a flight stack's rate loop runs on the gyro);
     # the position controllers read it late on a realistic vehicle (the estimator's output).
     builder.Connect(measured, attitude.GetInputPort("state"))
+    # What the position controllers read as applied is in step with the state they read: on
+    # a realistic vehicle the rotors' thrust, delayed as the state is.
+    in_step = applied
     if vehicle.realistic:
         steps = int(round(vehicle.state_delay / STATE_DELAY_STEP))
         if steps:
-            delay = builder.AddSystem(DiscreteTimeDelay(STATE_DELAY_STEP, steps, 12))
+            delay = builder.AddSystem(StateDelay(STATE_DELAY_STEP, steps, 12, start_state))
             delay.set_name("state_delay")
             builder.Connect(measured, delay.get_input_port())
             measured = delay.get_output_port()
+            hover = np.array([simulated.mass * simulated.gravity, 0.0, 0.0, 0.0])
+            delay = builder.AddSystem(StateDelay(STATE_DELAY_STEP, steps, 4, hover))
+            delay.set_name("applied_delay")
+            builder.Connect(applied, delay.get_input_port())
+            in_step = delay.get_output_port()
     builder.Connect(applied, plant.GetInputPort("thrust_torque"))
     if dist.HasInputPort("thrust_torque"):
         builder.Connect(applied, dist.GetInputPort("thrust_torque"))
     counter = builder.AddSystem(SampleCounter(0.01))
     counter.set_name("saturation_counter")
     builder.Connect(attitude.GetOutputPort("saturated"), counter.GetInputPort("flag"))
-    return Vehicle(plant, dist, None, attitude, measured, rotors, imu)
+    return Vehicle(plant, dist, None, attitude, measured, rotors, imu, in_step)
 
 
 def add_imu(builder: DiagramBuilder, simulated: QuadrotorParams, imu_params, seed: int, plant,
@@ -251,7 +264,8 @@ def add_scenario_vehicle(builder: DiagramBuilder, scenario: Scenario, surface_st
     :func:`make_disturbance`'s source and its vehicle model (``scenario.vehicle``)."""
     return add_plant_loop(builder, scenario.quadrotor, make_disturbance(scenario, disturbance),
                           scenario.attitude, surface_state, scenario.faults,
-                          scenario.simulated_quadrotor, scenario.vehicle)
+                          scenario.simulated_quadrotor, scenario.vehicle,
+                          scenario.start_state())
 
 
 def add_visualization(builder: DiagramBuilder, scenario: Scenario, meshcat, plant,
@@ -377,8 +391,7 @@ def add_estimator(builder: DiagramBuilder, scenario: Scenario, basis, vehicle: V
                                               metric=metric))
     est.set_name("estimator")
     builder.Connect(vehicle.measured, est.GetInputPort("state"))
-    builder.Connect(vehicle.attitude.GetOutputPort("thrust_torque"),
-                    est.GetInputPort("thrust_torque"))
+    builder.Connect(vehicle.applied, est.GetInputPort("thrust_torque"))
     if scenario.is_landing:
         builder.Connect(reference.GetOutputPort("surface_state"), est.GetInputPort("surface_state"))
     if desired is not None:

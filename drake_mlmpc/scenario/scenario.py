@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from typing import Callable, Dict, Optional, Union
 
@@ -9,7 +10,8 @@ import numpy as np
 
 from ..model.params import (AeroParams, AttitudeGains, CbacParams, EstimatorParams, FaultParams,
                             GroundEffectParams, IntegratorParams, MpcParams, QuadrotorParams,
-                            TrackingGains, TruthModel, VehicleModel, WindProfile, check_vector)
+                            TrackingGains, TruthModel, VehicleModel, WindProfile, check_vector,
+                            STATE_DELAY_STEP)
 from ..model.obstacles import Obstacle
 from ..model.trajectories import Figure8, PlatformMotion, Transit
 
@@ -88,6 +90,16 @@ class Scenario:
             raise ValueError(
                 f"reference gravity ({self.reference.gravity!r} m/s^2) differs from the "
                 f"vehicle's ({self.quadrotor.gravity!r} m/s^2)")
+        if self.vehicle.realistic and self.integrator.fixed_step:
+            # The rotors' lag is integrated with the plant: in fixed steps longer than its
+            # time constant the explicit scheme is inaccurate, and past twice it unstable.
+            step = min(self.integrator.max_step, 1.0 / self.vehicle.imu.rate,
+                       STATE_DELAY_STEP if self.vehicle.state_delay else math.inf)
+            lag = min(self.vehicle.rotors.time_constant_up, self.vehicle.rotors.time_constant_down)
+            if step > lag:
+                raise ValueError(
+                    f"the rotors' time constant {lag:g} s is shorter than the integrator's "
+                    f"step {step:g} s: set integrator.max_step to at most {lag:g} s")
         if isinstance(self.reference, PlatformMotion) and \
                 self.ground_effect.surface_radius != self.reference.radius:
             object.__setattr__(self, "ground_effect",

@@ -113,17 +113,24 @@ class Imu(LeafSystem):
         self._disturbance = self.DeclareVectorInputPort("disturbance_force", 3)
         # [sample (6), accelerometer bias (3), gyroscope bias (3)]
         self.DeclareDiscreteState(12)
+        # A first sample at initialization, so that a reader sampling at t = 0 sees the
+        # vehicle's specific force, not zeros.
+        self.DeclareInitializationDiscreteUpdateEvent(self._first_sample)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._sample)
         self.DeclareVectorOutputPort("imu", 6, self._calc,
                                      prerequisites_of_calc={self.xd_ticket()})
 
-    def _sample(self, context, values) -> None:
+    def _first_sample(self, context, values) -> None:
+        self._sample(context, values, walk=False)
+
+    def _sample(self, context, values, walk: bool = True) -> None:
         imu, dt = self._imu, self._period
         step = round(context.get_time() / dt)
         rng = np.random.default_rng((imu.seed, self._seed, step))
         old = context.get_discrete_state(0).get_value()
-        bias_a = old[6:9] + imu.accel_random_walk * math.sqrt(dt) * rng.standard_normal(3)
-        bias_g = old[9:12] + imu.gyro_random_walk * math.sqrt(dt) * rng.standard_normal(3)
+        walk = math.sqrt(dt) if walk else 0.0
+        bias_a = old[6:9] + imu.accel_random_walk * walk * rng.standard_normal(3)
+        bias_g = old[9:12] + imu.gyro_random_walk * walk * rng.standard_normal(3)
         x = self._state.Eval(context)
         f_dist = (self._disturbance.Eval(context) if self._disturbance.HasValue(context)
                   else np.zeros(3))
@@ -138,3 +145,58 @@ class Imu(LeafSystem):
 
     def _calc(self, context, output: BasicVector) -> None:
         output.SetFromVector(context.get_discrete_state(0).get_value()[0:6])
+
+
+class StateDelay(LeafSystem):
+    """The state as a flight stack's estimator hands it on: the input ``steps`` samples of
+    ``period`` late (a shift register sampled every ``period``).
+
+    .. pydrake_system::
+
+        name: StateDelay
+        input_ports:
+        - state
+        output_ports:
+        - delayed_state
+
+    Ports:
+        state (n): the state (the plant's, or a sensor's).
+        delayed_state (n): the input sampled ``steps`` periods before the last sample (as
+            Drake's DiscreteTimeDelay hands it on). No direct feedthrough.
+
+    The register is discrete state. It starts holding ``initial`` (default zeros; the
+    flight's start state, so that the controllers' own initialization, which reads this
+    output before any event of this system, sees it) and is filled with the input at
+    initialization (the state at t = 0, as a register that had run before the start
+    would hold it).
+    """
+
+    def __init__(self, period: float, steps: int, size: int = 12, initial=None):
+        super().__init__()
+        if not period > 0.0:
+            raise ValueError(f"period must be positive, got {period!r}")
+        if not (isinstance(steps, (int, np.integer)) and steps >= 1):
+            raise ValueError(f"steps must be a whole number of at least 1, got {steps!r}")
+        self._steps, self._size = int(steps), int(size)
+        self._input = self.DeclareVectorInputPort("state", self._size)
+        initial = np.zeros(self._size) if initial is None else np.asarray(initial, float)
+        if initial.shape != (self._size,) or not np.all(np.isfinite(initial)):
+            raise ValueError(f"initial must be {self._size} finite values, got {initial!r}")
+        # steps + 1 samples: the newest, and the one handed on, ``steps`` periods older.
+        self.DeclareDiscreteState(np.tile(initial, self._steps + 1))
+        self.DeclareInitializationDiscreteUpdateEvent(self._fill)
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._shift)
+        self.DeclareVectorOutputPort("delayed_state", self._size, self._calc,
+                                     prerequisites_of_calc={self.xd_ticket()})
+
+    def _fill(self, context, values) -> None:
+        values.get_mutable_vector(0).SetFromVector(np.tile(self._input.Eval(context),
+                                                           self._steps + 1))
+
+    def _shift(self, context, values) -> None:
+        old = context.get_discrete_state(0).get_value()
+        values.get_mutable_vector(0).SetFromVector(
+            np.concatenate([old[self._size:], self._input.Eval(context)]))
+
+    def _calc(self, context, output: BasicVector) -> None:
+        output.SetFromVector(context.get_discrete_state(0).get_value()[0:self._size])
