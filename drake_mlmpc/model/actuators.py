@@ -30,9 +30,21 @@ def mixer_matrix(arm_length: float, torque_coefficient: float) -> np.ndarray:
 
 def allocate(thrust_torque: np.ndarray, mixer: np.ndarray, low: float,
              high: float) -> np.ndarray:
-    """The rotor thrusts T [N] that give ``thrust_torque`` (f_u, tau), each clipped to
-    [low, high]: what a real mixer commands when a torque asks for more than a rotor has."""
-    return np.clip(np.linalg.solve(mixer, np.asarray(thrust_torque, dtype=float)), low, high)
+    """The rotor thrusts T [N] that give ``thrust_torque`` (f_u, tau) within [low, high],
+    the torque kept before the collective thrust, as a flight stack's mixer desaturates
+    (PX4's multirotor mixer): where a rotor would leave its range, every rotor is shifted
+    by the same amount (which changes the collective thrust only, the mixer's rows of
+    torque summing to zero) until it fits; where the spread of the rotors is wider than the
+    range, it is centred in it and the rotors beyond are clipped (the torque is then short
+    too)."""
+    thrusts = np.linalg.solve(mixer, np.asarray(thrust_torque, dtype=float))
+    top, bottom = float(thrusts.max()), float(thrusts.min())
+    if top > high or bottom < low:
+        if top - bottom <= high - low:
+            thrusts = thrusts + ((high - top) if top > high else (low - bottom))
+        else:
+            thrusts = thrusts + 0.5 * ((high + low) - (top + bottom))
+    return np.clip(thrusts, low, high)
 
 
 def rotor_lag_rate(thrust: np.ndarray, command: np.ndarray, time_constant_up: float,
