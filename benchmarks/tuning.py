@@ -1,18 +1,27 @@
-"""The tuning search: the planner's weights, the a_dot model and the estimator's start for the
-full method (ml-mpc), then the PID's integral gain for nominal-pid, on tuning seeds only.
+"""The tuning search: every configuration's own values, on tuning seeds only, by one
+coordinate search.
 
 A coordinate search: each stage flies its candidates (each the best so far with one group
-of values changed) on the tuning grid below and keeps the one with the lowest objective
-(if it is at least 1 % below the best so far's),
-the geometric mean of ml-mpc's RMSE over the grid's runs (the mean of log RMSE: every
-scenario counts by its relative error, not by its size). The grid: one lap of the
-figure-8 (wind 4-13 m/s, any direction), the figure-8 in a swinging wind (6-12 m/s mean,
-+- 4 m/s at 0.4 Hz) and the ground landing (3-6 m/s), all in-class, the
+of values changed: scenario ``changes``, or the configuration's ``params``) on the tuning
+grid below and keeps the one with the lowest objective (if it is at least 1 % below the
+best so far's), the geometric mean of the configuration's RMSE over the grid's runs (the
+mean of log RMSE: every scenario counts by its relative error, not by its size). The grid:
+one lap of the figure-8 (wind 4-13 m/s, any direction), the figure-8 in a swinging wind
+(6-12 m/s mean, +- 4 m/s at 0.4 Hz) and the ground landing (3-6 m/s), all in-class, the
 campaigns' sensor noise, RTI at 50 Hz, seeds 1000-1005: the evaluation flies seeds 0-19
-and four truths this never sees. Each stage is a campaign of variants (``configurations:
-[{name, configuration, changes}]``), its table written to ``OUTPUT/stage-<i>.csv``.
+and truths this never sees. Each stage is a campaign of variants (``configurations:
+[{name, configuration, changes, params}]``), its table written to ``OUTPUT/stage-*.csv``;
+a rerun resumes the stages flown before.
 
-    python benchmarks/tuning.py [--workers 2] [--seeds 1000 6] [--output out/tuning]
+``--vehicle realistic`` (the default) searches every configuration on the realistic
+vehicle (:data:`REALISTIC`: the planner's weights and the estimator for the full method,
+the position loops' gains for ``nominal``, ``nominal-pid``, ``indi``, ``indi-mpc`` and
+``l1``, L1's predictor and filter, INDI's filter, the estimator for the other learned
+configurations). ``--vehicle ideal`` is the search that chose the ideal vehicle's values
+(version 0.6: :data:`STAGES` for ml-mpc, then the PID's integral gain).
+
+    python benchmarks/tuning.py [--vehicle realistic|ideal] [--configurations indi l1 ...]
+                                [--workers 2] [--seeds 1000 6] [--output out/tuning]
 """
 
 import argparse
@@ -84,10 +93,75 @@ STAGES = [
 PID_GAINS = (3.0, 6.0, 12.0, 24.0, 48.0, 96.0)
 
 
-def _spec(name, variants, seeds, output, backend="rti"):
+def _loop_gains(pairs):
+    return [{"params": {"k_p": kp, "k_d": kd}} for kp, kd in pairs]
+
+
+#: The position loops' (k_p [1/s^2], k_d [1/s]) tried: the textbook 64 and 16 (a double pole
+#: at 8 rad/s) is the start; double poles at 5, 6, 7 and 10 rad/s, and 8 rad/s less and more
+#: damped.
+LOOP_GAINS = ((25.0, 10.0), (36.0, 12.0), (49.0, 14.0), (100.0, 20.0), (64.0, 12.0),
+              (64.0, 24.0))
+
+#: The estimator's candidates for the learned configurations: its a_dot model and its start.
+ESTIMATOR = [
+    {}, {"changes": {"estimator": {"rate_time_constant": 0.25, "rate_process_noise": 200.0}}},
+    {"changes": {"estimator": {"rate_time_constant": 0.5, "rate_process_noise": 50.0}}},
+    {"changes": {"estimator": {"initial_covariance_scale": 4.0}}},
+    {"changes": {"estimator": {"process_noise": 2.0}}}]
+
+#: The search on the realistic vehicle, configuration by configuration, each from the
+#: library's values. The planner's weights are chosen on the full method (ml-mpc, first)
+#: and every configuration with a planner flies them; every stage's first candidate is "no
+#: change" (the best so far).
+REALISTIC = {
+    "ml-mpc": [
+        ("position and velocity weights", [{}] + [
+            {"changes": {"mpc": {"position_weight": _weights(p), "velocity_weight": _weights(v)}}}
+            for p, v in ((10.0, 1.0), (40.0, 1.0), (80.0, 1.0), (20.0, 2.0), (40.0, 4.0),
+                         (20.0, 0.5))]),
+        ("input weights", [{}, {"changes": {"mpc": {"thrust_weight": 0.05}}},
+                           {"changes": {"mpc": {"thrust_weight": 0.002}}},
+                           {"changes": {"mpc": {"rate_weight": 0.05}}},
+                           {"changes": {"mpc": {"rate_weight": 0.5}}}]),
+        ("estimator", ESTIMATOR)],
+    "ml-cbac": [("estimator", ESTIMATOR)],
+    "ml-cbac-diff": [("estimator", ESTIMATOR)],
+    "ml-mpc-paper": [("estimator", ESTIMATOR)],
+    "offset-free": [("estimator", ESTIMATOR)],
+    "nominal": [("position loop gains", [{}] + [
+        {"changes": {"tracking": {"k_position": _weights(kp), "k_velocity": _weights(kv)}}}
+        for kp, kv in ((9.0, 6.0), (25.0, 10.0), (36.0, 12.0), (16.0, 4.0))])],
+    "nominal-pid": [("integral gain", [{}] + [
+        {"params": {"k_integral": _weights(k)}} for k in (3.0, 12.0, 24.0)])],
+    "indi": [("position loop gains", [{}] + _loop_gains(LOOP_GAINS)),
+             ("the filter's cutoff [Hz]", [{}] + [{"params": {"cutoff": c}}
+                                                  for c in (10.0, 20.0, 45.0)])],
+    "indi-mpc": [("position loop gains", [{}] + _loop_gains(LOOP_GAINS)),
+                 ("the filter's cutoff [Hz]", [{}] + [{"params": {"cutoff": c}}
+                                                      for c in (10.0, 20.0, 45.0)])],
+    "l1": [("position loop gains", [{}] + _loop_gains(LOOP_GAINS)),
+           ("predictor pole [1/s] and filter cutoff [Hz]", [{}] + [
+               {"params": {"predictor_pole": a, "cutoff": c}}
+               for a, c in ((10.0, 2.0), (40.0, 10.0), (20.0, 10.0), (20.0, 2.0))]),
+           # With the campaigns' noise every gain of the first stage lost the vehicle through
+           # the 5 Hz filter (the law's gain m / T_s passes 4 N per 0.02 m/s of velocity
+           # noise): the gains again, on the filter chosen.
+           ("position loop gains, again", [{}] + _loop_gains(((64.0, 16.0),) + LOOP_GAINS)),
+           ("filter cutoff [Hz], again", [{}] + [{"params": {"cutoff": c}}
+                                                 for c in (1.0, 3.0)])],
+}
+
+#: What the realistic search gives each configuration that it does not tune itself: the
+#: nominal position loop's gains, which the PID's integral gain is tuned on.
+INHERITS = {"nominal-pid": "nominal"}
+
+
+def _spec(name, variants, seeds, output, backend="rti", vehicle="ideal"):
     return {"name": name, "output": output, "backend": backend, "reference": None,
             "configurations": variants, "seeds": {"start": seeds[0], "count": seeds[1]},
-            "scenarios": SCENARIOS, "truths": [{"name": "in-class"}], "noise": NOISE}
+            "scenarios": [dict(s, vehicle={"kind": vehicle}) for s in SCENARIOS],
+            "truths": [{"name": "in-class"}], "noise": NOISE}
 
 
 def _objective(rows, label):
@@ -102,57 +176,72 @@ def _objective(rows, label):
     return float(np.exp(np.mean(np.log(rmse)))), {k: float(np.mean(v)) for k, v in cells.items()}
 
 
-#: The robustness constraint every candidate must meet: the configuration tuned (the full
-#: method, or nominal-pid for its gain) on 3 s of the
-#: figure-8 in a 12 m/s crosswind with weak actuators (12 N of thrust, 0.05 N m of torque:
-#: tests/test_faults.py's saturation flight), RTI, no noise, must stay within 0.15 m RMSE.
-#: Stiffer plans ask for more than these actuators give and can lose the vehicle.
+#: The robustness constraint every candidate must meet: the configuration tuned on 3 s of
+#: the figure-8 in a 12 m/s crosswind with weak actuators, RTI, no noise, on the vehicle
+#: searched, must stay within 0.15 m RMSE. Stiffer loops ask for more than these actuators
+#: give and can lose the vehicle. The ideal vehicle's are tests/test_faults.py's saturation
+#: flight (12 N of thrust, 0.05 N m of torque); the realistic vehicle's are rotors of 3 N
+#: each (12 N together), whose torque is what their differences give: with the ideal
+#: vehicle's 0.05 N m clip on top, every configuration but nominal lost the realistic
+#: vehicle (ml-mpc 0.69 m; indi loses both vehicles already at 0.1 N m).
 SATURATION_LIMIT = 0.15
+WEAK = {"ideal": {"max_thrust": 12.0, "max_torque": [0.05, 0.05, 0.05]},
+        "realistic": {"max_thrust": 12.0}}
 
 
-def _saturation_rmse(changes, configuration="ml-mpc"):
+def _saturation_rmse(candidate, configuration="ml-mpc", vehicle="ideal"):
     from drake_mlmpc.flight.artefacts import load_artefacts
-    from drake_mlmpc.model.params import QuadrotorParams
     from drake_mlmpc.flight.runner import fly
     from drake_mlmpc.scenario.files import scenario_from_dict, scenario_to_dict
     from drake_mlmpc.scenario.scenario import figure8
-    weak = {"quadrotor": {"max_thrust": 12.0, "max_torque": [0.05, 0.05, 0.05]},
-            "mpc": {"backend": "rti", "period": 0.02}}
-    data = _merge(_merge(scenario_to_dict(figure8(12.0, duration=3.0)), weak), changes)
+    weak = {"quadrotor": WEAK[vehicle], "mpc": {"backend": "rti", "period": 0.02},
+            "vehicle": {"kind": vehicle}}
+    data = _merge(_merge(scenario_to_dict(figure8(12.0, duration=3.0)), weak),
+                  candidate.get("changes", {}))
     basis, metric = load_artefacts()
     return fly(configuration, scenario_from_dict(data, "the saturation flight"), basis,
-               metric).metrics["rmse"]
+               metric, params=candidate.get("params") or None).metrics["rmse"]
 
 
-def _describe(changes):
+def _describe(candidate):
     parts = []
-    for group, values in changes.items():
+    for group, values in list(candidate.get("changes", {}).items()) + [
+            ("params", candidate.get("params", {}))]:
         for key, value in values.items():
             v = value[0] if isinstance(value, list) else value
             parts.append(f"{key}={v:g}" if isinstance(v, float) else f"{key}={v}")
     return ", ".join(parts) or "(as before)"
 
 
+def _combine(best, candidate):
+    """The best so far with ``candidate``'s changes and parameters over it."""
+    return {"changes": _merge(best.get("changes", {}), candidate.get("changes", {})),
+            "params": {**best.get("params", {}), **candidate.get("params", {})}}
+
+
 def _stage(title, index, configuration, candidates, best, args, backend="rti", seeds=None,
-           decide=True):
-    variants = [{"name": f"c{i}", "configuration": configuration,
-                 "changes": _merge(best, c) if c else dict(best)} for i, c in enumerate(candidates)]
+           decide=True, vehicle="ideal"):
+    combined = [_combine(best, c) for c in candidates]
+    variants = [{"name": f"c{i}", "configuration": configuration, "changes": c["changes"],
+                 **({"params": c["params"]} if c["params"] else {})}
+                for i, c in enumerate(combined)]
     # Named by what the stage flies: a rerun reuses (resumes) a stage flown before.
-    key = hashlib.sha1(json.dumps(variants, sort_keys=True).encode()).hexdigest()[:10]
+    key = hashlib.sha1(json.dumps([variants, vehicle] if vehicle != "ideal" else variants,
+                                  sort_keys=True).encode()).hexdigest()[:10]
     output = os.path.join(args.output, f"stage-{index}-{key}.csv")
     start = time.perf_counter()
-    run_campaign(_spec(f"tuning-{index}", variants, seeds or args.seeds, output, backend),
-                 output, LocalExecutor(args.workers), progress=False)
+    run_campaign(_spec(f"tuning-{index}", variants, seeds or args.seeds, output, backend,
+                       vehicle), output, LocalExecutor(args.workers), progress=False)
     rows = read_results(output)
-    print(f"\nstage {index}: {title} ({configuration}, {backend}; {len(rows)} runs in "
-          f"{time.perf_counter() - start:.0f} s)")
+    print(f"\nstage {index}: {title} ({configuration}, {backend}, the {vehicle} vehicle; "
+          f"{len(rows)} runs in {time.perf_counter() - start:.0f} s)")
     names = [s["name"] for s in SCENARIOS]
     print(f"{'candidate':<52}" + "".join(f"{n[:15]:>16}" for n in names)
           + f"{'saturated':>10}{'objective':>11}")
     scored = []
     for i, c in enumerate(candidates):
         value, cells = _objective(rows, f"c{i}")
-        weak = _saturation_rmse(variants[i]["changes"], configuration)
+        weak = _saturation_rmse(combined[i], configuration, vehicle)
         scored.append(value if weak < SATURATION_LIMIT else math.inf)
         print(f"{_describe(c)[-51:]:<52}" + "".join(f"{cells.get(n, math.nan):>16.4f}"
                                                     for n in names)
@@ -166,43 +255,97 @@ def _stage(title, index, configuration, candidates, best, args, backend="rti", s
     if not scored[chosen] < 0.99 * scored[0]:
         chosen = 0
     print(f"chosen: {_describe(candidates[chosen])}")
-    return variants[chosen]["changes"]
+    return combined[chosen]
 
 
-def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--seeds", type=int, nargs=2, default=(1000, 6), metavar=("FIRST", "COUNT"))
-    parser.add_argument("--output", default="out/tuning")
-    parser.add_argument("--stages", type=int, nargs="*", default=None,
-                        help="stage numbers to run (default: all, then the PID)")
-    args = parser.parse_args(argv)
-    os.makedirs(args.output, exist_ok=True)
-    best = START
+def search_realistic(args):
+    """Each configuration of ``args.configurations`` (default: every one of
+    :data:`REALISTIC`) searched on the realistic vehicle; returns {configuration: {changes,
+    params}} and writes it to OUTPUT/chosen-realistic.json."""
+    chosen, planner = {}, {}
+    for configuration in args.configurations or list(REALISTIC):
+        # Stage numbers by configuration (its place in REALISTIC), so that a rerun of some
+        # configurations finds the stages it flew before.
+        index = 100 + 10 * list(REALISTIC).index(configuration)
+        # Every configuration with a planner flies the full method's chosen weights.
+        best = {"changes": dict(planner), "params": {}}
+        if configuration in INHERITS and INHERITS[configuration] in chosen:
+            best = _combine(best, chosen[INHERITS[configuration]])
+        for title, candidates in REALISTIC[configuration]:
+            best = _stage(title, index, configuration, candidates, best, args,
+                          vehicle="realistic")
+            index += 1
+        if configuration == "ml-mpc":
+            planner = {"mpc": best["changes"].get("mpc", {})} if best["changes"].get("mpc") \
+                else {}
+        chosen[configuration] = best
+        print(f"{configuration}'s values: {_describe(best)}", flush=True)
+    with open(os.path.join(args.output, "chosen-realistic.json"), "w") as f:
+        json.dump(chosen, f, indent=1, sort_keys=True)
+    print(f"wrote {os.path.join(args.output, 'chosen-realistic.json')}")
+    return chosen
+
+
+def evaluation_variants(chosen):
+    """The campaign variants that fly each configuration with its chosen values (the
+    ``configurations`` of examples/campaigns/realistic.yaml)."""
+    return [{"name": c, "configuration": c,
+             **({"changes": v["changes"]} if v.get("changes") else {}),
+             **({"params": v["params"]} if v.get("params") else {})}
+            for c, v in chosen.items()]
+
+
+def search_ideal(args):
+    """The search that chose the ideal vehicle's values (version 0.6)."""
+    best = {"changes": START, "params": {}}
     for i, (title, candidates) in enumerate(STAGES):
         if args.stages is None or i in args.stages:
-            best = _stage(title, i, "ml-mpc", candidates, best, args)
+            best = _stage(title, i, "ml-mpc", [{"changes": c} for c in candidates], best, args)
     # The position weight is shared by both back ends: the chosen weight, half and twice it,
     # again on the paper's (Ipopt at 5 Hz; 2 seeds, its runs cost 5 times RTI's) and with
     # RTI, and the weight with the lowest geometric mean of the two objectives is kept.
-    chosen = best.get("mpc", {}).get("position_weight", [20.0])[0]
+    chosen = best["changes"].get("mpc", {}).get("position_weight", [20.0])[0]
     weights = (chosen / 2, chosen, 2 * chosen)
+    candidates = [{"changes": {"mpc": {"position_weight": _weights(w)}}} for w in weights]
     ipopt = _stage("the position weight on Ipopt at 5 Hz", len(STAGES) + 1, "ml-mpc",
-                   [{"mpc": {"position_weight": _weights(w)}} for w in weights],
-                   best, args, backend="ipopt", seeds=(args.seeds[0], 2), decide=False)
-    rti = _stage("the same weights with RTI", len(STAGES) + 2, "ml-mpc",
-                 [{"mpc": {"position_weight": _weights(w)}} for w in weights],
-                 best, args, decide=False)
+                   candidates, best, args, backend="ipopt", seeds=(args.seeds[0], 2),
+                   decide=False)
+    rti = _stage("the same weights with RTI", len(STAGES) + 2, "ml-mpc", candidates, best,
+                 args, decide=False)
     both = [math.sqrt(a * b) for a, b in zip(ipopt, rti)]
     print("position weight   rti    ipopt   geometric mean")
     for w, a, b, c in zip(weights, rti, ipopt, both):
         print(f"{w:>15g} {a:.4f}  {b:.4f}  {c:.4f}")
-    best = _merge(best, {"mpc": {"position_weight": _weights(weights[int(np.argmin(both))])}})
+    best = _combine(best, candidates[int(np.argmin(both))])
     print(f"\nthe full method's values: {_describe(best)}")
-    pid = [_merge(best, {"tracking": {"k_integral": [k, k, k]}}) for k in PID_GAINS]
+    pid = [{"changes": {"tracking": {"k_integral": [k, k, k]}}} for k in PID_GAINS]
     if args.stages is None or len(STAGES) in args.stages:
-        chosen = _stage("PID integral gain", len(STAGES), "nominal-pid", pid, {}, args)
+        chosen = _stage("PID integral gain", len(STAGES), "nominal-pid", pid,
+                        {"changes": {}, "params": {}}, args)
         print(f"nominal-pid's values: {_describe(chosen)}")
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--vehicle", choices=("realistic", "ideal"), default="realistic")
+    parser.add_argument("--configurations", nargs="*", default=None,
+                        help="the configurations searched on the realistic vehicle (default: "
+                             "all, in the order of REALISTIC)")
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--seeds", type=int, nargs=2, default=(1000, 6), metavar=("FIRST", "COUNT"))
+    parser.add_argument("--output", default="out/tuning")
+    parser.add_argument("--stages", type=int, nargs="*", default=None,
+                        help="the ideal search's stage numbers to run (default: all, then "
+                             "the PID)")
+    args = parser.parse_args(argv)
+    os.makedirs(args.output, exist_ok=True)
+    if args.vehicle == "ideal":
+        search_ideal(args)
+    else:
+        unknown = set(args.configurations or ()) - set(REALISTIC)
+        if unknown:
+            parser.error(f"no search for {sorted(unknown)}; searched: {list(REALISTIC)}")
+        search_realistic(args)
 
 
 if __name__ == "__main__":
