@@ -45,6 +45,8 @@ else:  # a tree before 0.10, its modules still flat
 basis, metric = load_artefacts()
 duration, qp = float(sys.argv[1]), sys.argv[2]
 sc = figure8(12.0, duration=duration)
+if hasattr(sc, "vehicle"):  # since 0.10: the vehicle every tree before it flies
+    sc = replace(sc, vehicle=replace(sc.vehicle, kind="ideal"))
 mpc = replace(sc.mpc, backend="rti", period=0.02)
 if qp != "osqp":
     mpc = replace(mpc, qp=qp)

@@ -27,10 +27,13 @@ ROOT = os.path.dirname(HERE)
 SPEC = os.path.join(ROOT, "examples", "campaigns", "reliability.yaml")
 
 
-def _spec(folder: str, seeds: int, qp: str) -> str:
+def _spec(folder: str, seeds: int, qp: str, tree: str = ROOT) -> str:
     with open(SPEC, encoding="utf-8") as f:
         spec = yaml.safe_load(f)
     spec["seeds"] = seeds
+    if not os.path.isdir(os.path.join(tree, "drake_mlmpc", "core")):
+        # A tree before 0.10 has no vehicle models (it flies the ideal vehicle the spec names).
+        spec.pop("vehicle", None)
     if qp != "osqp":
         spec["scenarios"] = [dict(s, mpc=dict(s.get("mpc", {}), qp=qp)) for s in spec["scenarios"]]
     path = os.path.join(folder, f"reliability-{qp}.yaml")
@@ -68,7 +71,7 @@ def compare(before: str, seeds: int = 20, workers: int = 2) -> str:
         results, tables = [], {}
         for name, tree, qp in cases:
             table = os.path.join(folder, name.replace(", ", "-") + ".csv")
-            results.append((name,) + fly(tree, _spec(folder, seeds, qp), table, workers))
+            results.append((name,) + fly(tree, _spec(folder, seeds, qp, tree), table, workers))
             tables[name] = _rmse(table)
     lines = [f"Reliability campaign, {2 * seeds} runs ({seeds} seeds x 2 scenarios), "
              f"{workers} workers, back to back", f"{'tree, QP':<20}{'runs':>6}{'s':>7}"

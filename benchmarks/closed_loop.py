@@ -28,7 +28,7 @@ from dataclasses import replace
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
-from drake_mlmpc.model.params import IntegratorParams
+from drake_mlmpc.model.params import IDEAL_VEHICLE, IntegratorParams
 from drake_mlmpc.flight.artefacts import load_artefacts
 from drake_mlmpc.flight.runner import build, fly
 from drake_mlmpc.scenario.scenario import figure8
@@ -43,7 +43,9 @@ CASES = (("nominal", "ipopt", 0.2), ("ml-cbac", "ipopt", 0.2), ("ml-mpc", "ipopt
 
 def scenario_for(backend: str, period: float, duration: float, integrator=None, qp="osqp"):
     sc = figure8(12.0, duration=duration)
-    sc = replace(sc, mpc=replace(sc.mpc, backend=backend, period=period, qp=qp))
+    # The ideal vehicle, the one the recorded timings (and the peers) fly.
+    sc = replace(sc, mpc=replace(sc.mpc, backend=backend, period=period, qp=qp),
+                 vehicle=IDEAL_VEHICLE)
     return sc if integrator is None else replace(sc, integrator=integrator)
 
 
@@ -100,7 +102,7 @@ def integration_error(duration: float, basis, metric):
     cases = (("figure-8, full method, RTI at 50 Hz", "ml-mpc",
               scenario_for("rti", 0.02, duration)),
              ("landing on the ground, ml-cbac, Ipopt at 5 Hz", "ml-cbac",
-              experiment_scenarios("landing", "ipopt")[0]))
+              replace(experiment_scenarios("landing", "ipopt")[0], vehicle=IDEAL_VEHICLE)))
     reference = IntegratorParams("runge_kutta3", 0.002, False, 1e-8)
     lines = []
     for title, config, base in cases:

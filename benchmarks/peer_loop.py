@@ -52,8 +52,11 @@ def full_method_loop(duration: float, basis, metric, qp: str = "osqp") -> float:
     from drake_mlmpc.flight.runner import build
     from drake_mlmpc.scenario.scenario import figure8
     from drake_mlmpc.flight.simulation import simulate
+    from drake_mlmpc.model.params import IDEAL_VEHICLE
     sc = figure8(12.0, duration=duration)
-    sc = replace(sc, mpc=replace(sc.mpc, backend="rti", period=0.02, qp=qp))
+    # The ideal vehicle: RotorPy's SE3 loop here flies no rotor dynamics or IMU either.
+    sc = replace(sc, mpc=replace(sc.mpc, backend="rti", period=0.02, qp=qp),
+                 vehicle=IDEAL_VEHICLE)
     built = build("ml-mpc", sc, basis=basis, metric=metric)
     tic = time.perf_counter()
     simulate(built, duration)

@@ -53,6 +53,8 @@ def _scenario(duration):
     else:
         from drake_mlmpc.scenarios import figure8
     sc = figure8(12.0, duration=duration)
+    if hasattr(sc, "vehicle"):  # since 0.10: the vehicle every tree before it flies
+        sc = replace(sc, vehicle=replace(sc.vehicle, kind="ideal"))
     return replace(sc, mpc=replace(sc.mpc, backend="rti", period=0.02))
 
 

@@ -78,6 +78,11 @@ def _add_run(p: argparse.ArgumentParser) -> None:
                    help="write every logged signal with its time base and units, one group "
                         "per configuration and scenario (.npz; CSV if FILE ends in .csv)")
     p.add_argument("--duration", type=float, default=None, help="override the flight time [s]")
+    p.add_argument("--vehicle", default=None, metavar="KIND",
+                   help="fly this vehicle model: realistic (rotor lag and limits, an IMU, the "
+                        "state late; the default) or ideal (thrust as commanded, the state at "
+                        "once: every release's vehicle up to 0.10) (those of "
+                        "drake_mlmpc.model.params.VEHICLE_KINDS; default: each scenario's own)")
 
 
 def _add_campaign(p: argparse.ArgumentParser) -> None:
@@ -242,9 +247,11 @@ def _run_choices(args) -> list:
     """(argument, value, the names it takes) for each of ``run``'s arguments that names an
     entry of a registry, read when ``run`` runs (its parser imports no registry)."""
     from .planner.backends import names as backend_names
+    from .model.params import VEHICLE_KINDS
     from .scenario.experiments import EXPERIMENTS
     return [("experiment", args.experiment, list(EXPERIMENTS)),
-            ("--backend", args.backend, list(backend_names()))]
+            ("--backend", args.backend, list(backend_names())),
+            ("--vehicle", args.vehicle, list(VEHICLE_KINDS))]
 
 
 def _cmd_run(args) -> int:
@@ -266,7 +273,7 @@ def _cmd_run(args) -> int:
     from .report.comparison import run_experiment
     from .report.tables import format_table, write_outputs
     scenarios, backend = choose_scenarios(args.experiment, args.scenario, args.backend,
-                                          args.truth)
+                                          args.truth, args.vehicle)
     basis, metric = load_artefacts(args.model, args.metric)
     runs = run_experiment(args.experiment, configs, backend, args.html, args.plots,
                           duration=args.duration, scenarios=scenarios, basis=basis,

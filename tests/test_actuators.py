@@ -33,6 +33,16 @@ def test_the_mixer_is_the_rotors_geometry_and_allocation_inverts_it():
     assert roll[1] > 2.5 and roll[2] > 2.5 and roll[0] < 2.5 and roll[3] < 2.5
     clipped = allocate([10.0, 5.0, 0.0, 0.0], M, 0.0, 6.25)  # beyond what rotors have
     assert clipped.min() == 0.0 and clipped.max() == 6.25
+    # Near full thrust the mixer gives up collective thrust, not torque (PX4's desaturation).
+    np.testing.assert_allclose(M @ np.ones(4), [4.0, 0.0, 0.0, 0.0], atol=1e-15)
+    full = allocate([24.0, 0.2, -0.1, 0.01], M, 0.0, 6.25)
+    assert full.max() == pytest.approx(6.25) and full.min() > 0.0
+    np.testing.assert_allclose((M @ full)[1:], [0.2, -0.1, 0.01], atol=1e-12)
+    assert (M @ full)[0] < 24.0
+    idle = allocate([0.5, 0.2, 0.0, 0.0], M, 0.0, 6.25)  # and near idle, the same
+    assert idle.min() == pytest.approx(0.0)
+    np.testing.assert_allclose((M @ idle)[1:], [0.2, 0.0, 0.0], atol=1e-12)
+    assert (M @ idle)[0] > 0.5
 
 
 def test_a_rotor_lags_its_command_faster_up_than_down():
@@ -110,15 +120,16 @@ def test_the_imu_biases_walk_and_the_frame_vibrates():
 def test_a_realistic_vehicle_is_wired_in_and_ideal_is_left_as_it_was(basis, metric):
     from drake_mlmpc.flight.runner import build, fly
     from drake_mlmpc.scenario.scenario import figure8
-    sc = figure8(12.0, duration=2.0)
-    sc = replace(sc, mpc=replace(sc.mpc, backend="rti", period=0.02))
-    realistic = replace(sc, vehicle=VehicleModel(kind="realistic"))
+    realistic = figure8(12.0, duration=2.0)
+    realistic = replace(realistic, mpc=replace(realistic.mpc, backend="rti", period=0.02))
+    assert realistic.vehicle == VehicleModel(kind="realistic")  # the default
+    sc = replace(realistic, vehicle=VehicleModel(kind="ideal"))
     names = {s.get_name() for s in build("nominal", realistic, basis=basis,
                                          metric=metric).diagram.GetSystems()}
-    assert {"rotors", "imu", "state_delay"} <= names
+    assert {"rotors", "imu", "state_delay", "applied_delay"} <= names
     ideal_names = {s.get_name() for s in build("nominal", sc, basis=basis,
                                                metric=metric).diagram.GetSystems()}
-    assert not {"rotors", "imu", "state_delay"} & ideal_names
+    assert not {"rotors", "imu", "state_delay", "applied_delay"} & ideal_names
     ideal = fly("nominal", sc, basis, metric).metrics["rmse"]
     lagged = fly("nominal", realistic, basis, metric).metrics["rmse"]
     assert lagged != ideal and lagged < 2 * ideal  # the rotors lag; the nominal stack copes

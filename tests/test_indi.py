@@ -11,7 +11,7 @@ from pydrake.systems.framework import LeafSystem
 
 from drake_mlmpc.flight import configurations
 from drake_mlmpc.flight.runner import build, fly
-from drake_mlmpc.model.params import IndiParams
+from drake_mlmpc.model.params import IndiParams, VehicleModel
 from drake_mlmpc.model.trajectories import Figure8
 from drake_mlmpc.scenario.scenario import Scenario
 from drake_mlmpc.systems.indi import indi_thrust_vector, lowpass_coefficients, lowpass_step
@@ -55,22 +55,30 @@ def test_the_increment_adds_the_missing_acceleration_to_the_applied_thrust():
                                [-0.3, 0.0, 9.81])
 
 
-def _step_deflection(params):
+def _step_deflection(params, vehicle="realistic"):
     """(mean, largest) x error over the last second, a second after the step [m]."""
-    run = fly("indi", HOVER, params=params, disturbance=lambda s: ForceStep())
+    run = fly("indi", replace(HOVER, vehicle=VehicleModel(kind=vehicle)), params=params,
+              disturbance=lambda s: ForceStep())
     late = run.result.times >= 2.0
     error = run.result.states[late, 0] - run.result.references[late, 0]
     return error.mean(), np.abs(error).max()
 
 
-def test_indi_rejects_a_force_step_and_a_pd_without_the_increment_does_not():
+@pytest.mark.parametrize("vehicle", ["ideal", "realistic"])
+def test_indi_rejects_a_force_step_and_a_pd_without_the_increment_does_not(vehicle):
     """2 N from t = 1 s: INDI cancels it within a second (the measured acceleration holds it;
-    what is left is the IMU's noise and vibration through the increment, a few mm); the same
-    loop without the increment sags F / (m k_p) = 3.1 cm downwind."""
-    mean, largest = _step_deflection(None)
-    assert abs(mean) < 0.001 and largest < 0.005
-    mean_pd, _ = _step_deflection({"increment": False})
-    assert mean_pd == pytest.approx(2.0 / 64.0, rel=0.1)
+    what is left is the IMU's noise, bias and vibration through the increment: under a
+    millimetre on the ideal vehicle, under a tenth of the sag on the realistic one, whose
+    rotors lag and whose state arrives late); the same loop without the increment sags
+    F / (m k_p) downwind (4.1 cm at the tuned k_p = 49)."""
+    sag = STEP[0] / (HOVER.quadrotor.mass * IndiParams().k_p)
+    mean, largest = _step_deflection(None, vehicle)
+    if vehicle == "ideal":
+        assert abs(mean) < 0.001 and largest < 0.005
+    else:
+        assert abs(mean) < 0.1 * sag and largest < 0.3 * sag, (mean, largest)
+    mean_pd, _ = _step_deflection({"increment": False}, vehicle)
+    assert mean_pd == pytest.approx(sag, rel=0.1)
 
 
 def test_indi_is_registered_with_its_parameters_and_flies_a_plan_on_obstacle_courses():
@@ -84,8 +92,23 @@ def test_indi_is_registered_with_its_parameters_and_flies_a_plan_on_obstacle_cou
 
 
 @pytest.mark.slow
-def test_indi_flies_the_windy_figure8_within_3_mm():
+def test_indi_flies_the_windy_figure8_within_3_mm_on_the_ideal_vehicle():
+    """The target on the ideal vehicle (a textbook INDI flies 2.1 mm there), at the gains
+    tuned on the realistic one."""
     from drake_mlmpc.scenario.experiments import experiment_scenarios
-    scenario = experiment_scenarios("figure8", "rti")[0]
+    scenario = replace(experiment_scenarios("figure8", "rti")[0],
+                       vehicle=VehicleModel(kind="ideal"))
     run = fly("indi", scenario)
     assert run.metrics["rmse"] <= 0.003, run.metrics["rmse"]
+
+
+@pytest.mark.slow
+def test_indi_on_the_realistic_vehicle_is_its_increment():
+    """The windy figure-8 on the realistic vehicle: the increment takes the error to a
+    third or less of the same loop without it."""
+    from drake_mlmpc.scenario.experiments import experiment_scenarios
+    scenario = experiment_scenarios("figure8", "rti")[0]
+    assert scenario.vehicle.realistic
+    with_increment = fly("indi", scenario).metrics["rmse"]
+    without = fly("indi", scenario, params={"increment": False}).metrics["rmse"]
+    assert with_increment < 0.33 * without, (with_increment, without)

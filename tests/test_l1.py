@@ -2,13 +2,14 @@
 loop without it does not), and the windy figure-8."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from drake_mlmpc.flight import configurations
 from drake_mlmpc.flight.runner import fly
-from drake_mlmpc.model.params import L1Params
+from drake_mlmpc.model.params import L1Params, VehicleModel
 from drake_mlmpc.systems.l1 import l1_adaptation
 
 from test_indi import HOVER, STEP, ForceStep
@@ -27,25 +28,33 @@ def test_the_adaptation_law_is_the_piecewise_constant_one_for_a_diagonal_predict
     assert l1_adaptation(error, m, a, 1e-6)[0] == pytest.approx(-m * error[0] / 1e-6, rel=1e-4)
 
 
-def _deflection(params):
-    run = fly("l1", HOVER, params=params, disturbance=lambda s: ForceStep())
+def _deflection(params, vehicle):
+    run = fly("l1", replace(HOVER, vehicle=VehicleModel(kind=vehicle)), params=params,
+              disturbance=lambda s: ForceStep())
     late = run.result.times >= 2.0
     return (run.result.states[late, 0] - run.result.references[late, 0]).mean()
 
 
-def test_l1_rejects_a_force_step_and_the_baseline_without_adaptation_does_not():
-    """2 N from t = 1 s: the baseline PD sags F / (m k_p) = 3.1 cm; with the adaptation the
-    deflection a second later is a fifth of that or less, and still shrinking."""
+@pytest.mark.parametrize("vehicle", ["ideal", "realistic"])
+def test_l1_rejects_a_force_step_and_the_baseline_without_adaptation_does_not(vehicle):
+    """2 N from t = 1 s: the baseline PD sags F / (m k_p) (8 cm at the tuned k_p = 25); with
+    the adaptation the deflection a second later is a fifth of that or less."""
     assert configurations.get("l1").params == L1Params()
-    baseline = _deflection({"adaptation": False})
-    assert baseline == pytest.approx(STEP[0] / 64.0, rel=0.1)
-    assert abs(_deflection(None)) < 0.2 * baseline
+    baseline = _deflection({"adaptation": False}, vehicle)
+    assert baseline == pytest.approx(STEP[0] / (HOVER.quadrotor.mass * L1Params().k_p),
+                                     rel=0.1)
+    assert abs(_deflection(None, vehicle)) < 0.2 * baseline
 
 
 @pytest.mark.slow
-def test_l1_flies_the_windy_figure8_within_a_centimetre_and_far_better_than_its_baseline():
+@pytest.mark.parametrize("vehicle", ["ideal", "realistic"])
+def test_l1_flies_the_windy_figure8_far_better_than_its_baseline(vehicle):
+    """The windy figure-8: within a centimetre on the ideal vehicle, and a quarter of the
+    baseline's error or less on both."""
     from drake_mlmpc.scenario.experiments import experiment_scenarios
-    scenario = experiment_scenarios("figure8", "rti")[0]
+    scenario = replace(experiment_scenarios("figure8", "rti")[0],
+                       vehicle=VehicleModel(kind=vehicle))
     adapted = fly("l1", scenario).metrics["rmse"]
     baseline = fly("l1", scenario, params={"adaptation": False}).metrics["rmse"]
-    assert adapted < 0.01 and adapted < 0.25 * baseline
+    assert adapted < 0.25 * baseline, (adapted, baseline)
+    assert vehicle != "ideal" or adapted < 0.01

@@ -288,12 +288,13 @@ def test_a_fixed_point_step_too_small_for_delta_fails_before_any_flight(tmp_path
 def test_auto_flies_a_calibrated_tube_only_inside_its_scope(tmp_path, basis, metric):
     from drake_mlmpc.tube.scope import planner_tubes, scenario_scope
     from drake_mlmpc.scenario.scenario import obstacle_passage, obstacle_pillar
-    sc = obstacle_pillar(8.0)
+    from drake_mlmpc.model.params import IDEAL_VEHICLE
+    sc = replace(obstacle_pillar(8.0), vehicle=IDEAL_VEHICLE)
     rti = replace(sc, mpc=replace(sc.mpc, backend="rti", period=0.02))
     one = scenario_scope(rti, "ml-mpc")
     scope = dict(one, courses=[one["course"]], wind_kinds=["constant"], truths=["in-class"],
-                 noise=[one["noise"]], wind_speed=[0.0, 12.0])
-    for key in ("course", "wind_kind", "truth"):
+                 noise=[one["noise"]], wind_speed=[0.0, 12.0], vehicles=["ideal"])
+    for key in ("course", "wind_kind", "truth", "vehicle"):
         scope.pop(key)
     tube = CalibratedTube(np.full(N + 1, 0.03), DT, 0.05, 400, 0.03, np.ones(N + 1),
                           metadata={"configuration": "ml-mpc", "backend": "rti",
@@ -305,7 +306,10 @@ def test_auto_flies_a_calibrated_tube_only_inside_its_scope(tmp_path, basis, met
     assert isinstance(flown, CalibratedTube) and note == ""
     outside = {
         "wind speed 14 m/s outside": replace(inside, wind=replace(inside.wind, speed=14.0)),
-        "course was not among": replace(obstacle_passage(8.0), mpc=inside.mpc),
+        "course was not among": replace(obstacle_passage(8.0), mpc=inside.mpc,
+                                        vehicle=IDEAL_VEHICLE),
+        "vehicle 'realistic' is not among": replace(inside, vehicle=replace(
+            inside.vehicle, kind="realistic")),
         "backend 'ipopt'": replace(inside, mpc=replace(inside.mpc, backend="ipopt")),
         "truth 'dryden'": replace(inside, truth=replace(inside.truth, kind="dryden")),
         "sensor noise": replace(inside, faults=replace(inside.faults, position_noise=0.01)),
@@ -335,8 +339,11 @@ def test_the_pillar_binds_and_the_body_stays_clear(tmp_path, basis, metric):
     from drake_mlmpc.campaign.tube import constant_tube
     path = str(tmp_path / "t.npz")
     constant_tube(0.04, DT, N, 0.05, {"configuration": "ml-mpc", "backend": "rti"}).save(path)
+    from drake_mlmpc.model.params import IDEAL_VEHICLE
     sc = with_backend(obstacle_pillar(8.0), "rti")
-    sc = replace(sc, mpc=replace(sc.mpc, tube="calibrated", tube_file=path))
+    # The ideal vehicle, the one the measurements in the docstring were made on.
+    sc = replace(sc, mpc=replace(sc.mpc, tube="calibrated", tube_file=path),
+                 vehicle=IDEAL_VEHICLE)
     m = fly("ml-mpc", sc, basis, metric).metrics
     assert m["tube_clearance"] <= 0.02 and m["min_clearance_0"] > 0.0, m
     assert m["min_clearance_0"] < 0.04 + 0.03  # the body passes close: the tube binds
@@ -364,12 +371,13 @@ def test_every_shipped_tube_spec_reads():
 
 def test_each_back_end_flies_its_own_shipped_tube_inside_its_scope(basis, metric):
     """The shipped files: 'flown' tubes for ml-mpc, each recording its back end and a
-    converged fixed point; a pillar flight with the campaigns' noise flies RTI's tube on
-    RTI and Ipopt's on Ipopt, and the noise-free one flies the heuristic tube, saying so."""
+    converged fixed point, calibrated on the ideal vehicle; a pillar flight on it with the
+    campaigns' noise flies RTI's tube on RTI and Ipopt's on Ipopt, and the noise-free one,
+    or one on the realistic vehicle, flies the heuristic tube, saying so."""
     from drake_mlmpc.campaign.spec import with_backend
     from drake_mlmpc.tube.calibrated import SHIPPED_TUBES, load_tube
     from drake_mlmpc.tube.scope import planner_tubes
-    from drake_mlmpc.model.params import FaultParams
+    from drake_mlmpc.model.params import IDEAL_VEHICLE, FaultParams
     from drake_mlmpc.scenario.scenario import obstacle_pillar
     noise = FaultParams(position_noise=0.005, velocity_noise=0.02, attitude_noise=0.003,
                         rate_noise=0.02)
@@ -378,9 +386,13 @@ def test_each_back_end_flies_its_own_shipped_tube_inside_its_scope(basis, metric
         assert tube.score == "flown" and tube.n >= 40 and tube.metadata["converged"]
         assert tube.metadata["scope"]["backend"] == backend
         assert tube.metadata["configuration"] == "ml-mpc"
-        sc = replace(with_backend(obstacle_pillar(8.0), backend), faults=noise)
+        sc = replace(with_backend(obstacle_pillar(8.0), backend), faults=noise,
+                     vehicle=IDEAL_VEHICLE)
         flown, _, note = planner_tubes(sc, basis, metric)
         assert isinstance(flown, CalibratedTube) and note == "", (backend, note)
         assert flown.quantile == tube.quantile
         flown, _, note = planner_tubes(replace(sc, faults=FaultParams()), basis, metric)
         assert not isinstance(flown, CalibratedTube) and "sensor noise" in note
+        flown, _, note = planner_tubes(replace(sc, vehicle=replace(sc.vehicle, kind="realistic")),
+                                       basis, metric)
+        assert not isinstance(flown, CalibratedTube) and "vehicle 'realistic'" in note

@@ -17,6 +17,8 @@ A campaign spec (YAML, or the same dict)::
       - {name: dryden, truth: {kind: dryden, turbulence: moderate}}
       - {name: mismatch, true_quadrotor: {mass: {uniform: [1.1, 1.2]}}}
     noise: {position_noise: 0.005, velocity_noise: 0.02, attitude_noise: 0.003, rate_noise: 0.02}
+    vehicle: ideal                    # optional: every scenario's vehicle model that names
+                                      # none (a kind, or VehicleModel's fields); default realistic
     model: out/model.npz              # optional: a model and a metric of your own (paths
     metric: out/metric.npz            # relative to the spec file); default: the shipped ones
 

@@ -65,7 +65,7 @@ def expand_campaign(spec: Mapping) -> List[RunSpec]:
     """The runs of a campaign spec, validated (every scenario is built once here)."""
     _check(isinstance(spec, Mapping), f"campaign: expected a mapping, got {spec!r}")
     known = {"name", "configurations", "backend", "seeds", "scenarios", "winds", "noise",
-             "output", "model", "metric", "truths", "reference", "tube"}
+             "output", "model", "metric", "truths", "reference", "tube", "vehicle"}
     for key in spec:
         _check(key in known, f"campaign: unknown key {key!r}; expected one of {sorted(known)}")
     configs = spec.get("configurations", ["ml-mpc"])
@@ -102,10 +102,19 @@ def expand_campaign(spec: Mapping) -> List[RunSpec]:
     _check(isinstance(scenarios, (list, tuple)) and len(scenarios) > 0,
            f"campaign.scenarios: expected a non-empty list of scenarios, got {scenarios!r}")
     winds = _check_winds(spec.get("winds", [{}]), "campaign.winds")
+    # The vehicle model of every scenario that names none: a kind, or a VehicleModel's fields.
+    vehicle = spec.get("vehicle")
+    _check(vehicle is None or isinstance(vehicle, (str, Mapping)),
+           f"campaign.vehicle: expected a vehicle kind or a mapping of its fields, got "
+           f"{vehicle!r}")
+    if isinstance(vehicle, str):
+        vehicle = {"kind": vehicle}
     built, scenario_winds = [], []
     for i, sc in enumerate(scenarios):
         _check(isinstance(sc, Mapping), f"campaign.scenarios[{i}]: expected a mapping, got {sc!r}")
         sc = dict(sc)
+        if vehicle is not None and "vehicle" not in sc:
+            sc["vehicle"] = dict(vehicle)
         scenario_winds.append(_check_winds(sc.pop("winds"), f"campaign.scenarios[{i}].winds")
                               if "winds" in sc else winds)
         try:

@@ -59,11 +59,12 @@ def tube_block(spec: Mapping, where: str = "campaign") -> dict:
 
 def campaign_scope(runs, configuration: str) -> dict:
     """The scope a tube calibrated on ``runs`` (RunSpecs) is claimed for: the union of
-    their courses, wind kinds, truths and noises, and the spec's wind-speed range (a
+    their courses, wind kinds, truths, noises and vehicle models, and the spec's wind-speed range (a
     drawn ``speed: [lo, hi]`` counts as its whole range); see
     :func:`~drake_mlmpc.tube.scope.out_of_scope`."""
     from ..tube.scope import scenario_scope
     courses, kinds, truths, noises, lo, hi = [], set(), set(), [], np.inf, -np.inf
+    vehicles = set()
     first = None
     for run in runs:
         one = scenario_scope(run_scenario(run), configuration)
@@ -74,13 +75,14 @@ def campaign_scope(runs, configuration: str) -> dict:
             noises.append(one["noise"])
         kinds.add(one["wind_kind"])
         truths.add(one["truth"])
+        vehicles.add(one["vehicle"])
         speed = run.wind.get("speed", one["wind_speed"])
         speeds = speed if isinstance(speed, (list, tuple)) else [one["wind_speed"]] * 2
         lo, hi = min(lo, float(speeds[0])), max(hi, float(speeds[1]))
     return {"configuration": configuration, "backend": first["backend"],
             "period": first["period"], "body_radius": first["body_radius"],
             "courses": courses, "wind_kinds": sorted(kinds), "truths": sorted(truths),
-            "noise": noises, "wind_speed": [lo, hi]}
+            "noise": noises, "wind_speed": [lo, hi], "vehicles": sorted(vehicles)}
 
 
 def flying(spec: Mapping, tube_file: str, output: str) -> dict:

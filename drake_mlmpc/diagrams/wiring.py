@@ -16,7 +16,8 @@ from pydrake.geometry import (Meshcat, MeshcatVisualizer, MeshcatVisualizerParam
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
-from ..model.params import STATE_DELAY_STEP, FaultParams, QuadrotorParams, VehicleModel
+from ..model.params import (IDEAL_VEHICLE, STATE_DELAY_STEP, FaultParams, QuadrotorParams,
+                            VehicleModel)
 from ..systems.actuators import Imu, RotorActuators, StateDelay
 from ..scenario.scenario import Scenario
 from ..systems.attitude import GeometricAttitudeController
@@ -153,14 +154,15 @@ class Vehicle:
 def add_plant_loop(builder: DiagramBuilder, believed: QuadrotorParams, disturbance: LeafSystem,
                    attitude_gains, surface_state=None, faults: FaultParams = FaultParams(),
                    simulated: Optional[QuadrotorParams] = None,
-                   vehicle: VehicleModel = VehicleModel(), start_state=None) -> Vehicle:
+                   vehicle: VehicleModel = IDEAL_VEHICLE, start_state=None) -> Vehicle:
     """Adds the plant ("plant", simulating ``simulated``, default ``believed``), the
     ``disturbance`` source ("disturbance", wired by the contract of
     :mod:`drake_mlmpc.systems.disturbance`), the attitude loop ("attitude", tuned for
     ``believed``) and the count of samples at which it saturated ("saturation_counter",
     100 Hz); with a noisy ``faults``, a StateSensor ("sensor") between the plant and every
     controller. The attitude loop's ``attitude_command`` input is left for the caller's
-    position controller (``Vehicle.tracking`` is None). A ``realistic`` ``vehicle`` puts its
+    position controller (``Vehicle.tracking`` is None). ``vehicle`` defaults to the ideal
+    one (D_meta's; :func:`add_scenario_vehicle` passes the scenario's). A ``realistic`` one puts its
     rotors ("rotors": the mixer, each rotor's lag and limits) between the attitude loop and
     the plant, adds its IMU ("imu") and delays the state the position controllers read
     ("state_delay"; the attitude loop reads it at once, as a rate loop reads its gyro), and

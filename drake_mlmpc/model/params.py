@@ -854,7 +854,9 @@ class VehicleModel:
     """What of a real vehicle the simulation models beyond the rigid body.
 
     Fields:
-        kind: one of :data:`VEHICLE_KINDS`; ``ideal`` is every release's vehicle up to 0.10.
+        kind: one of :data:`VEHICLE_KINDS`; ``realistic`` (the default since 0.10), or
+            ``ideal``: every release's vehicle up to 0.9, which flies as they did, bit for
+            bit.
         rotors: the rotors of a ``realistic`` vehicle (:class:`RotorParams`).
         imu: its IMU (:class:`ImuParams`).
         state_delay: how late the state reaches the position controllers (planner,
@@ -863,7 +865,7 @@ class VehicleModel:
             loop reads the state at once, as a rate loop reads its gyro).
     """
 
-    kind: str = "ideal"
+    kind: str = "realistic"
     rotors: RotorParams = field(default_factory=RotorParams)
     imu: ImuParams = field(default_factory=ImuParams)
     state_delay: float = 0.01
@@ -884,6 +886,9 @@ class VehicleModel:
 
 #: The step of a realistic vehicle's state delay [s].
 STATE_DELAY_STEP = 0.005
+
+#: The ideal vehicle: what D_meta's flights fly (the shipped model and metric were made on it).
+IDEAL_VEHICLE = VehicleModel(kind="ideal")
 
 
 @dataclass(frozen=True)

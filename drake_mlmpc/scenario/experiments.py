@@ -31,12 +31,14 @@ def experiment_scenarios(name: str, backend: str = "ipopt",
 
 def choose_scenarios(name: str, scenario_file: Optional[str] = None,
                      backend: Optional[str] = None,
-                     truth: Optional[str] = None) -> Tuple[Optional[List[Scenario]], str]:
+                     truth: Optional[str] = None,
+                     vehicle: Optional[str] = None) -> Tuple[Optional[List[Scenario]], str]:
     """(scenarios, back end) of a ``drake-mlmpc run``: the scenario file's scenarios (None:
     the experiment's own), each with the truth ``truth`` (a name of
-    :mod:`drake_mlmpc.scenario.truths` or a factory's import path; None: its own), and the back end
-    ``backend`` (None: the file's, else "ipopt"). A file whose scenarios use several back
-    ends needs ``backend``."""
+    :mod:`drake_mlmpc.scenario.truths` or a factory's import path; None: its own) and the
+    vehicle model ``vehicle`` (a kind of :data:`~drake_mlmpc.model.params.VEHICLE_KINDS`;
+    None: its own), and the back end ``backend`` (None: the file's, else "ipopt"). A file
+    whose scenarios use several back ends needs ``backend``."""
     from . import truths
     if truth is not None:
         truths.check(truth, "--truth")
@@ -51,6 +53,12 @@ def choose_scenarios(name: str, scenario_file: Optional[str] = None,
     backend = backend or (scenarios[0].mpc.backend if scenarios else "ipopt")
     if truth is not None:
         scenarios = [replace(s, truth=replace(s.truth, kind=truth))
+                     for s in (scenarios or experiment_scenarios(name, backend))]
+    if vehicle is not None:
+        from ..model.params import VEHICLE_KINDS
+        if vehicle not in VEHICLE_KINDS:
+            raise ValueError(f"--vehicle must be one of {list(VEHICLE_KINDS)}, got {vehicle!r}")
+        scenarios = [replace(s, vehicle=replace(s.vehicle, kind=vehicle))
                      for s in (scenarios or experiment_scenarios(name, backend))]
     return scenarios, backend
 

@@ -14,7 +14,8 @@ import numpy as np
 def scenario_scope(scenario, configuration: str) -> dict:
     """What a calibrated tube's guarantee is conditioned on, for one run: the
     configuration, back end and re-planning period, the course (its obstacles), the wind's
-    kind and speed, the truth, the sensor noise and the body's collision radius."""
+    kind and speed, the truth, the sensor noise, the body's collision radius and the
+    vehicle model's kind."""
     f = scenario.faults
     return {"configuration": configuration, "backend": scenario.mpc.backend,
             "period": float(scenario.mpc.period),
@@ -23,7 +24,8 @@ def scenario_scope(scenario, configuration: str) -> dict:
             "truth": scenario.truth.kind,
             "noise": [float(f.position_noise), float(f.velocity_noise),
                       float(f.attitude_noise), float(f.rate_noise)],
-            "body_radius": float(scenario.quadrotor.body_radius)}
+            "body_radius": float(scenario.quadrotor.body_radius),
+            "vehicle": scenario.vehicle.kind}
 
 
 def out_of_scope(scope: Optional[dict], run: dict) -> str:
@@ -39,6 +41,10 @@ def out_of_scope(scope: Optional[dict], run: dict) -> str:
             return f"{key} {mine!r} is not the calibration's {theirs!r}"
     if not any(_same_course(run["course"], c) for c in scope.get("courses", [])):
         return "this course was not among the calibration's courses"
+    # A tube calibrated before the scope recorded its vehicle was calibrated on the ideal one.
+    vehicles = scope.get("vehicles", ["ideal"])
+    if run.get("vehicle", "ideal") not in vehicles:
+        return f"vehicle {run['vehicle']!r} is not among the calibration's {vehicles}"
     for key, many in (("wind_kind", "wind_kinds"), ("truth", "truths")):
         if run[key] not in scope.get(many, []):
             return f"{key} {run[key]!r} is not among the calibration's {scope.get(many)}"

@@ -49,3 +49,6 @@ truths:
   - name: mismatch
     true_quadrotor: {mass: {choice: [1.1, 1.2]}, inertia: [0.00984, 0.00984, 0.01788]}
 noise: {position_noise: 0.005, velocity_noise: 0.02, attitude_noise: 0.003, rate_noise: 0.02}
+# The vehicle model its recorded numbers were measured on (version 0.9's; the realistic
+# vehicle, the default since 0.10, is flown in examples/campaigns/vehicle-realistic.yaml).
+vehicle: ideal

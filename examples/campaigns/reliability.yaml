@@ -15,3 +15,6 @@ winds:
   - {speed: [0.0, 12.0], direction: random}
 # Measurement noise of a motion-capture-grade state estimate.
 noise: {position_noise: 0.005, velocity_noise: 0.02, attitude_noise: 0.003, rate_noise: 0.02}
+# The vehicle model its recorded numbers were measured on (version 0.9's; the realistic
+# vehicle, the default since 0.10, is flown in examples/campaigns/vehicle-realistic.yaml).
+vehicle: ideal

@@ -18,3 +18,6 @@ tube:
   score: flown
   output: drake_mlmpc/data/tube_obstacles_ipopt.npz
   fixed_point: {start: 0.04, step_seeds: 10, tolerance: 0.003, max_steps: 3}
+# The vehicle model its recorded numbers were measured on (version 0.9's; the realistic
+# vehicle, the default since 0.10, is flown in examples/campaigns/vehicle-realistic.yaml).
+vehicle: ideal

@@ -21,3 +21,6 @@ tube:
   score: flown
   output: drake_mlmpc/data/tube_obstacles.npz
   fixed_point: {start: 0.05, step_seeds: 50, tolerance: 0.003, max_steps: 4}
+# The vehicle model its recorded numbers were measured on (version 0.9's; the realistic
+# vehicle, the default since 0.10, is flown in examples/campaigns/vehicle-realistic.yaml).
+vehicle: ideal

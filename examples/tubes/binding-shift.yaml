@@ -23,3 +23,6 @@ truths:
 noise: {position_noise: 0.005, velocity_noise: 0.02, attitude_noise: 0.003, rate_noise: 0.02}
 tube:
   files: [drake_mlmpc/data/tube_obstacles.npz]
+# The vehicle model its recorded numbers were measured on (version 0.9's; the realistic
+# vehicle, the default since 0.10, is flown in examples/campaigns/vehicle-realistic.yaml).
+vehicle: ideal
