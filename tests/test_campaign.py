@@ -67,6 +67,27 @@ def test_a_variant_flies_its_configuration_with_its_changes_under_its_own_name()
     assert row["configuration"] == "stiff" and row["crashed"] == 0
 
 
+def test_a_campaign_names_the_vehicle_of_every_scenario_that_names_none():
+    from drake_mlmpc.campaign import run_scenario
+    own = {"preset": "figure8", "name": "own", "duration": 0.6,
+           "vehicle": {"kind": "realistic", "state_delay": 0.02}}
+    runs = expand_campaign(dict(SPEC, scenarios=SPEC["scenarios"] + [own], vehicle="ideal"))
+    kinds = {r.scenario_name: run_scenario(r).vehicle for r in runs}
+    assert kinds["figure8"].kind == "ideal" and kinds["own"].state_delay == 0.02
+    assert kinds["own"].kind == "realistic"  # a scenario's own vehicle wins
+    plain = expand_campaign(SPEC)
+    assert run_scenario(plain[0]).vehicle.kind == "realistic"  # the default
+    # A truth may fly another vehicle (the two vehicles side by side in one campaign).
+    both = expand_campaign(dict(SPEC, truths=[{"name": "realistic"},
+                                              {"name": "ideal", "vehicle": {"kind": "ideal"}}]))
+    assert {r.truth_name: run_scenario(r).vehicle.kind for r in both} == {
+        "realistic": "realistic", "ideal": "ideal"}
+    with pytest.raises(CampaignSpecError, match="vehicle"):
+        expand_campaign(dict(SPEC, vehicle=3))
+    with pytest.raises(CampaignSpecError, match="heavy"):
+        expand_campaign(dict(SPEC, vehicle="heavy"))
+
+
 def test_winds_are_drawn_from_the_seed_only():
     w = {"speed": [2.0, 10.0], "direction": "random", "kind": "constant"}
     a, b = draw_wind(w, 5), draw_wind(w, 5)

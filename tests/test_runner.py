@@ -179,3 +179,19 @@ def test_the_run_table_says_when_the_true_vehicle_is_not_the_believed_one():
     assert "inertia (0.01, 0.01, 0.02) kg m^2 (believed (0.0082, 0.0082, 0.0149) kg m^2)" in \
         text.replace("\n  ", " ")
     assert max(len(line) for line in text.splitlines()) <= TABLE_WIDTH
+
+
+def test_run_flies_the_vehicle_it_is_told(tmp_path, capsys):
+    import yaml
+    saved = tmp_path / "flown.yaml"
+    assert main(["run", "figure8", "--config", "nominal", "--backend", "rti", "--duration",
+                 "0.2", "--vehicle", "ideal", "--save-scenario", str(saved)]) == 0
+    flown = yaml.safe_load(saved.read_text())
+    flown = flown if isinstance(flown, list) else [flown]
+    assert {s["vehicle"]["kind"] for s in flown} == {"ideal"}
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exit_:  # a usage error, as a bad --backend is
+        main(["run", "figure8", "--config", "nominal", "--vehicle", "heavy"])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and "--vehicle" in err and "'heavy'" in err
+    assert "realistic" in err
