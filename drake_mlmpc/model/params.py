@@ -896,16 +896,19 @@ class IndiParams:
     """The INDI position loop's parameters (:mod:`drake_mlmpc.systems.indi`).
 
     Fields:
-        k_p: position gain [1/s^2]; k_d: velocity gain [1/s] (Tal & Karaman's textbook loop
-            flies 64 and 16).
+        k_p: position gain [1/s^2]; k_d: velocity gain [1/s]. Tuned on the realistic
+            vehicle (``benchmarks/tuning.py``, tuning seeds 1000-1005): 49 and 14 (a double
+            pole at 7 rad/s); Tal & Karaman's textbook 64 and 16 lost the realistic vehicle
+            with the campaigns' sensor noise, and 64 with 12 one landing.
         cutoff: the low-pass filter's cutoff on the measured acceleration and the applied
-            thrust, the same on both [Hz] (second-order Butterworth).
+            thrust, the same on both [Hz] (second-order Butterworth; 10, 20 and 45 Hz were
+            no better).
         increment: False flies the same loop without the increment (T_c = m (a_des + g e3),
             a PD with the plan's feed-forward): what INDI adds, measured.
     """
 
-    k_p: float = 64.0
-    k_d: float = 16.0
+    k_p: float = 49.0
+    k_d: float = 14.0
     cutoff: float = 30.0
     increment: bool = True
 
@@ -919,8 +922,14 @@ class IndiParams:
 class L1Params:
     """The L1 adaptive augmentation's parameters (:mod:`drake_mlmpc.systems.l1`).
 
+    Tuned on the realistic vehicle (``benchmarks/tuning.py``, tuning seeds 1000-1005, with
+    the campaigns' sensor noise): the law's gain m a e^(-a T_s) / (1 - e^(-a T_s)), about
+    m / T_s, passes the velocity noise into sigma_hat, and every filter of 3 Hz or more lost
+    the vehicle in some flights (at 5 Hz, every gain tried); 1 Hz, the grid's edge, was best.
+
     Fields:
-        k_p: position gain [1/s^2]; k_d: velocity gain [1/s] of the baseline loop (as INDI's).
+        k_p: position gain [1/s^2]; k_d: velocity gain [1/s] of the baseline loop: 25 and
+            10 (a double pole at 5 rad/s; stiffer loops lost the vehicle in some flights).
         predictor_pole: a, the state predictor's error dynamics A_s = -a I [1/s].
         cutoff: the low-pass filter C(s) on the adapted force, first order [Hz].
         rate: the adaptation's sampling rate, T_s = 1 / rate [Hz].
@@ -928,10 +937,10 @@ class L1Params:
             measured.
     """
 
-    k_p: float = 64.0
-    k_d: float = 16.0
-    predictor_pole: float = 20.0
-    cutoff: float = 5.0
+    k_p: float = 25.0
+    k_d: float = 10.0
+    predictor_pole: float = 10.0
+    cutoff: float = 1.0
     rate: float = 200.0
     adaptation: bool = True
 
