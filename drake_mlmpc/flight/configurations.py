@@ -256,8 +256,14 @@ def _indi(scenario, meshcat=None, basis=None, metric=None, disturbance=None,
                       planner=bool(scenario.obstacles))
 
 
+#: indi-mpc's gains, tuned on the realistic vehicle as indi's were (benchmarks/tuning.py):
+#: below the plan the softer loop was best (K_p 25, K_d 10; 36 and more lost the vehicle in
+#: some flights in the swinging wind).
+INDI_MPC_PARAMS = IndiParams(k_p=25.0, k_d=10.0)
+
+
 def _indi_mpc(scenario, meshcat=None, basis=None, metric=None, disturbance=None,
-              params: IndiParams = IndiParams()):
+              params: IndiParams = INDI_MPC_PARAMS):
     from ..diagrams.loops import build_indi
     return build_indi(scenario, meshcat, disturbance, params, planner=True)
 
@@ -267,7 +273,7 @@ register(Configuration("indi", "INDI on the thrust vector flying the reference, 
                                "practitioners' wind controller (with obstacles: as indi-mpc)",
                        _indi, IndiParams()))
 register(Configuration("indi-mpc", "nominal MPC + an INDI position loop on its plan, from the "
-                                   "IMU's acceleration", _indi_mpc, IndiParams()))
+                                   "IMU's acceleration", _indi_mpc, INDI_MPC_PARAMS))
 
 
 def _l1(scenario, meshcat=None, basis=None, metric=None, disturbance=None,
