@@ -36,9 +36,14 @@ def test_the_mixer_is_the_rotors_geometry_and_allocation_inverts_it():
     # Near full thrust the mixer gives up collective thrust, not torque (PX4's desaturation).
     np.testing.assert_allclose(M @ np.ones(4), [4.0, 0.0, 0.0, 0.0], atol=1e-15)
     full = allocate([24.0, 0.2, -0.1, 0.01], M, 0.0, 6.25)
-    assert full.max() == pytest.approx(6.25) and full.min() > 0.0
+    assert full.max() <= 6.25 and full.min() > 0.0
     np.testing.assert_allclose((M @ full)[1:], [0.2, -0.1, 0.01], atol=1e-12)
     assert (M @ full)[0] < 24.0
+    # Yaw comes last: a yaw torque the rotors cannot give leaves roll and pitch whole.
+    greedy = allocate([12.0, 0.3, -0.2, 0.5], M, 0.0, 6.25)
+    np.testing.assert_allclose((M @ greedy)[:3], [12.0, 0.3, -0.2], atol=1e-12)
+    assert 0.0 < (M @ greedy)[3] < 0.5 and greedy.min() >= 0.0 and greedy.max() <= 6.25
+    assert np.isclose(greedy.max(), 6.25) or np.isclose(greedy.min(), 0.0)
     idle = allocate([0.5, 0.2, 0.0, 0.0], M, 0.0, 6.25)  # and near idle, the same
     assert idle.min() == pytest.approx(0.0)
     np.testing.assert_allclose((M @ idle)[1:], [0.2, 0.0, 0.0], atol=1e-12)

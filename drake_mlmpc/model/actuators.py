@@ -30,21 +30,28 @@ def mixer_matrix(arm_length: float, torque_coefficient: float) -> np.ndarray:
 
 def allocate(thrust_torque: np.ndarray, mixer: np.ndarray, low: float,
              high: float) -> np.ndarray:
-    """The rotor thrusts T [N] that give ``thrust_torque`` (f_u, tau) within [low, high],
-    the torque kept before the collective thrust, as a flight stack's mixer desaturates
-    (PX4's multirotor mixer): where a rotor would leave its range, every rotor is shifted
-    by the same amount (which changes the collective thrust only, the mixer's rows of
-    torque summing to zero) until it fits; where the spread of the rotors is wider than the
-    range, it is centred in it and the rotors beyond are clipped (the torque is then short
-    too)."""
-    thrusts = np.linalg.solve(mixer, np.asarray(thrust_torque, dtype=float))
+    """The rotor thrusts T [N] that give ``thrust_torque`` (f_u, tau) within [low, high]
+    in a flight stack's mixer's order of priority (PX4's multirotor mixer): roll and pitch
+    torque first, then the collective thrust, then yaw. The thrust and roll-pitch part is
+    desaturated: where a rotor would leave its range every rotor is shifted by the same
+    amount (the collective thrust given up, the mixer's torque rows summing to zero), and a
+    spread wider than the range is centred in it and clipped (the torque then short too).
+    The yaw torque, which takes far larger differences of thrust (kappa is tens of times
+    shorter than the arm), is then added as far as it fits."""
+    u = np.asarray(thrust_torque, dtype=float)
+    thrusts = np.linalg.solve(mixer, np.array([u[0], u[1], u[2], 0.0]))
     top, bottom = float(thrusts.max()), float(thrusts.min())
     if top > high or bottom < low:
         if top - bottom <= high - low:
             thrusts = thrusts + ((high - top) if top > high else (low - bottom))
         else:
             thrusts = thrusts + 0.5 * ((high + low) - (top + bottom))
-    return np.clip(thrusts, low, high)
+    thrusts = np.clip(thrusts, low, high)
+    yaw = np.linalg.solve(mixer, np.array([0.0, 0.0, 0.0, u[3]]))
+    room = np.where(yaw > 0, (high - thrusts) / np.where(yaw > 0, yaw, 1.0),
+                    np.where(yaw < 0, (low - thrusts) / np.where(yaw < 0, yaw, 1.0), np.inf))
+    share = float(np.clip(room.min(), 0.0, 1.0)) if u[3] != 0.0 else 0.0
+    return np.clip(thrusts + share * yaw, low, high)
 
 
 def rotor_lag_rate(thrust: np.ndarray, command: np.ndarray, time_constant_up: float,
