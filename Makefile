@@ -14,9 +14,12 @@ $(STAMP): pyproject.toml constraints.txt
 	$(PY) -m pip install --quiet --disable-pip-version-check -c constraints.txt -e '.[test,bench,docs,onnx]'
 	touch $(STAMP)
 
+# The paper's comparison on the realistic vehicle (the default), then on the ideal one.
 demo: $(STAMP)
 	$(PY) -m drake_mlmpc.cli run figure8 --config all --json $(OUT)/figure8.json \
 		--html $(OUT)/figure8.html --plots $(OUT)
+	$(PY) -m drake_mlmpc.cli run figure8 --config all --vehicle ideal --quiet \
+		--json $(OUT)/figure8-ideal.json
 
 test: $(STAMP)
 	$(PY) -m pytest -q tests
