@@ -36,8 +36,8 @@ def allocate(thrust_torque: np.ndarray, mixer: np.ndarray, low: float,
     desaturated: where a rotor would leave its range every rotor is shifted by the same
     amount (the collective thrust given up, the mixer's torque rows summing to zero), and a
     spread wider than the range is centred in it and clipped (the torque then short too).
-    The yaw torque, which takes far larger differences of thrust (kappa is tens of times
-    shorter than the arm), is then added as far as it fits."""
+    The yaw torque, which takes larger differences of thrust (kappa, 0.016 m, is 7.5 times
+    shorter than the arm's lever), is then added as far as it fits."""
     u = np.asarray(thrust_torque, dtype=float)
     thrusts = np.linalg.solve(mixer, np.array([u[0], u[1], u[2], 0.0]))
     top, bottom = float(thrusts.max()), float(thrusts.min())
