@@ -600,3 +600,22 @@ def test_pivot_tables_fit_100_columns_with_five_truths():
         text = format_pivot(summary, value)
         assert max(len(line) for line in text.splitlines()) <= 100, text
         assert all(t in text for t in ("in-class", "mismatch")) and "nominal" in text
+
+
+def test_every_shipped_campaign_spec_expands():
+    """examples/campaigns/*.yaml: each a valid grid; the vehicle campaigns fly the vehicle
+    they are named after, and the recorded ones the ideal vehicle their numbers are of."""
+    import glob
+    import os
+    from drake_mlmpc.campaign import load_campaign, run_scenario
+    folder = os.path.join(os.path.dirname(__file__), "..", "examples", "campaigns")
+    paths = sorted(glob.glob(os.path.join(folder, "*.yaml")))
+    assert len(paths) >= 12
+    for path in paths:
+        runs = expand_campaign(load_campaign(path))
+        name = os.path.basename(path)
+        kinds = {run_scenario(r).vehicle.kind for r in runs[:: max(1, len(runs) // 7)]}
+        if name.startswith("vehicle-"):
+            assert kinds == {name.split("-")[1].split(".")[0]}, (name, kinds)
+        elif name not in ("smoke.yaml",):
+            assert kinds == {"ideal"}, (name, kinds)
