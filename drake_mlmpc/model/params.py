@@ -926,10 +926,11 @@ class L1Params:
     the campaigns' sensor noise): the law's gain m a e^(-a T_s) / (1 - e^(-a T_s)), about
     m / T_s, passes the velocity noise into sigma_hat, and every filter of 3 Hz or more lost
     the vehicle in some flights (at 5 Hz, every gain tried); 1 Hz, the grid's edge, was best.
+    The search again on the mixer with yaw last (from 25, 10, 10, 1 Hz) chose K_p 36, K_d 12.
 
     Fields:
-        k_p: position gain [1/s^2]; k_d: velocity gain [1/s] of the baseline loop: 25 and
-            10 (a double pole at 5 rad/s; stiffer loops lost the vehicle in some flights).
+        k_p: position gain [1/s^2]; k_d: velocity gain [1/s] of the baseline loop: 36 and
+            12 (a double pole at 6 rad/s; stiffer loops lost the vehicle in some landings).
         predictor_pole: a, the state predictor's error dynamics A_s = -a I [1/s].
         cutoff: the low-pass filter C(s) on the adapted force, first order [Hz].
         rate: the adaptation's sampling rate, T_s = 1 / rate [Hz].
@@ -937,8 +938,8 @@ class L1Params:
             measured.
     """
 
-    k_p: float = 25.0
-    k_d: float = 10.0
+    k_p: float = 36.0
+    k_d: float = 12.0
     predictor_pole: float = 10.0
     cutoff: float = 1.0
     rate: float = 200.0

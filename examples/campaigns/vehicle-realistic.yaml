@@ -41,7 +41,7 @@ configurations:
     params: {k_d: 10.0, k_p: 25.0}
   - name: l1
     configuration: l1
-    params: {cutoff: 1.0, k_d: 10.0, k_p: 25.0, predictor_pole: 10.0}
+    params: {k_d: 12.0, k_p: 36.0}
 reference: ml-mpc
 backend: rti
 seeds: 6
