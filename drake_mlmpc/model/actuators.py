@@ -40,6 +40,7 @@ def allocate(thrust_torque: np.ndarray, mixer: np.ndarray, low: float,
     shorter than the arm's lever), is then added as far as it fits."""
     u = np.asarray(thrust_torque, dtype=float)
     thrusts = np.linalg.solve(mixer, np.array([u[0], u[1], u[2], 0.0]))
+    yaw = np.linalg.solve(mixer, np.array([0.0, 0.0, 0.0, u[3]]))
     top, bottom = float(thrusts.max()), float(thrusts.min())
     if top > high or bottom < low:
         if top - bottom <= high - low:
@@ -47,11 +48,11 @@ def allocate(thrust_torque: np.ndarray, mixer: np.ndarray, low: float,
         else:
             thrusts = thrusts + 0.5 * ((high + low) - (top + bottom))
     thrusts = np.clip(thrusts, low, high)
-    yaw = np.linalg.solve(mixer, np.array([0.0, 0.0, 0.0, u[3]]))
-    room = np.where(yaw > 0, (high - thrusts) / np.where(yaw > 0, yaw, 1.0),
-                    np.where(yaw < 0, (low - thrusts) / np.where(yaw < 0, yaw, 1.0), np.inf))
-    share = float(np.clip(room.min(), 0.0, 1.0)) if u[3] != 0.0 else 0.0
-    return np.clip(thrusts + share * yaw, low, high)
+    share = 1.0  # the largest share of the yaw rotors that keeps each rotor in its range
+    for thrust, step in zip(thrusts, yaw):
+        if step != 0.0:
+            share = min(share, ((high if step > 0.0 else low) - thrust) / step)
+    return np.clip(thrusts + max(share, 0.0) * yaw, low, high)
 
 
 def rotor_lag_rate(thrust: np.ndarray, command: np.ndarray, time_constant_up: float,

@@ -54,10 +54,7 @@ def choose_scenarios(name: str, scenario_file: Optional[str] = None,
     if truth is not None:
         scenarios = [replace(s, truth=replace(s.truth, kind=truth))
                      for s in (scenarios or experiment_scenarios(name, backend))]
-    if vehicle is not None:
-        from ..model.params import VEHICLE_KINDS
-        if vehicle not in VEHICLE_KINDS:
-            raise ValueError(f"--vehicle must be one of {list(VEHICLE_KINDS)}, got {vehicle!r}")
+    if vehicle is not None:  # VehicleModel refuses a kind it does not know
         scenarios = [replace(s, vehicle=replace(s.vehicle, kind=vehicle))
                      for s in (scenarios or experiment_scenarios(name, backend))]
     return scenarios, backend
