@@ -65,6 +65,15 @@ def test_the_startup_error_is_the_largest_error_of_the_first_two_seconds():
     assert err[r.times >= 2.0].max() > 0 and m["startup_error"] <= m["max_error"]
 
 
+def test_the_force_error_is_the_estimates_miss_from_two_seconds_on():
+    run = run_experiment("figure8", ("ml-mpc",), duration=2.5, progress=False)[0]
+    r, m = run.result, run.metrics
+    late = r.times >= 2.0
+    miss = np.linalg.norm(r.true_force[late] - r.estimate[late], axis=1)
+    assert m["force_error"] == pytest.approx(np.sqrt(np.mean(miss ** 2)), rel=1e-12)
+    assert 0 < m["force_error"] < np.sqrt(np.mean(np.sum(r.true_force[late] ** 2, axis=1)))
+
+
 def test_unknown_configuration_is_rejected():
     with pytest.raises(ValueError, match="ml-magic"):
         run_experiment("figure8", ("ml-magic",), duration=0.2)

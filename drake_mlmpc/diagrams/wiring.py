@@ -386,14 +386,31 @@ def add_estimator(builder: DiagramBuilder, scenario: Scenario, basis, vehicle: V
                   reference, desired=None, metric=None):
     """Adds an AdaptiveEstimator ("estimator", believing ``scenario.quadrotor``) fed by the
     vehicle's measured state, the applied input and the surface (and ``desired``, an x_d
-    output port, for the tracking term with ``metric``); returns it with a logger of its
-    estimate."""
-    from ..systems.estimator import AdaptiveEstimator
+    output port, for the tracking term with ``metric``); where ``scenario.estimator``
+    reads the IMU (:meth:`~drake_mlmpc.model.params.EstimatorParams.reads_imu`), its y is
+    an ImuForceMeasurement's ("force_measurement") of the vehicle's IMU and its rotors'
+    thrust (on a vehicle without an IMU, one is added that reads the commanded thrust).
+    Returns the estimator with a logger of its estimate."""
+    from ..systems.estimator import AdaptiveEstimator, ImuForceMeasurement
     est = builder.AddSystem(AdaptiveEstimator(basis, scenario.quadrotor, scenario.estimator,
                                               metric=metric))
     est.set_name("estimator")
     builder.Connect(vehicle.measured, est.GetInputPort("state"))
     builder.Connect(vehicle.applied, est.GetInputPort("thrust_torque"))
+    if scenario.estimator.reads_imu(vehicle.imu is not None):
+        thrust = (vehicle.rotors.GetOutputPort("thrust_torque") if vehicle.rotors is not None
+                  else vehicle.attitude.GetOutputPort("thrust_torque"))
+        if vehicle.imu is None:
+            vehicle.imu = add_imu(builder, scenario.simulated_quadrotor, scenario.vehicle.imu,
+                                  scenario.faults.seed, vehicle.plant, vehicle.disturbance,
+                                  thrust)
+        force = builder.AddSystem(ImuForceMeasurement(
+            scenario.quadrotor, scenario.estimator.imu_cutoff, scenario.vehicle.imu.rate))
+        force.set_name("force_measurement")
+        builder.Connect(vehicle.imu.GetOutputPort("imu"), force.GetInputPort("imu"))
+        builder.Connect(thrust, force.GetInputPort("applied"))
+        builder.Connect(vehicle.measured, force.GetInputPort("state"))
+        builder.Connect(force.GetOutputPort("measured_force"), est.GetInputPort("measured_force"))
     if scenario.is_landing:
         builder.Connect(reference.GetOutputPort("surface_state"), est.GetInputPort("surface_state"))
     if desired is not None:

@@ -42,7 +42,7 @@ class Metric:
     Fields:
         name: the key in :func:`run_metrics`' result (a pattern such as
             ``min_clearance_<i>`` for a family of keys).
-        unit: "m", "m/s", "s", "ms", "-", "count" or "text".
+        unit: "m", "m/s", "N", "s", "ms", "-", "count" or "text".
         meaning: one line, for the glossary and ``--help``.
         column: whether it is a column of a campaign's results table (False: a number
             the run table shows only).
@@ -66,7 +66,7 @@ class Metric:
     machine: bool = False
 
     def __post_init__(self):
-        if self.unit not in ("m", "m/s", "s", "ms", "-", "count", "text"):
+        if self.unit not in ("m", "m/s", "N", "s", "ms", "-", "count", "text"):
             raise ValueError(f"metric {self.name!r}: unknown unit {self.unit!r}")
         if self.summary not in SUMMARIES:
             raise ValueError(f"metric {self.name!r}: summary must be one of {SUMMARIES}, got "
@@ -138,6 +138,9 @@ for _metric in (
     Metric("final_error", "m", "mean position error over the last second", label="final m"),
     Metric("startup_error", "m", "largest position error to the reference in the first 2 s: "
            "the first plans are solved with the estimator's prior", summary="mean_ci"),
+    Metric("force_error", "N", "root-mean-square |f - phi a_hat| of the estimator's "
+           "disturbance estimate against the true force, from 2 s on (empty: no estimator)",
+           label="force err N", summary="mean_ci"),
     Metric("min_clearance", "m", "the body's closest approach to any obstacle (the least "
            "min_clearance_<i>)", value=_min_clearance),
     Metric("obstacle_contacts", "count", "obstacles the vehicle's body touched (a "
@@ -220,6 +223,9 @@ def run_metrics(result: RunResult, scenario: Scenario, tube=None,
          "solve_time_p90_ms": float(np.percentile(ms, 90)) if len(ms) else float("nan"),
          "fallbacks": int(result.failures), "solves": int(result.solves),
          "realtime_factor": float(result.realtime_factor)}
+    if result.estimate is not None and (~start).any():
+        miss = result.true_force[~start] - result.estimate[~start]
+        m["force_error"] = float(np.sqrt(np.mean(np.sum(miss ** 2, axis=1))))
     for name in ("overruns", "skipped_estimator_updates", "saturated_samples"):
         if name in result.counters:
             m[name] = int(result.counters[name])

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from .dynamics import rotation
+from .dynamics import E3, rotation
 
 
 def mixer_matrix(arm_length: float, torque_coefficient: float) -> np.ndarray:
@@ -61,6 +61,14 @@ def rotor_lag_rate(thrust: np.ndarray, command: np.ndarray, time_constant_up: fl
     thrust, command = np.asarray(thrust, dtype=float), np.asarray(command, dtype=float)
     tau = np.where(command >= thrust, time_constant_up, time_constant_down)
     return (command - thrust) / tau
+
+
+def inertial_acceleration(specific_force_body: np.ndarray, eta: np.ndarray,
+                          gravity: float) -> np.ndarray:
+    """a = R(eta) f_IMU - g e3 [m/s^2]: the acceleration an accelerometer's specific force
+    (body frame) gives, in the inertial frame (the inverse of :func:`specific_force`)."""
+    return rotation(np.asarray(eta, dtype=float)) @ np.asarray(specific_force_body, dtype=float) \
+        - gravity * E3
 
 
 def specific_force(x: np.ndarray, thrust: float, disturbance_force: np.ndarray,

@@ -547,6 +547,10 @@ class MpcParams:
         return np.diag([self.thrust_weight] + [self.rate_weight] * 3)
 
 
+#: Where the estimator's measurement y comes from (EstimatorParams.measurement).
+ESTIMATOR_MEASUREMENTS = ("auto", "velocity", "imu")
+
+
 @dataclass(frozen=True)
 class EstimatorParams:
     """The online adaptation law (Theorem 1) run as a two-step Kalman filter.
@@ -573,6 +577,16 @@ class EstimatorParams:
         initial_covariance_scale: P(0) is this times the model's p_init (the spread of
             a over D_meta's conditions) [-]: above 1 the filter trusts its prior less and
             converges faster at start-up.
+        measurement: where y comes from: "velocity" (the measured velocity differenced over
+            each period, the paper's eq. D_i_dataset on the state), "imu" (the IMU's
+            specific force and the rotors' thrust, y = m a_IMU - f, Neural-Fly's
+            measurement; on a vehicle without an IMU one reading the commanded thrust is
+            added) or "auto" (the default: "imu" on a vehicle that has one, the realistic
+            vehicle, else "velocity").
+        imu_cutoff: the IMU measurement's low-pass (second-order Butterworth, at the IMU's
+            rate) [Hz], below the frame's vibration.
+        imu_process_noise: Q on the IMU measurement [1/s] (process_noise's units).
+        imu_measurement_noise: R on the IMU measurement [N^2 s] (measurement_noise's units).
     """
 
     period: float = 0.01
@@ -583,6 +597,15 @@ class EstimatorParams:
     rate_process_noise: float = 0.0
     prior: str = "trained"
     initial_covariance_scale: float = 1.0
+    measurement: str = "auto"
+    imu_cutoff: float = 30.0
+    imu_process_noise: float = 500.0
+    imu_measurement_noise: float = 0.02
+
+    def reads_imu(self, vehicle_has_imu: bool) -> bool:
+        """Whether y comes from the IMU (``measurement`` "imu", or "auto" on a vehicle that
+        has one)."""
+        return self.measurement == "imu" or (self.measurement == "auto" and vehicle_has_imu)
 
     @property
     def models_rate(self) -> bool:
@@ -602,6 +625,12 @@ class EstimatorParams:
         if self.prior not in ("trained", "zero"):
             raise ValueError(f"prior must be 'trained' or 'zero', got {self.prior!r}")
         check_positive("initial_covariance_scale", self.initial_covariance_scale)
+        if self.measurement not in ESTIMATOR_MEASUREMENTS:
+            raise ValueError(f"measurement must be one of {ESTIMATOR_MEASUREMENTS}, got "
+                             f"{self.measurement!r}")
+        check_positive("imu_cutoff", self.imu_cutoff)
+        check_positive("imu_process_noise", self.imu_process_noise)
+        check_positive("imu_measurement_noise", self.imu_measurement_noise)
         if self.models_rate and not self.rate_time_constant > self.period:
             raise ValueError(f"rate_time_constant must exceed the period ({self.period!r} s), "
                              f"got {self.rate_time_constant!r}")

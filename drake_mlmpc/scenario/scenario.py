@@ -157,9 +157,10 @@ def obstacle_course(wind_speed: float = 12.0, duration: float = 12.0, **kwargs) 
     cylinder just downwind of the straight line (a planner that ignores the wind drifts
     into it) and a sphere upwind of it.
 
-    The estimator's process noise is lowered to 0.05 (a steady wind): its force
-    covariance, and so the tube that inflates the obstacles, shrinks with it. Ipopt may
-    take up to 150 iterations.
+    The estimator's process noise is lowered to 0.05 (a steady wind), on either
+    measurement (``process_noise`` and ``imu_process_noise``): its force covariance, and
+    so the tube that inflates the obstacles, shrinks with it. Ipopt may take up to 150
+    iterations.
     """
     obstacles = (Obstacle((0.0, 0.35, 1.0), 0.2, "cylinder"),
                  Obstacle((1.5, -1.6, 1.0), 0.25, "sphere"))
@@ -170,7 +171,7 @@ def obstacle_course(wind_speed: float = 12.0, duration: float = 12.0, **kwargs) 
 def _transit_past(name: str, obstacles, wind_speed: float, duration: float, **kwargs):
     """The 5 m rest-to-rest transit at 1 m height in 10 s past ``obstacles``, with the
     crosswind along +y, the estimator's process noise 0.05 and Ipopt's cap at 150."""
-    kwargs.setdefault("estimator", EstimatorParams(process_noise=0.05))
+    kwargs.setdefault("estimator", EstimatorParams(process_noise=0.05, imu_process_noise=0.05))
     # Obstacles make the problem non-convex: Ipopt needs more than the default 40 iterations.
     kwargs.setdefault("mpc", MpcParams(max_iterations=150))
     return Scenario(name=name, duration=duration,

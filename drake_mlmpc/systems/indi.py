@@ -18,7 +18,8 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from ..model.dynamics import E3, euler_from_thrust_direction, rotation, thrust_direction
+from ..model.actuators import inertial_acceleration
+from ..model.dynamics import E3, euler_from_thrust_direction, thrust_direction
 from ..model.params import IndiParams, QuadrotorParams
 
 
@@ -123,8 +124,7 @@ class IndiPositionController(LeafSystem):
 
     def _filter(self, context, values) -> None:
         x = self._state.Eval(context)
-        R = rotation(x[6:9])
-        accel = R @ self._imu.Eval(context)[0:3] - self._params.gravity * E3
+        accel = inertial_acceleration(self._imu.Eval(context)[0:3], x[6:9], self._params.gravity)
         applied = thrust_direction(x[6:9]) * self._applied.Eval(context)[0]
         old = context.get_discrete_state(0).get_value()
         y, z = lowpass_step(np.concatenate([accel, applied]), old[6:18].reshape(2, 6),
