@@ -135,7 +135,7 @@ def _add_summary(p: argparse.ArgumentParser) -> None:
                    help="configuration the paired RMSE ratios are against (default: ml-mpc "
                         "when the table holds it; '' for none)")
     p.add_argument("--pivot", nargs="*", default=[],
-                   choices=["rmse", "max_error", "startup_error", "ratio"],
+                   choices=["rmse", "max_error", "startup_error", "force_error", "ratio"],
                    help="print a configuration x truth table per scenario of each of these "
                         "instead of the summary's tables")
 
