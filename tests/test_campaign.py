@@ -67,6 +67,20 @@ def test_a_variant_flies_its_configuration_with_its_changes_under_its_own_name()
     assert row["configuration"] == "stiff" and row["crashed"] == 0
 
 
+def test_a_period_the_changes_set_wins_over_the_back_ends():
+    """RTI re-plans at 50 Hz unless the scenario or the variant says otherwise; a period set
+    there used to be overridden without a word."""
+    from drake_mlmpc.campaign import run_scenario
+    spec = dict(SPEC, configurations=[
+        "ml-mpc", {"name": "slow", "configuration": "ml-mpc",
+                   "changes": {"mpc": {"period": 0.2}}}])
+    runs = expand_campaign(spec)
+    slow = next(r for r in runs if r.name == "slow")
+    plain = next(r for r in runs if r.name == "ml-mpc")
+    assert run_scenario(slow).mpc.period == 0.2 and run_scenario(slow).mpc.backend == "rti"
+    assert run_scenario(plain).mpc.period == 0.02
+
+
 def test_a_campaign_names_the_vehicle_of_every_scenario_that_names_none():
     from drake_mlmpc.campaign import run_scenario
     own = {"preset": "figure8", "name": "own", "duration": 0.6,

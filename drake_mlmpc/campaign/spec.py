@@ -334,7 +334,9 @@ def draw_wind(wind: Mapping, seed: int, path: str = "wind") -> dict:
 
 def run_scenario(run: RunSpec):
     """The validated Scenario of a run: its wind, its truth's overrides (drawn from the
-    seed), its noise, the seeds of noise and turbulence, and its back end applied."""
+    seed), its noise, the seeds of noise and turbulence, and its back end applied (at the
+    back end's re-planning period, unless the scenario or the variant's changes set
+    ``mpc.period``: then at that one)."""
     data = _merge(dict(run.scenario), run.changes) if run.changes else dict(run.scenario)
     data["wind"] = _merge(dict(data.get("wind", {}) or {}), draw_wind(run.wind, run.seed))
     if run.truth:
@@ -347,7 +349,9 @@ def run_scenario(run: RunSpec):
     faults.update(run.noise)
     faults["seed"] = run.seed
     data["faults"] = faults
-    return with_backend(scenario_from_dict(data, f"run {run.run_id}"), run.backend)
+    period = (data.get("mpc") or {}).get("period")
+    return with_backend(scenario_from_dict(data, f"run {run.run_id}"), run.backend,
+                        period=period)
 
 
 def campaign_reference(spec: Mapping) -> Optional[str]:

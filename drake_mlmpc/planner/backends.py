@@ -101,11 +101,15 @@ register(Backend("rti", "the SQP's real-time iteration: one QP per solve, re-pla
                         "50 Hz", _rti, replan_period=0.02))
 
 
-def with_backend(scenario, backend: str, duration: Optional[float] = None):
-    """``scenario`` (a :class:`~drake_mlmpc.scenario.scenario.Scenario`) with the planner back end set, re-planning at the back end's period
+def with_backend(scenario, backend: str, duration: Optional[float] = None,
+                 period: Optional[float] = None):
+    """``scenario`` (a :class:`~drake_mlmpc.scenario.scenario.Scenario`) with the planner back end set, re-planning at ``period`` [s] or, with None, at the back end's period
     (:func:`~drake_mlmpc.planner.backends.replan_period`: RTI at 50 Hz) and, if given, the flight
     time [s]."""
     check(backend)
+    if period is not None and not (isinstance(period, (int, float)) and period > 0):
+        raise ValueError(f"period must be a positive number of seconds, got {period!r}")
     mpc = replace(scenario.mpc, backend=backend,
-                  period=replan_period(backend, scenario.mpc.period))
+                  period=float(period) if period is not None
+                  else replan_period(backend, scenario.mpc.period))
     return replace(scenario, mpc=mpc, duration=duration or scenario.duration)
