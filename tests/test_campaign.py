@@ -79,6 +79,12 @@ def test_a_period_the_changes_set_wins_over_the_back_ends():
     plain = next(r for r in runs if r.name == "ml-mpc")
     assert run_scenario(slow).mpc.period == 0.2 and run_scenario(slow).mpc.backend == "rti"
     assert run_scenario(plain).mpc.period == 0.02
+    # A campaign's period: every scenario's, unless a variant's changes say otherwise.
+    runs = expand_campaign(dict(spec, period=0.1))
+    assert {run_scenario(r).mpc.period for r in runs if r.name == "ml-mpc"} == {0.1}
+    assert {run_scenario(r).mpc.period for r in runs if r.name == "slow"} == {0.2}
+    with pytest.raises(CampaignSpecError, match="campaign.period.*-1"):
+        expand_campaign(dict(spec, period=-1))
 
 
 def test_a_campaign_names_the_vehicle_of_every_scenario_that_names_none():

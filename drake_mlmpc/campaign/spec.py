@@ -65,7 +65,7 @@ def expand_campaign(spec: Mapping) -> List[RunSpec]:
     """The runs of a campaign spec, validated (every scenario is built once here)."""
     _check(isinstance(spec, Mapping), f"campaign: expected a mapping, got {spec!r}")
     known = {"name", "configurations", "backend", "seeds", "scenarios", "winds", "noise",
-             "output", "model", "metric", "truths", "reference", "tube", "vehicle"}
+             "output", "model", "metric", "truths", "reference", "tube", "vehicle", "period"}
     for key in spec:
         _check(key in known, f"campaign: unknown key {key!r}; expected one of {sorted(known)}")
     configs = spec.get("configurations", ["ml-mpc"])
@@ -109,12 +109,19 @@ def expand_campaign(spec: Mapping) -> List[RunSpec]:
            f"{vehicle!r}")
     if isinstance(vehicle, str):
         vehicle = {"kind": vehicle}
+    # The re-planning period of every scenario that sets none (default: the back end's).
+    period = spec.get("period")
+    _check(period is None or (isinstance(period, (int, float)) and not isinstance(period, bool)
+                              and period > 0),
+           f"campaign.period: expected a positive re-planning period [s], got {period!r}")
     built, scenario_winds = [], []
     for i, sc in enumerate(scenarios):
         _check(isinstance(sc, Mapping), f"campaign.scenarios[{i}]: expected a mapping, got {sc!r}")
         sc = dict(sc)
         if vehicle is not None and "vehicle" not in sc:
             sc["vehicle"] = dict(vehicle)
+        if period is not None and "period" not in (sc.get("mpc") or {}):
+            sc["mpc"] = {**(sc.get("mpc") or {}), "period": float(period)}
         scenario_winds.append(_check_winds(sc.pop("winds"), f"campaign.scenarios[{i}].winds")
                               if "winds" in sc else winds)
         try:
