@@ -110,4 +110,24 @@ def planner_tubes(scenario, basis, metric, configuration: str = "ml-mpc"):
             calibrated = None
     flown = {"heuristic": heuristic, "calibrated": calibrated, "none": None,
              "auto": calibrated if calibrated is not None else heuristic}[mpc.tube]
+    check_heuristic_covariance(scenario, flown is heuristic)
     return flown, tubes, note
+
+
+def check_heuristic_covariance(scenario, heuristic: bool) -> None:
+    """Refuses a course with obstacles flown on the heuristic tube with the estimator's
+    fast IMU filter: the tube reads the filter's covariance, and with an
+    ``imu_process_noise`` above ``process_noise`` (the default 500 against 0.5, to follow a
+    changing wind) that covariance is no longer the estimate's error but the filter's
+    bandwidth: the tube grows to metres and closes the course."""
+    est = scenario.estimator
+    if not (heuristic and scenario.obstacles and est.reads_imu(scenario.vehicle.realistic)):
+        return
+    if est.imu_process_noise > est.process_noise:
+        raise ValueError(
+            f"scenario {scenario.name!r}: the heuristic tube reads the estimator's covariance, "
+            f"and with estimator.imu_process_noise {est.imu_process_noise:g} (above "
+            f"process_noise {est.process_noise:g}: a filter tuned to follow a changing wind) "
+            f"it is metres wide and closes the course; set imu_process_noise to the steady "
+            f"wind's (the obstacle presets' 0.05), estimator.measurement: velocity, or "
+            f"mpc.tube: none")
