@@ -178,3 +178,78 @@ class _Ramp(__import__("pydrake.systems.framework", fromlist=["LeafSystem"]).Lea
     def __init__(self):
         super().__init__()
         self.DeclareVectorOutputPort("u", 1, lambda c, o: o.SetFromVector([c.get_time()]))
+
+
+# -- the state predictor (a flight stack's output predictor) ----------------------------------
+
+def test_propagation_through_the_imu_is_the_kinematics_of_its_samples():
+    """Constant samples: a level vehicle with specific force (1, 0, g) moves at a = (1, 0, 0)
+    exactly (p0 + v0 T + a T^2 / 2); a yaw rate turns the yaw by omega T."""
+    from drake_mlmpc.model.actuators import propagate_with_imu
+    x = np.zeros(12)
+    x[0:3], x[3:6] = [1.0, 2.0, 3.0], [0.5, -0.2, 0.1]
+    g = 9.81
+    samples = np.tile([1.0, 0.0, g, 0.0, 0.0, 0.0], (4, 1))
+    durations = np.array([0.005, 0.005, 0.005, 0.002])
+    out = propagate_with_imu(x, samples, durations, g)
+    T = durations.sum()
+    a = np.array([1.0, 0.0, 0.0])
+    np.testing.assert_allclose(out[0:3], x[0:3] + x[3:6] * T + 0.5 * a * T * T, atol=1e-12)
+    np.testing.assert_allclose(out[3:6], x[3:6] + a * T, atol=1e-12)
+    turning = np.tile([0.0, 0.0, g, 0.0, 0.0, 2.0], (3, 1))
+    out = propagate_with_imu(x, turning, np.full(3, 0.005), g)
+    assert out[8] == pytest.approx(2.0 * 0.015, abs=1e-12) and out[11] == 2.0
+
+
+def test_the_predictor_carries_the_late_state_through_the_samples_since_it():
+    """steps = 2 at 5 ms: after the shifts at 0, 5 and 10 ms, at 12.5 ms the output is the
+    delayed state carried through two held samples and 2.5 ms of the newest; before any
+    shift, a vehicle at rest in hover stays where it is."""
+    from drake_mlmpc.systems.actuators import StatePredictor
+    g = 9.81
+    system = StatePredictor(0.005, 2, g)
+    context = system.CreateDefaultContext()
+    x = np.zeros(12)
+    x[2] = 1.0
+    system.GetInputPort("delayed_state").FixValue(context, x)
+    system.GetInputPort("imu").FixValue(context, np.array([0.0, 0.0, g, 0, 0, 0]))
+    simulator = Simulator(system, context)
+    simulator.Initialize()
+    np.testing.assert_allclose(system.get_output_port().Eval(context), x, atol=1e-12)
+    system.GetInputPort("imu").FixValue(context, np.array([0.0, 0.0, g + 2.0, 0, 0, 0]))
+    simulator.AdvanceTo(0.0125)
+    out = system.get_output_port().Eval(context)
+    # The shift at 0 read the IMU's value of then (the new one: fixed before the advance).
+    assert out[2] == pytest.approx(1.0 + 0.5 * 2.0 * 0.0125 ** 2, abs=1e-12)
+    assert out[5] == pytest.approx(2.0 * 0.0125, abs=1e-12)
+
+
+@pytest.mark.slow
+def test_the_predicted_state_takes_the_delay_floor_away(basis, metric):
+    """The noise-free figure-8 in calm air: with the state 10 ms late the full method and
+    INDI track to about 15 mm (measured 15.3 and 14.5); carried to now with the IMU, to
+    under a third of that (measured 1.5 and 1.5 mm), as on the ideal vehicle."""
+    from drake_mlmpc.flight.runner import build, fly
+    from drake_mlmpc.scenario.scenario import figure8
+    base = figure8(0.0, duration=4.0)
+    base = replace(base, mpc=replace(base.mpc, backend="rti", period=0.2))
+    predicted = replace(base, vehicle=replace(base.vehicle, state_prediction=True))
+    names = {s.get_name() for s in build("ml-mpc", predicted, basis=basis,
+                                         metric=metric).diagram.GetSystems()}
+    assert "state_predictor" in names and "applied_delay" not in names
+    for config in ("ml-mpc", "indi"):
+        late = fly(config, base, basis, metric).metrics["rmse"]
+        now = fly(config, predicted, basis, metric).metrics["rmse"]
+        assert late > 0.008 and now < late / 3, (config, late, now)
+
+
+def test_the_predictor_needs_the_imu_at_the_delays_step(basis, metric):
+    from drake_mlmpc.flight.runner import build
+    from drake_mlmpc.scenario.scenario import figure8
+    sc = figure8(0.0, duration=1.0)
+    sc = replace(sc, vehicle=replace(sc.vehicle, state_prediction=True,
+                                     imu=replace(sc.vehicle.imu, rate=400.0)))
+    with pytest.raises(ValueError, match="state_prediction needs the IMU at 200 Hz.*400"):
+        build("nominal", sc, basis=basis, metric=metric)
+    with pytest.raises(ValueError, match="state_prediction"):
+        VehicleModel(state_prediction="yes")

@@ -7,6 +7,7 @@ The builders of :mod:`~drake_mlmpc.diagrams.nominal` and
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
@@ -18,7 +19,7 @@ from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from ..model.params import (IDEAL_VEHICLE, STATE_DELAY_STEP, FaultParams, QuadrotorParams,
                             VehicleModel)
-from ..systems.actuators import Imu, RotorActuators, StateDelay
+from ..systems.actuators import Imu, RotorActuators, StateDelay, StatePredictor
 from ..scenario.scenario import Scenario
 from ..systems.attitude import GeometricAttitudeController
 from ..systems.disturbance import WindGroundEffectSource, check_disturbance_source
@@ -205,11 +206,22 @@ def add_plant_loop(builder: DiagramBuilder, believed: QuadrotorParams, disturban
             delay.set_name("state_delay")
             builder.Connect(measured, delay.get_input_port())
             measured = delay.get_output_port()
-            hover = np.array([simulated.mass * simulated.gravity, 0.0, 0.0, 0.0])
-            delay = builder.AddSystem(StateDelay(STATE_DELAY_STEP, steps, 4, hover))
-            delay.set_name("applied_delay")
-            builder.Connect(applied, delay.get_input_port())
-            in_step = delay.get_output_port()
+            if vehicle.state_prediction:  # the late state carried to now, with the IMU
+                if not math.isclose(1.0 / vehicle.imu.rate, STATE_DELAY_STEP):
+                    raise ValueError(f"state_prediction needs the IMU at {1 / STATE_DELAY_STEP:g}"
+                                     f" Hz (the state delay's step), got {vehicle.imu.rate:g} Hz")
+                predictor = builder.AddSystem(StatePredictor(STATE_DELAY_STEP, steps,
+                                                             believed.gravity))
+                predictor.set_name("state_predictor")
+                builder.Connect(measured, predictor.GetInputPort("delayed_state"))
+                builder.Connect(imu.GetOutputPort("imu"), predictor.GetInputPort("imu"))
+                measured = predictor.GetOutputPort("predicted_state")
+            else:
+                hover = np.array([simulated.mass * simulated.gravity, 0.0, 0.0, 0.0])
+                delay = builder.AddSystem(StateDelay(STATE_DELAY_STEP, steps, 4, hover))
+                delay.set_name("applied_delay")
+                builder.Connect(applied, delay.get_input_port())
+                in_step = delay.get_output_port()
     builder.Connect(applied, plant.GetInputPort("thrust_torque"))
     if dist.HasInputPort("thrust_torque"):
         builder.Connect(applied, dist.GetInputPort("thrust_torque"))

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from .dynamics import E3, rotation
+from .dynamics import E3, euler_rate_matrix, rotation
 
 
 def mixer_matrix(arm_length: float, torque_coefficient: float) -> np.ndarray:
@@ -69,6 +69,23 @@ def inertial_acceleration(specific_force_body: np.ndarray, eta: np.ndarray,
     (body frame) gives, in the inertial frame (the inverse of :func:`specific_force`)."""
     return rotation(np.asarray(eta, dtype=float)) @ np.asarray(specific_force_body, dtype=float) \
         - gravity * E3
+
+
+def propagate_with_imu(x: np.ndarray, samples: np.ndarray, durations: np.ndarray,
+                       gravity: float) -> np.ndarray:
+    """The state ``x`` (12) carried forward through IMU ``samples`` (K, 6: specific force
+    [m/s^2] and body rates [rad/s]), each held for its duration in ``durations`` (K,) [s]:
+    per sample, a = R(eta) f_IMU - g e3, p += v dt + a dt^2 / 2, v += a dt,
+    eta += R_T(eta) omega dt (a flight stack's output predictor, PX4 EKF2's, to first
+    order); the body rates become the last sample's."""
+    out = np.array(x, dtype=float)
+    for sample, dt in zip(np.asarray(samples, dtype=float), np.asarray(durations, dtype=float)):
+        a = inertial_acceleration(sample[0:3], out[6:9], gravity)
+        out[0:3] += out[3:6] * dt + 0.5 * a * dt * dt
+        out[3:6] += a * dt
+        out[6:9] += euler_rate_matrix(out[6:9]) @ sample[3:6] * dt
+        out[9:12] = sample[3:6]
+    return out
 
 
 def specific_force(x: np.ndarray, thrust: float, disturbance_force: np.ndarray,

@@ -892,17 +892,26 @@ class VehicleModel:
             position loop, CBAC, estimator) on a ``realistic`` vehicle, a whole number of
             5 ms steps [s] (a flight stack's estimator output lags the vehicle; its attitude
             loop reads the state at once, as a rate loop reads its gyro).
+        state_prediction: whether the flight stack carries that late state forward to the
+            present with the IMU before the position controllers read it (PX4 EKF2's
+            output predictor; :class:`~drake_mlmpc.systems.actuators.StatePredictor`),
+            for every configuration alike; the applied thrust they read is then the
+            rotors' of now. False (the default): they read the late state.
     """
 
     kind: str = "realistic"
     rotors: RotorParams = field(default_factory=RotorParams)
     imu: ImuParams = field(default_factory=ImuParams)
     state_delay: float = 0.01
+    state_prediction: bool = False
 
     def __post_init__(self):
         if self.kind not in VEHICLE_KINDS:
             raise ValueError(f"vehicle kind must be one of {VEHICLE_KINDS}, got {self.kind!r}")
         check_nonnegative("state_delay", self.state_delay)
+        if not isinstance(self.state_prediction, (bool, np.bool_)):
+            raise ValueError(f"state_prediction must be true or false, got "
+                             f"{self.state_prediction!r}")
         steps = self.state_delay / STATE_DELAY_STEP
         if abs(steps - round(steps)) > 1e-9:
             raise ValueError(f"state_delay must be a whole number of {STATE_DELAY_STEP:g} s "

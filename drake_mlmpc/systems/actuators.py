@@ -8,7 +8,9 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from ..model.actuators import allocate, mixer_matrix, rotor_lag_rate, specific_force
+from ..model.actuators import (allocate, mixer_matrix, propagate_with_imu, rotor_lag_rate,
+                               specific_force)
+from ..model.dynamics import rotation
 from ..model.params import ImuParams, QuadrotorParams, RotorParams
 
 
@@ -200,3 +202,75 @@ class StateDelay(LeafSystem):
 
     def _calc(self, context, output: BasicVector) -> None:
         output.SetFromVector(context.get_discrete_state(0).get_value()[0:self._size])
+
+
+class StatePredictor(LeafSystem):
+    """The late state brought up to now with the IMU: a flight stack's output predictor
+    (PX4's EKF2 runs its filter on a delayed time horizon and carries its output forward
+    with the IMU), :func:`~drake_mlmpc.model.actuators.propagate_with_imu` over the
+    samples since the state's instant.
+
+    .. pydrake_system::
+
+        name: StatePredictor
+        input_ports:
+        - delayed_state
+        - imu
+        output_ports:
+        - predicted_state
+
+    Ports:
+        delayed_state (12): a :class:`StateDelay`'s output, ``steps`` samples of ``period``
+            old.
+        imu (6): the IMU's output, sampled every ``period`` at the same instants.
+        predicted_state (12): the delayed state carried through the ``steps`` IMU samples
+            since it and the IMU's newest one, to the present time.
+
+    The last ``steps`` IMU samples (and the time of the newest) are discrete state,
+    shifted every ``period``.
+    """
+
+    def __init__(self, period: float, steps: int, gravity: float):
+        super().__init__()
+        if not period > 0.0:
+            raise ValueError(f"period must be positive, got {period!r}")
+        if not (isinstance(steps, (int, np.integer)) and steps >= 1):
+            raise ValueError(f"steps must be a whole number of at least 1, got {steps!r}")
+        self._period, self._steps, self._gravity = float(period), int(steps), float(gravity)
+        self._state = self.DeclareVectorInputPort("delayed_state", 12)
+        self._imu = self.DeclareVectorInputPort("imu", 6)
+        # [the samples at t_j - steps period .. t_j - period (6 each), t_j]: the IMU's output
+        # read at t_j is the sample it took at t_j - period (the two events fall together).
+        self.DeclareDiscreteState(6 * self._steps + 1)
+        self.DeclareInitializationDiscreteUpdateEvent(self._fill)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._shift)
+        self.DeclareVectorOutputPort(
+            "predicted_state", 12, self._calc,
+            prerequisites_of_calc={self.xd_ticket(), self._state.ticket(),
+                                   self._imu.ticket(), self.time_ticket()})
+
+    def _fill(self, context, values) -> None:
+        """Before the start the vehicle is taken as held where the delayed state has it:
+        each held sample is the specific force that holds it, R(eta)^T g e3, and its
+        rates (the IMU's own first sample is taken in the same initialization)."""
+        x = self._state.Eval(context)
+        rest = np.concatenate([rotation(x[6:9]).T @ np.array([0.0, 0.0, self._gravity]),
+                               x[9:12]])
+        z = np.concatenate([np.tile(rest, self._steps), [context.get_time() - self._period]])
+        values.get_mutable_vector(0).SetFromVector(z)
+
+    def _shift(self, context, values) -> None:
+        old = context.get_discrete_state(0).get_value()
+        z = np.concatenate([old[6:6 * self._steps], self._imu.Eval(context),
+                            [context.get_time()]])
+        values.get_mutable_vector(0).SetFromVector(z)
+
+    def _calc(self, context, output: BasicVector) -> None:
+        z = context.get_discrete_state(0).get_value()
+        held = z[:6 * self._steps].reshape(self._steps, 6)
+        # The newest sample, held since the last shift; before the first shift, a period.
+        since = min(max(context.get_time() - z[-1], 0.0), self._period)
+        samples = np.vstack([held, self._imu.Eval(context)])
+        durations = np.append(np.full(self._steps, self._period), since)
+        output.SetFromVector(propagate_with_imu(self._state.Eval(context), samples, durations,
+                                                self._gravity))

@@ -15,7 +15,7 @@ def scenario_scope(scenario, configuration: str) -> dict:
     """What a calibrated tube's guarantee is conditioned on, for one run: the
     configuration, back end and re-planning period, the course (its obstacles), the wind's
     kind and speed, the truth, the sensor noise, the body's collision radius and the
-    vehicle model's kind."""
+    vehicle model's kind (``realistic+state_prediction`` with the state predictor)."""
     f = scenario.faults
     return {"configuration": configuration, "backend": scenario.mpc.backend,
             "period": float(scenario.mpc.period),
@@ -25,7 +25,9 @@ def scenario_scope(scenario, configuration: str) -> dict:
             "noise": [float(f.position_noise), float(f.velocity_noise),
                       float(f.attitude_noise), float(f.rate_noise)],
             "body_radius": float(scenario.quadrotor.body_radius),
-            "vehicle": scenario.vehicle.kind}
+            "vehicle": scenario.vehicle.kind + ("+state_prediction"
+                                                if scenario.vehicle.realistic
+                                                and scenario.vehicle.state_prediction else "")}
 
 
 def out_of_scope(scope: Optional[dict], run: dict) -> str:
