@@ -171,9 +171,9 @@ def test_auto_reads_the_imu_on_the_realistic_vehicle_only(basis, metric):
 
 
 def test_a_course_on_the_heuristic_tube_refuses_the_fast_imu_filter(basis, metric):
-    """The heuristic tube reads the filter's covariance: with the fast IMU filter (Q 500)
-    it grows to metres (measured: 8.1 m on the obstacle course, 275 failed solves, the
-    vehicle lost). The presets keep the steady wind's 0.05 and fly; a course with the
+    """The heuristic tube reads the filter's covariance: with the faster IMU filter it
+    grows to metres (measured on the obstacle course: 2.5 m with Q 5, the goal never
+    reached; 8.1 m with Q 500, 275 failed solves, the vehicle lost). The presets keep the steady wind's 0.05 and fly; a course with the
     default estimator is refused with the values named; the ideal vehicle (no IMU) flies."""
     from drake_mlmpc.flight.runner import build
     from drake_mlmpc.model.params import IDEAL_VEHICLE
@@ -182,7 +182,7 @@ def test_a_course_on_the_heuristic_tube_refuses_the_fast_imu_filter(basis, metri
     assert preset.estimator.imu_process_noise == preset.estimator.process_noise == 0.05
     build("ml-mpc", preset, basis=basis, metric=metric)
     own = replace(preset, estimator=EstimatorParams())
-    with pytest.raises(ValueError, match="imu_process_noise 500.*process_noise 0.5"):
+    with pytest.raises(ValueError, match="imu_process_noise 5 .*process_noise 0.5"):
         build("ml-mpc", own, basis=basis, metric=metric)
     build("ml-mpc", replace(own, vehicle=IDEAL_VEHICLE), basis=basis, metric=metric)
     build("ml-mpc", replace(own, mpc=replace(own.mpc, tube="none")), basis=basis,

@@ -585,7 +585,11 @@ class EstimatorParams:
             vehicle, else "velocity").
         imu_cutoff: the IMU measurement's low-pass (second-order Butterworth, at the IMU's
             rate) [Hz], below the frame's vibration.
-        imu_process_noise: Q on the IMU measurement [1/s] (process_noise's units).
+        imu_process_noise: Q on the IMU measurement [1/s] (process_noise's units). 5: on
+            the tuning seeds (ml-mpc, the realistic campaign's cells) 5, 50, 500 and 5000
+            gave 0.0165, 0.0159, 0.0158 and 0.0158 m against the differenced velocity's
+            0.0201; 500 lost the vehicle in strong swinging winds when the plan was held
+            for 0.2 s (Ipopt's rate), 5 did not.
         imu_measurement_noise: R on the IMU measurement [N^2 s] (measurement_noise's units).
     """
 
@@ -599,7 +603,7 @@ class EstimatorParams:
     initial_covariance_scale: float = 1.0
     measurement: str = "auto"
     imu_cutoff: float = 30.0
-    imu_process_noise: float = 500.0
+    imu_process_noise: float = 5.0
     imu_measurement_noise: float = 0.02
 
     def reads_imu(self, vehicle_has_imu: bool) -> bool:

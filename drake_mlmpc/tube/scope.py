@@ -119,9 +119,10 @@ def planner_tubes(scenario, basis, metric, configuration: str = "ml-mpc"):
 def check_heuristic_covariance(scenario, heuristic: bool) -> None:
     """Refuses a course with obstacles flown on the heuristic tube with the estimator's
     fast IMU filter: the tube reads the filter's covariance, and with an
-    ``imu_process_noise`` above ``process_noise`` (the default 500 against 0.5, to follow a
+    ``imu_process_noise`` above ``process_noise`` (the default 5 against 0.5, to follow a
     changing wind) that covariance is no longer the estimate's error but the filter's
-    bandwidth: the tube grows to metres and closes the course."""
+    bandwidth: the tube grows to metres (2.5 m on the obstacle course) and closes the
+    course."""
     est = scenario.estimator
     if not (heuristic and scenario.obstacles and est.reads_imu(scenario.vehicle.realistic)):
         return

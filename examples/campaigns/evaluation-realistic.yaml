@@ -3,11 +3,11 @@
 # values the tuning search chose on this vehicle (benchmarks/tuning.py, tuning seeds
 # 1000-1005), on fresh seeds 0-5, under the law that generated D_meta (in-class) and the
 # four truths it never saw; the figure-8 lap in 4-13 m/s, the figure-8 in a swinging wind
-# and the ground landing, with the campaigns' sensor noise. RTI re-plans at 5 Hz, the
-# converged solver's rate (benchmarks/rti_rate.py: at 50 Hz each re-plan resets the CBAC's
-# error; on the tuning seeds every planner configuration tracked better at 5 Hz but
-# indi-mpc, which keeps 50 Hz). The full method's estimator reads the IMU (y = m a_IMU - f).
-# Ratios are paired against ml-mpc on the same seed.
+# and the ground landing, with the campaigns' sensor noise; RTI at 50 Hz (at 5 Hz, where
+# it tracks like Ipopt on the noise-free figure-8 and better on the tuning seeds, these
+# seeds' strong swinging winds lost the vehicle: docs/evaluation.md). The full method's
+# estimator reads the IMU (y = m a_IMU - f). Ratios are paired against ml-mpc on the same
+# seed.
 #
 #     drake-mlmpc campaign examples/campaigns/evaluation-realistic.yaml
 #     drake-mlmpc summary out/evaluation-realistic.csv --pivot rmse ratio
@@ -41,14 +41,13 @@ configurations:
     params: {k_d: 14.0, k_p: 49.0}
   - name: indi-mpc
     configuration: indi-mpc
-    changes: {mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0], period: 0.02}}
+    changes: {mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
     params: {k_d: 10.0, k_p: 25.0}
   - name: l1
     configuration: l1
     params: {k_d: 12.0, k_p: 36.0}
 reference: ml-mpc
 backend: rti
-period: 0.2
 seeds: 6
 scenarios:
   - preset: figure8
