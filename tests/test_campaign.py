@@ -624,7 +624,8 @@ def test_pivot_tables_fit_100_columns_with_five_truths():
 
 def test_every_shipped_campaign_spec_expands():
     """examples/campaigns/*.yaml: each a valid grid; the vehicle campaigns fly the vehicle
-    they are named after, and the recorded ones the ideal vehicle their numbers are of."""
+    they are named after, the realistic evaluation and the estimator's campaign the
+    realistic vehicle, and the recorded ones the ideal vehicle their numbers are of."""
     import glob
     import os
     from drake_mlmpc.campaign import load_campaign, run_scenario
@@ -637,5 +638,7 @@ def test_every_shipped_campaign_spec_expands():
         kinds = {run_scenario(r).vehicle.kind for r in runs[:: max(1, len(runs) // 7)]}
         if name.startswith("vehicle-"):
             assert kinds == {name.split("-")[1].split(".")[0]}, (name, kinds)
+        elif name.startswith("evaluation-realistic") or name == "estimator-measurement.yaml":
+            assert kinds == {"realistic"}, (name, kinds)
         elif name not in ("smoke.yaml",):
             assert kinds == {"ideal"}, (name, kinds)
