@@ -227,8 +227,8 @@ def test_the_predictor_carries_the_late_state_through_the_samples_since_it():
 @pytest.mark.slow
 def test_the_predicted_state_takes_the_delay_floor_away(basis, metric):
     """The noise-free figure-8 in calm air: with the state 10 ms late the full method and
-    INDI track to about 15 mm (measured 15.3 and 14.5); carried to now with the IMU, to
-    under a third of that (measured 1.5 and 1.5 mm), as on the ideal vehicle."""
+    INDI track to about 15 mm (measured 15.4 and 14.5); carried to now with the IMU, to
+    under a third of that (measured 1.3 and 1.5 mm), as on the ideal vehicle."""
     from drake_mlmpc.flight.runner import build, fly
     from drake_mlmpc.scenario.scenario import figure8
     base = figure8(0.0, duration=4.0)
