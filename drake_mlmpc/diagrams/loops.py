@@ -18,8 +18,9 @@ from ..model.params import IndiParams, L1Params
 from ..systems.indi import IndiPositionController, ReferenceFeedForward
 from ..systems.l1 import L1PositionController
 from ..systems.mpc import NominalMpc
-from .wiring import (BuiltDiagram, DisturbanceFactory, add_imu, add_loggers, add_reference,
-                     add_scenario_vehicle, add_visualization, check_scenario)
+from .wiring import (BuiltDiagram, DisturbanceFactory, add_loggers, add_reference,
+                     add_scenario_vehicle, add_visualization, check_scenario, rotor_thrust,
+                     vehicle_imu)
 
 
 def build_indi(scenario: Scenario, meshcat: Optional[Meshcat] = None,
@@ -83,12 +84,8 @@ def build_position_loop(scenario: Scenario, name: str, loop, needs_imu: bool,
         desired_input = feed.GetOutputPort("desired_input")
     surface = reference.GetOutputPort("surface_state") if scenario.is_landing else None
     vehicle = add_scenario_vehicle(builder, scenario, surface, disturbance)
-    applied = (vehicle.rotors.GetOutputPort("thrust_torque") if vehicle.rotors is not None
-               else vehicle.attitude.GetOutputPort("thrust_torque"))
-    imu = vehicle.imu
-    if imu is None and needs_imu:
-        imu = add_imu(builder, scenario.simulated_quadrotor, scenario.vehicle.imu,
-                      scenario.faults.seed, vehicle.plant, vehicle.disturbance, applied)
+    applied = rotor_thrust(vehicle)
+    imu = vehicle_imu(builder, scenario, vehicle) if needs_imu else None
     loop = builder.AddSystem(loop)
     loop.set_name(name)
     builder.Connect(vehicle.measured, loop.GetInputPort("state"))

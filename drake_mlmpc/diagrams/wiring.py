@@ -245,6 +245,24 @@ def add_imu(builder: DiagramBuilder, simulated: QuadrotorParams, imu_params, see
     return imu
 
 
+def rotor_thrust(vehicle: Vehicle):
+    """The output port of the thrust and torque acting now: the rotors' on a realistic
+    vehicle, the attitude loop's command on the ideal one (not delayed with the state)."""
+    return (vehicle.rotors.GetOutputPort("thrust_torque") if vehicle.rotors is not None
+            else vehicle.attitude.GetOutputPort("thrust_torque"))
+
+
+def vehicle_imu(builder: DiagramBuilder, scenario: Scenario, vehicle: Vehicle) -> Imu:
+    """The vehicle's IMU; on a vehicle without one (the ideal one), an IMU of
+    ``scenario.vehicle.imu`` is added (and kept as ``vehicle.imu``), reading the commanded
+    thrust as applied."""
+    if vehicle.imu is None:
+        vehicle.imu = add_imu(builder, scenario.simulated_quadrotor, scenario.vehicle.imu,
+                              scenario.faults.seed, vehicle.plant, vehicle.disturbance,
+                              rotor_thrust(vehicle))
+    return vehicle.imu
+
+
 def add_tracking(builder: DiagramBuilder, vehicle: Vehicle, believed: QuadrotorParams,
                  tracking_gains, desired_state, desired_input) -> Vehicle:
     """Adds the nominal configuration's position feedback ("tracking") on ``vehicle``,
@@ -410,17 +428,12 @@ def add_estimator(builder: DiagramBuilder, scenario: Scenario, basis, vehicle: V
     builder.Connect(vehicle.measured, est.GetInputPort("state"))
     builder.Connect(vehicle.applied, est.GetInputPort("thrust_torque"))
     if scenario.estimator.reads_imu(vehicle.imu is not None):
-        thrust = (vehicle.rotors.GetOutputPort("thrust_torque") if vehicle.rotors is not None
-                  else vehicle.attitude.GetOutputPort("thrust_torque"))
-        if vehicle.imu is None:
-            vehicle.imu = add_imu(builder, scenario.simulated_quadrotor, scenario.vehicle.imu,
-                                  scenario.faults.seed, vehicle.plant, vehicle.disturbance,
-                                  thrust)
+        imu = vehicle_imu(builder, scenario, vehicle)
         force = builder.AddSystem(ImuForceMeasurement(
             scenario.quadrotor, scenario.estimator.imu_cutoff, scenario.vehicle.imu.rate))
         force.set_name("force_measurement")
-        builder.Connect(vehicle.imu.GetOutputPort("imu"), force.GetInputPort("imu"))
-        builder.Connect(thrust, force.GetInputPort("applied"))
+        builder.Connect(imu.GetOutputPort("imu"), force.GetInputPort("imu"))
+        builder.Connect(rotor_thrust(vehicle), force.GetInputPort("applied"))
         builder.Connect(vehicle.measured, force.GetInputPort("state"))
         builder.Connect(force.GetOutputPort("measured_force"), est.GetInputPort("measured_force"))
     if scenario.is_landing:

@@ -107,9 +107,7 @@ def with_backend(scenario, backend: str, duration: Optional[float] = None,
     (:func:`~drake_mlmpc.planner.backends.replan_period`: RTI at 50 Hz) and, if given, the flight
     time [s]."""
     check(backend)
-    if period is not None and not (isinstance(period, (int, float)) and period > 0):
-        raise ValueError(f"period must be a positive number of seconds, got {period!r}")
-    mpc = replace(scenario.mpc, backend=backend,
-                  period=float(period) if period is not None
+    mpc = replace(scenario.mpc, backend=backend,  # MpcParams checks the period
+                  period=period if period is not None
                   else replan_period(backend, scenario.mpc.period))
     return replace(scenario, mpc=mpc, duration=duration or scenario.duration)

@@ -13,6 +13,7 @@ from ..model.actuators import inertial_acceleration
 from ..model.dynamics import reduced_state, thrust_direction
 from ..learning.basis import DisturbanceBasis
 from ..model.params import EstimatorParams, QuadrotorParams
+from .indi import lowpass_coefficients, lowpass_step
 
 #: A contraction metric M(x, x_d) (9 x 9) for the tracking term of eq. (adapt_law).
 Metric = Callable[[np.ndarray, np.ndarray], np.ndarray]
@@ -245,7 +246,6 @@ class ImuForceMeasurement(LeafSystem):
 
     def __init__(self, params: QuadrotorParams, cutoff: float, rate: float):
         super().__init__()
-        from .indi import lowpass_coefficients
         self._params = params
         self._b, self._a = lowpass_coefficients(cutoff, rate)
         self._imu = self.DeclareVectorInputPort("imu", 6)
@@ -268,7 +268,6 @@ class ImuForceMeasurement(LeafSystem):
     def _sample(self, context, values) -> None:
         """The IMU's output is the sample it took one period ago (its event and this one
         fall together), so it is paired with the thrust read then, not now."""
-        from .indi import lowpass_step
         x = self._state.Eval(context)
         f_imu = self._imu.Eval(context)[0:3]
         z = context.get_discrete_state(0).get_value().copy()
