@@ -36,14 +36,19 @@ def _figure8_instances(mpc, count=6):
 
 @pytest.mark.parametrize("other", ["drake", "condensed"])
 @pytest.mark.parametrize("rti", [False, True])
-@pytest.mark.parametrize("case", ["nominal", "learned", "obstacles-and-terminal-set"])
+@pytest.mark.parametrize("case", ["nominal", "learned", "obstacles-and-terminal-set",
+                                  "weak-torque"])
 def test_every_qp_interface_gives_the_same_plans(basis, case, rti, other):
     """The same warm-started sequence of QPs through OSQP's own form and through Drake's
     OsqpSolver or the condensed QP (DAQP): plans agree to polishing's accuracy (1e-12
-    measured for Drake's, 1e-10 for the condensed one), including the obstacle rows and
-    the terminal box."""
+    measured for Drake's, 1e-10 for the condensed one), including the obstacle rows, the
+    terminal box and the rows of the plan's angular acceleration (binding with 0.05 N m
+    of torque)."""
     mpc = MpcParams()
     disturbance, obstacles = None, ()
+    params = PARAMS
+    if case == "weak-torque":
+        params = replace(PARAMS, max_thrust=12.0, max_torque=(0.05, 0.05, 0.05))
     if case != "nominal":
         disturbance = LearnedDisturbance(basis, np.array(basis.a_init), np.zeros(6))
     if case == "obstacles-and-terminal-set":
@@ -52,7 +57,7 @@ def test_every_qp_interface_gives_the_same_plans(basis, case, rti, other):
                      Obstacle((-0.5, -0.2, 1.0), 0.2, "sphere"))
     # A point vehicle (collision radius 0): the figure-8 passes closer to these obstacles
     # than the default body's 0.29 m, which would make the instances infeasible.
-    params = replace(PARAMS, collision_radius=0.0) if obstacles else PARAMS
+    params = replace(params, collision_radius=0.0) if obstacles else params
     problem = MpcProblem(params, mpc, disturbance, obstacles)
     problem.set_obstacle_margins(np.linspace(0.0, 0.05, mpc.horizon))
     native = SqpSolver(problem, mpc.sqp_iterations, rti=rti, qp="osqp")
@@ -68,6 +73,10 @@ def test_every_qp_interface_gives_the_same_plans(basis, case, rti, other):
             guesses[name] = (np.vstack([X[2:], X[-1:], X[-1:]]), np.vstack([U[2:], U[-1:], U[-1:]]))
         np.testing.assert_allclose(plans["osqp"][1], plans["drake"][1], rtol=0, atol=1e-7)
         np.testing.assert_allclose(plans["osqp"][0], plans["drake"][0], rtol=0, atol=1e-7)
+        if case == "weak-torque":
+            D, limit = problem.description.rate_change_rows()
+            binding = np.abs(D @ plans["osqp"][1].ravel()) / limit
+            assert 0.999 < binding.max() <= 1.0 + 1e-7, binding.max()
         if case == "obstacles-and-terminal-set":
             X = plans["osqp"][0]
             assert np.all(np.abs(X[-1, 0:3] - reference[-1, 0:3]) <= 0.05 + 1e-4)

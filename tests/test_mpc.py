@@ -156,10 +156,15 @@ def test_rti_on_consecutive_periods_stays_near_the_converged_plan(problem, t0):
 STEPS = {"x+2": (2.0, 0.0, 0.0), "z+2": (0.0, 0.0, 2.0), "z-0.8": (0.0, 0.0, -0.8)}
 
 
+#: The plan's collective bound: max_thrust less the rotors' thrust its share of the torque
+#: takes (planner.problem.attitude_authority_bounds; 20.84 N of 25).
+MAX_COLLECTIVE = MpcProblem(PARAMS, MPC).description.input_upper[0]
+
+
 def assert_within_bounds(X, U, x0, atol):
     np.testing.assert_allclose(X[0], x0, rtol=0, atol=1e-9)
     assert np.all(U[:, 0] >= PARAMS.min_thrust - atol), U[:, 0].min()
-    assert np.all(U[:, 0] <= PARAMS.max_thrust + atol), U[:, 0].max()
+    assert np.all(U[:, 0] <= MAX_COLLECTIVE + atol), U[:, 0].max()
     assert np.all(np.abs(U[:, 1:]) <= MPC.max_euler_rate + atol), np.abs(U[:, 1:]).max()
     assert np.all(np.abs(X[:, 6:8]) <= MPC.max_tilt + atol), np.abs(X[:, 6:8]).max()
 
@@ -180,7 +185,7 @@ def test_plans_respect_the_input_and_tilt_bounds(problem, step):
         assert np.abs(U[:, 1:]).max() > MPC.max_euler_rate - 1e-3
         assert np.abs(X[:, 6:8]).max() > MPC.max_tilt - 1e-3
     elif step == "z+2":
-        assert U[:, 0].max() > PARAMS.max_thrust - 1e-3
+        assert U[:, 0].max() > MAX_COLLECTIVE - 1e-3
     else:
         assert U[:, 0].min() < PARAMS.min_thrust + 1e-3
     assert np.linalg.norm(X[-1, 0:3] - target[0:3]) < 0.05

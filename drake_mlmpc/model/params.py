@@ -437,6 +437,13 @@ class MpcParams:
         rate_weight: weight on the commanded Euler rates [s^2/rad^2].
         max_tilt: bound on planned roll and pitch [rad].
         max_euler_rate: bound on the planned Euler rates [rad/s].
+        attitude_authority: the share of the vehicle's roll, pitch and yaw torque the
+            plan's own angular motion may take [-], in (0, 1]; the rest is left to the
+            attitude loop's feedback. The planned Euler rates change by at most
+            dt * share * tau / J per step and the collective thrust is bounded to leave the
+            rotors the thrust differences that torque takes
+            (:func:`~drake_mlmpc.planner.problem.attitude_authority_bounds`). None: neither
+            bound (every release's planner up to 0.11).
         max_iterations: Ipopt iteration cap.
         tolerance: Ipopt ``tol``.
         max_solve_time: a solve longer than this [s] is discarded and counted as
@@ -482,6 +489,7 @@ class MpcParams:
     rate_weight: float = 0.2
     max_tilt: float = math.radians(40.0)
     max_euler_rate: float = 3.0
+    attitude_authority: Optional[float] = 0.5
     max_iterations: int = 40
     tolerance: float = 1e-4
     max_solve_time: float = math.inf
@@ -530,6 +538,12 @@ class MpcParams:
         if not 0 < self.max_tilt < math.pi / 2:
             raise ValueError(f"max_tilt must lie in (0, pi/2) rad, got {self.max_tilt!r}")
         check_positive("max_euler_rate", self.max_euler_rate)
+        if self.attitude_authority is not None and not (
+                isinstance(self.attitude_authority, (int, float))
+                and not isinstance(self.attitude_authority, bool)
+                and 0 < self.attitude_authority <= 1):
+            raise ValueError(f"attitude_authority must lie in (0, 1] (None: no bound), got "
+                             f"{self.attitude_authority!r}")
         check_integer("max_iterations", self.max_iterations, 1)
         check_positive("tolerance", self.tolerance)
         if not self.max_solve_time > 0:

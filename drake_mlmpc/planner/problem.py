@@ -5,7 +5,8 @@ X = [x_0..x_N] (reduced states) and U = [u_0..u_{N-1}], a single whole-horizon
 dynamics constraint x_{k+1} = f_k(x_k, u_k) (eq. ch6_p_1) evaluated by the
 batched RK4 of :mod:`drake_mlmpc.model.dynamics` with an explicit gradient sparsity
 pattern, one quadratic tracking cost J (eq. ch6_8) and bounding boxes for
-U (eq. ch6_p_3) and the tilt. Each solve only updates the initial-state bounds
+U (eq. ch6_p_3) and the tilt, and the bounds the rotors' torque sets on the plan's
+angular motion (:func:`attitude_authority_bounds`). Each solve only updates the initial-state bounds
 and the cost's linear term (the reference), and warm-starts Ipopt.
 """
 
@@ -56,6 +57,50 @@ def ipopt_options(mpc: MpcParams) -> tuple:
     scaling = OBJECTIVE_SCALING_TIMES_WEIGHT / max(max(mpc.position_weight), 1e-9)
     return (("tol", mpc.tolerance), ("max_iter", int(mpc.max_iterations)),
             *DEFAULT_IPOPT_OPTIONS, ("obj_scaling_factor", scaling), *mpc.ipopt_options)
+
+
+def attitude_authority_bounds(params: QuadrotorParams, mpc: MpcParams):
+    """The bounds the vehicle's torque sets on the plan: its collective and its angular acceleration.
+
+    Returns (largest collective thrust [N], (3,) largest change from one step to the next
+    of the planned Euler rates' roll + pitch, roll - pitch and yaw [rad/s]), or
+    (max_thrust, inf) with ``mpc.attitude_authority`` None.
+
+    Problem 2's input is [f_u, eta_dot] held over each step, so the plan's angular
+    acceleration is the change of eta_dot between steps over dt; the attitude loop can give
+    at most tau / J of it. With share s = ``mpc.attitude_authority`` of that for the plan
+    (the rest is the loop's feedback), with tau_rp the roll and pitch torque the vehicle
+    gives at the hover thrust, min(max_torque_x, max_torque_y, 4 (l / sqrt 2) delta)
+    (delta = the rotors' headroom min(max_thrust - m g, m g - min_thrust) / 4, each of
+    four rotors in an X shifted by +-delta), and J_rp the larger of J_xx, J_yy:
+    |d roll_dot| + |d pitch_dot| <= dt s tau_rp / J_rp, the rotors' diamond (an X's
+    rotors give |tau_x| + |tau_y| <= 4 (l / sqrt 2) delta: half as much of each about a
+    diagonal), written as |d roll_dot +- d pitch_dot| <= that; and |d yaw_dot| <= dt s
+    max_torque_z / J_zz. A box on each axis instead lets the plan tilt about a diagonal
+    faster than about an axis, and the plan turns its yaw to use it. The collective is
+    bounded at max_thrust - 4 delta_s, leaving free the rotors' thrust the plan's share of
+    roll torque needs, delta_s = s tau_rp / (4 l / sqrt 2). Near hover the Euler rates
+    are the body rates (the bound ignores their coupling at a tilt). A bound the rate box
+    already implies (4 and 2 max_euler_rate) is returned as inf, and the problem leaves
+    its rows out."""
+    if mpc.attitude_authority is None:
+        return float(params.max_thrust), np.full(3, np.inf)
+    share = float(mpc.attitude_authority)
+    lever = 4.0 * params.arm_length / math.sqrt(2.0)  # torque per newton of every rotor's shift
+    weight = params.hover_thrust
+    headroom = min(params.max_thrust - weight, weight - params.min_thrust) / 4.0
+    torque = min(params.max_torque[0], params.max_torque[1], lever * headroom)
+    inertia = np.diagonal(params.inertia_matrix)
+    change = mpc.time_step * share * np.array([torque / max(inertia[0], inertia[1])] * 2
+                                              + [params.max_torque[2] / inertia[2]])
+    change[change >= np.array([4.0, 4.0, 2.0]) * mpc.max_euler_rate] = np.inf
+    collective = float(params.max_thrust - 4.0 * share * torque / lever)
+    if not collective > weight * (1.0 + 1e-9):
+        raise ValueError(
+            f"attitude_authority {share!r} leaves the plan no thrust above the weight: its "
+            f"collective bound {collective:.3g} N <= m g = {weight:.3g} N (max_thrust "
+            f"{params.max_thrust!r} N); lower attitude_authority or raise max_thrust")
+    return collective, change
 
 
 @dataclass(frozen=True)
@@ -192,7 +237,11 @@ class ProblemDescription:
         state_weights: (N+1, 9) diagonals of Q_m at each knot (Q_N = terminal_scale Q_m last).
         input_weight: (4,) diagonal of R_m.
         input_reference: (4,) u_ref, the hover input [N, rad/s] the input cost is centred on.
-        input_lower, input_upper: (4,) bounds on every u_k [N, rad/s] (eq. ch6_p_3).
+        input_lower, input_upper: (4,) bounds on every u_k [N, rad/s] (eq. ch6_p_3), the
+            collective's upper one :func:`attitude_authority_bounds`'.
+        rate_change_limit: (3,) bounds on the change between steps of the planned Euler
+            rates' roll + pitch, roll - pitch and yaw [rad/s]
+            (:func:`attitude_authority_bounds`; inf: no rows).
         max_tilt: bound on the planned roll and pitch of x_1..x_N [rad].
         state_columns: (N+1, 9) where x_k's entries sit in z.
         input_columns: (N, 4) where u_k's entries sit in z.
@@ -206,6 +255,7 @@ class ProblemDescription:
     input_reference: np.ndarray
     input_lower: np.ndarray
     input_upper: np.ndarray
+    rate_change_limit: np.ndarray
     max_tilt: float
     state_columns: np.ndarray
     input_columns: np.ndarray
@@ -215,12 +265,14 @@ class ProblemDescription:
     def of(params: QuadrotorParams, mpc: MpcParams, obstacles=()) -> "ProblemDescription":
         N = mpc.horizon
         Q = np.diag(mpc.stage_weight)
+        collective, rate_change = attitude_authority_bounds(params, mpc)
         arrays = dict(
             state_weights=np.vstack([np.tile(Q, (N, 1)), mpc.terminal_scale * Q]),
             input_weight=np.diag(mpc.input_weight).copy(),
             input_reference=hover_input(params),
             input_lower=np.array([params.min_thrust] + [-mpc.max_euler_rate] * 3),
-            input_upper=np.array([params.max_thrust] + [mpc.max_euler_rate] * 3),
+            input_upper=np.array([collective] + [mpc.max_euler_rate] * 3),
+            rate_change_limit=np.asarray(rate_change, dtype=float),
             state_columns=np.arange((N + 1) * NX).reshape(N + 1, NX),
             input_columns=(N + 1) * NX + np.arange(N * NU).reshape(N, NU))
         for a in arrays.values():
@@ -262,6 +314,39 @@ class ProblemDescription:
         upper[inputs] = np.tile(self.input_upper, self.horizon)
         lower[tilt], upper[tilt] = -self.max_tilt, self.max_tilt
         return lower, upper
+
+    def rate_change_rows(self):
+        """The rows of the bounds on the planned Euler rates' change between steps
+        (:func:`attitude_authority_bounds`) over the inputs: (D (m, N NU), limit (m,)) with
+        -limit <= D U.ravel() <= limit, for each step k = 0..N-2 the rows d roll_dot +
+        d pitch_dot, d roll_dot - d pitch_dot and d yaw_dot (those bounded); None where no
+        row is bounded (or N = 1)."""
+        combos = ((1, 1), (1, -1), (0, 0))  # (roll, pitch) signs; yaw alone last
+        kinds = np.flatnonzero(np.isfinite(self.rate_change_limit))
+        N = self.horizon
+        if not len(kinds) or N < 2:
+            return None
+        D = np.zeros(((N - 1) * len(kinds), N * NU))
+        limit = np.zeros(len(D))
+        r = 0
+        for k in range(N - 1):
+            for kind in kinds:
+                signs = {1: combos[kind][0], 2: combos[kind][1]} if kind < 2 else {3: 1}
+                for column, sign in signs.items():
+                    D[r, (k + 1) * NU + column] = sign
+                    D[r, k * NU + column] = -sign
+                limit[r] = self.rate_change_limit[kind]
+                r += 1
+        return D, limit
+
+    def add_rate_change(self, prog: MathematicalProgram, U):
+        """Adds :meth:`rate_change_rows` over the input variables ``U`` (N, 4); None where
+        there are none."""
+        rows = self.rate_change_rows()
+        if rows is None:
+            return None
+        D, limit = rows
+        return prog.AddLinearConstraint(D, -limit, limit, U.ravel())
 
     def add_bounds(self, prog: MathematicalProgram, X, U):
         """Adds the initial-state box (returned, for its bounds to be set per solve), the
@@ -371,6 +456,7 @@ class MpcProblem:
 
         self._initial = d.add_bounds(prog, self._X, self._U)
         self._terminal = d.add_terminal_set(prog, self._X)
+        d.add_rate_change(prog, self._U)
 
         # Obstacles inflated by the tube (eq. ch6_p_2): |S_j (p_k - o_j)| >= r_j + R + e_k (the
         # distance itself, not its square: unit gradients keep Ipopt well scaled).

@@ -57,7 +57,9 @@ class OsqpQp:
       the step Jacobians, so the sparsity never changes);
     * one row per bounded entry of z: x_0 (set per solve), the terminal set, the
       inputs and the tilt of x_1..x_N;
-    * the linearized obstacle distances, n_kj . p_k >= b_kj (3 entries a row).
+    * the linearized obstacle distances, n_kj . p_k >= b_kj (3 entries a row);
+    * the bound on each planned Euler rate's change between steps (the description's
+      :meth:`~drake_mlmpc.planner.problem.ProblemDescription.rate_change_rows`, constant).
 
     P = 2 diag(w) is constant. Each iteration sets the dynamics and obstacle values
     (one ``update`` of A's values in its fixed CSC order), the bounds and q; OSQP
@@ -99,13 +101,25 @@ class OsqpQp:
             for j in range(J):
                 rows.append(np.full(3, first_obstacle_row + k * J + j))
                 cols.append(d.state_columns[k + 1, 0:3])
+        first_change_row = first_obstacle_row + N * J
+        change = d.rate_change_rows()
+        change_values = np.zeros(0)
+        if change is not None:
+            D, change_limit = change
+            r, c = np.nonzero(D)
+            rows.append(first_change_row + r)
+            cols.append(d.input_columns.ravel()[c])
+            change_values = D[r, c]
+        n_obstacle_values = 3 * N * J
         rows, cols = np.concatenate(rows), np.concatenate(cols)
-        self._m = first_obstacle_row + N * J
+        self._m = first_change_row + (0 if change is None else len(change_limit))
         n_dyn_values = N * len(self._mask_rows)
         self._values = np.zeros(len(rows))
         self._values[n_dyn_values:n_dyn_values + len(box_columns)] = 1.0
         self._dyn_slice = slice(0, n_dyn_values)
-        self._obs_slice = slice(n_dyn_values + len(box_columns), len(rows))
+        obstacles_start = n_dyn_values + len(box_columns)
+        self._obs_slice = slice(obstacles_start, obstacles_start + n_obstacle_values)
+        self._values[obstacles_start + n_obstacle_values:] = change_values
         marker = sp.csc_matrix((np.arange(1, len(rows) + 1, dtype=float), (rows, cols)),
                                shape=(self._m, nz))
         self._csc_order = marker.data.astype(int) - 1
@@ -116,8 +130,11 @@ class OsqpQp:
         self._upper = np.full(self._m, np.inf)
         self._lower[n_dyn:first_obstacle_row] = box_lower[box_columns]
         self._upper[n_dyn:first_obstacle_row] = box_upper[box_columns]
+        if change is not None:
+            self._lower[first_change_row:] = -change_limit
+            self._upper[first_change_row:] = change_limit
         self._dyn_rows = slice(0, n_dyn)
-        self._obs_rows = slice(first_obstacle_row, self._m)
+        self._obs_rows = slice(first_obstacle_row, first_change_row)
         self._x0_rows = row_of[d.state_columns[0]]
         self._terminal_rows = row_of[d.state_columns[N, 0:6]]
         P = sp.diags(2.0 * np.asarray(weights, dtype=float), format="csc")
@@ -177,7 +194,8 @@ class CondensedQp:
     (G_{k+1} = A_k G_k, its block k being B_k) and g the free response from x_0; one
     matrix product per stage builds both. The tracking cost becomes
     1/2 U^T (G^T Q G + R) U + (G^T (Q g + q_x) + q_u)^T U, the input box stays a box
-    (DAQP's simple bounds) and the tilt, terminal and obstacle rows become rows of G.
+    (DAQP's simple bounds) and the tilt, terminal and obstacle rows become rows of G (the
+    rate-change rows are over U already).
     What is left is N NU = 80 variables, not 269: small enough for a dense active-set
     solve, which ends on the exact active-set solution (what OSQP's polishing
     recovers). It starts cold: warm-starting from the previous solve's multipliers saves
@@ -213,6 +231,7 @@ class CondensedQp:
             bounded[N - 1, 0:6] = True
         self._x_lower, self._x_upper = x_lower, x_upper
         self._state_rows = np.flatnonzero(bounded.ravel())     # into X_{1..N}.ravel()
+        self._change = d.rate_change_rows()                     # rows over U itself, or None
         self._J = len(d.obstacles)
         self._G = np.zeros((N, NX, N * NU))
         self._g = np.zeros((N, NX))
@@ -276,6 +295,11 @@ class CondensedQp:
             gp = np.einsum("kjc,kc->kj", self._normals, self._g[:, 0:3]).ravel()
             lo.append(self._obs_lower - gp)
             up.append(np.full(len(gp), np.inf))
+        if self._change is not None:
+            D, limit = self._change
+            rows.append(D)
+            lo.append(-limit)
+            up.append(limit)
         C = np.vstack(rows)
         lower = np.concatenate([self._u_lower] + lo)
         upper = np.concatenate([self._u_upper] + up)
@@ -342,6 +366,7 @@ class DrakeQp:
         self._dyn = qp.AddLinearEqualityConstraint(A0, np.zeros(N * NX), variables)
         self._initial = d.add_bounds(qp, X, U)
         self._terminal = d.add_terminal_set(qp, X)
+        d.add_rate_change(qp, U)
         self._obs = None
         J = len(d.obstacles)
         if J:
