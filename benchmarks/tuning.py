@@ -124,7 +124,23 @@ REALISTIC = {
                            {"changes": {"mpc": {"thrust_weight": 0.002}}},
                            {"changes": {"mpc": {"rate_weight": 0.05}}},
                            {"changes": {"mpc": {"rate_weight": 0.5}}}]),
-        ("estimator", ESTIMATOR)],
+        ("estimator", ESTIMATOR),
+        # Since the planner knows the rotors (MpcParams.attitude_authority): the stiffer
+        # weights beyond the first grid's edge (80), the share of the torque the plan may
+        # take, the rate weight, the re-planning period (RTI at 5 and 10 Hz) and the IMU
+        # filter's process noise.
+        ("position and velocity weights with the rotors' bounds", [{}] + [
+            {"changes": {"mpc": {"position_weight": _weights(p), "velocity_weight": _weights(v)}}}
+            for p, v in ((160.0, 1.0), (320.0, 1.0), (640.0, 1.0), (160.0, 2.0),
+                         (320.0, 4.0))]),
+        ("the plan's share of the torque", [{}] + [
+            {"changes": {"mpc": {"attitude_authority": a}}} for a in (0.3, 0.7, 0.9)]),
+        ("rate weight", [{}] + [{"changes": {"mpc": {"rate_weight": r}}}
+                                for r in (0.01, 0.02, 0.1)]),
+        ("re-planning period [s]", [{}] + [{"changes": {"mpc": {"period": p}}}
+                                           for p in (0.1, 0.2)]),
+        ("the IMU filter's process noise", [{}] + [
+            {"changes": {"estimator": {"imu_process_noise": q}}} for q in (1.0, 50.0)])],
     "ml-cbac": [("estimator", ESTIMATOR)],
     "ml-cbac-diff": [("estimator", ESTIMATOR)],
     "ml-mpc-paper": [("estimator", ESTIMATOR)],
@@ -133,7 +149,7 @@ REALISTIC = {
         {"changes": {"tracking": {"k_position": _weights(kp), "k_velocity": _weights(kv)}}}
         for kp, kv in ((9.0, 6.0), (25.0, 10.0), (36.0, 12.0), (16.0, 4.0))])],
     "nominal-pid": [("integral gain", [{}] + [
-        {"params": {"k_integral": _weights(k)}} for k in (3.0, 12.0, 24.0)])],
+        {"params": {"k_integral": _weights(k)}} for k in (3.0, 12.0, 24.0, 48.0)])],
     "indi": [("position loop gains", [{}] + _loop_gains(LOOP_GAINS)),
              ("the filter's cutoff [Hz]", [{}] + [{"params": {"cutoff": c}}
                                                   for c in (10.0, 20.0, 45.0)])],
@@ -148,6 +164,9 @@ REALISTIC = {
            # the 5 Hz filter (the law's gain m / T_s passes 4 N per 0.02 m/s of velocity
            # noise): the gains again, on the filter chosen.
            ("position loop gains, again", [{}] + _loop_gains(((64.0, 16.0),) + LOOP_GAINS)),
+           # 2 Hz won at the filter grid's lower edge: 1 Hz and 1.5 Hz beyond it.
+           ("filter cutoff below the grid's edge [Hz]", [{}] + [{"params": {"cutoff": c}}
+                                                                for c in (1.0, 1.5)]),
            ("filter cutoff [Hz], again", [{}] + [{"params": {"cutoff": c}}
                                                  for c in (1.0, 3.0)])],
 }
@@ -188,13 +207,21 @@ SATURATION_LIMIT = 0.15
 WEAK = {"ideal": {"max_thrust": 12.0, "max_torque": [0.05, 0.05, 0.05]},
         "realistic": {"max_thrust": 12.0}}
 
+#: The realistic vehicle's harder flight: its 3 N rotors and the ideal vehicle's 0.05 N m
+#: torque clip on top. A candidate may not lose it where the stage's first candidate (the
+#: best so far) keeps it: with the planner's rotor bounds the full method keeps it at every
+#: stiffness tried (tests/test_rotor_bounds.py), INDI and L1, which read no plan, at none.
+WEAK_TORQUE = {"max_thrust": 12.0, "max_torque": [0.05, 0.05, 0.05]}
 
-def _saturation_rmse(candidate, configuration="ml-mpc", vehicle="ideal"):
+
+def _saturation_rmse(candidate, configuration="ml-mpc", vehicle="ideal", quadrotor=None):
+    """The RMSE of the saturation flight (``quadrotor``: the weak vehicle's parameters,
+    default ``WEAK[vehicle]``)."""
     from drake_mlmpc.flight.artefacts import load_artefacts
     from drake_mlmpc.flight.runner import fly
     from drake_mlmpc.scenario.files import scenario_from_dict, scenario_to_dict
     from drake_mlmpc.scenario.scenario import figure8
-    weak = {"quadrotor": WEAK[vehicle], "mpc": {"backend": "rti", "period": 0.02},
+    weak = {"quadrotor": quadrotor or WEAK[vehicle], "mpc": {"backend": "rti", "period": 0.02},
             "vehicle": {"kind": vehicle}}
     data = _merge(_merge(scenario_to_dict(figure8(12.0, duration=3.0)), weak),
                   candidate.get("changes", {}))
@@ -236,17 +263,26 @@ def _stage(title, index, configuration, candidates, best, args, backend="rti", s
     print(f"\nstage {index}: {title} ({configuration}, {backend}, the {vehicle} vehicle; "
           f"{len(rows)} runs in {time.perf_counter() - start:.0f} s)")
     names = [s["name"] for s in SCENARIOS]
+    realistic = vehicle == "realistic"
     print(f"{'candidate':<52}" + "".join(f"{n[:15]:>16}" for n in names)
-          + f"{'saturated':>10}{'objective':>11}")
-    scored = []
+          + f"{'saturated':>10}" + (f"{'0.05 N m':>10}" if realistic else "")
+          + f"{'objective':>11}")
+    scored, first_keeps = [], False
     for i, c in enumerate(candidates):
         value, cells = _objective(rows, f"c{i}")
         weak = _saturation_rmse(combined[i], configuration, vehicle)
-        scored.append(value if weak < SATURATION_LIMIT else math.inf)
+        lost = not weak < SATURATION_LIMIT
+        clipped = math.nan
+        if realistic:
+            clipped = _saturation_rmse(combined[i], configuration, vehicle, WEAK_TORQUE)
+            if i == 0:
+                first_keeps = clipped < SATURATION_LIMIT
+            lost = lost or (first_keeps and not clipped < SATURATION_LIMIT)
+        scored.append(math.inf if lost else value)
         print(f"{_describe(c)[-51:]:<52}" + "".join(f"{cells.get(n, math.nan):>16.4f}"
                                                     for n in names)
-              + f"{weak:>10.3f}{value:>11.4f}" + ("" if weak < SATURATION_LIMIT else " lost"),
-              flush=True)
+              + f"{weak:>10.3f}" + (f"{clipped:>10.3f}" if realistic else "")
+              + f"{value:>11.4f}" + (" lost" if lost else ""), flush=True)
     if not decide:
         return scored
     # The first candidate is the best so far: another must be 1 % better to replace it
