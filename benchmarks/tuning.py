@@ -140,7 +140,10 @@ REALISTIC = {
         ("re-planning period [s]", [{}] + [{"changes": {"mpc": {"period": p}}}
                                            for p in (0.1, 0.2)]),
         ("the IMU filter's process noise", [{}] + [
-            {"changes": {"estimator": {"imu_process_noise": q}}} for q in (1.0, 50.0)])],
+            {"changes": {"estimator": {"imu_process_noise": q}}} for q in (1.0, 50.0)]),
+        # 640 won at that grid's edge.
+        ("position weight beyond the grid's edge", [{}] + [
+            {"changes": {"mpc": {"position_weight": _weights(p)}}} for p in (1280.0, 2560.0)])],
     "ml-cbac": [("estimator", ESTIMATOR)],
     "ml-cbac-diff": [("estimator", ESTIMATOR)],
     "ml-mpc-paper": [("estimator", ESTIMATOR)],

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 from typing import Callable, Dict, Optional, Sequence
 
 from . import __version__
+from .flight.metrics import REGISTRY as METRICS
 from .report import glossary
 from .core.moved import module_getattr as _module_getattr
 
@@ -135,7 +136,8 @@ def _add_summary(p: argparse.ArgumentParser) -> None:
                    help="configuration the paired RMSE ratios are against (default: ml-mpc "
                         "when the table holds it; '' for none)")
     p.add_argument("--pivot", nargs="*", default=[],
-                   choices=["rmse", "max_error", "startup_error", "force_error", "ratio"],
+                   choices=[m for m in METRICS.names() if METRICS.get(m).summary == "mean_ci"]
+                   + ["ratio"],
                    help="print a configuration x truth table per scenario of each of these "
                         "instead of the summary's tables")
 

@@ -622,6 +622,28 @@ def test_pivot_tables_fit_100_columns_with_five_truths():
         assert all(t in text for t in ("in-class", "mismatch")) and "nominal" in text
 
 
+def test_the_neural_fly_campaign_flies_its_figure8_at_its_wind_speeds():
+    """Neural-Fly's trajectory (x = 1.25 sin t, z = 0.75 sin 2t about 2.15 m, its public
+    data's) and wind speeds, long enough for its metric (10 s, then two laps)."""
+    import math
+    import os
+    from drake_mlmpc.campaign import load_campaign, run_scenario
+    path = os.path.join(os.path.dirname(__file__), "..", "examples", "campaigns",
+                        "neural-fly.yaml")
+    runs = expand_campaign(load_campaign(path))
+    speeds = set()
+    for run in runs:
+        scenario = run_scenario(run)
+        ref = scenario.reference
+        assert (ref.amplitude_x, ref.amplitude_z, ref.centre) == (1.25, 0.75, (0.0, 0.0, 2.15))
+        assert ref.period == pytest.approx(2 * math.pi)
+        assert scenario.duration >= 10.0 + 2 * ref.period - 1e-9
+        assert scenario.wind.direction == (0.0, 1.0, 0.0)
+        speeds.add(scenario.wind.speed)
+    assert speeds == {0.0, 4.2, 8.5, 12.1}
+    assert {r.configuration for r in runs} >= {"ml-mpc", "indi", "l1", "ml-cbac"}
+
+
 def test_every_shipped_campaign_spec_expands():
     """examples/campaigns/*.yaml: each a valid grid; the vehicle campaigns fly the vehicle
     they are named after, the realistic evaluation and the estimator's campaign the
@@ -638,7 +660,8 @@ def test_every_shipped_campaign_spec_expands():
         kinds = {run_scenario(r).vehicle.kind for r in runs[:: max(1, len(runs) // 7)]}
         if name.startswith("vehicle-"):
             assert kinds == {name.split("-")[1].split(".")[0]}, (name, kinds)
-        elif name.startswith("evaluation-realistic") or name == "estimator-measurement.yaml":
+        elif name.startswith("evaluation-realistic") or name in ("estimator-measurement.yaml",
+                                                                  "neural-fly.yaml"):
             assert kinds == {"realistic"}, (name, kinds)
         elif name not in ("smoke.yaml",):
             assert kinds == {"ideal"}, (name, kinds)

@@ -1,6 +1,7 @@
 """The user-facing run: its JSON layout is stable, and the command writes what it says."""
 
 import json
+import math
 import os
 from dataclasses import replace
 
@@ -8,6 +9,7 @@ import numpy as np
 import pytest
 
 from drake_mlmpc.cli import main
+from drake_mlmpc.flight.metrics import run_metrics
 from drake_mlmpc.scenario.experiments import experiment_scenarios
 from drake_mlmpc.report.comparison import run_experiment
 from drake_mlmpc.scenario.files import scenario_from_dict
@@ -72,6 +74,18 @@ def test_the_force_error_is_the_estimates_miss_from_two_seconds_on():
     miss = np.linalg.norm(r.true_force[late] - r.estimate[late], axis=1)
     assert m["force_error"] == pytest.approx(np.sqrt(np.mean(miss ** 2)), rel=1e-12)
     assert 0 < m["force_error"] < np.sqrt(np.mean(np.sum(r.true_force[late] ** 2, axis=1)))
+
+
+def test_the_settled_error_is_the_mean_error_after_ten_seconds():
+    run = run_experiment("figure8", ("nominal",), duration=2.5, progress=False)[0]
+    assert math.isnan(run.metrics["settled_error"])  # a flight of 10 s or less has none
+    # The same samples 9 s later: those past 10 s are the ones averaged.
+    late = replace(run.result, times=run.result.times + 9.0)
+    m = run_metrics(late, run.scenario)
+    err = np.linalg.norm(late.states[:, 0:3] - late.references[:, 0:3], axis=1)
+    after = late.times > 10.0
+    assert 0 < after.sum() < len(after)
+    assert m["settled_error"] == pytest.approx(err[after].mean(), rel=1e-12)
 
 
 def test_unknown_configuration_is_rejected():

@@ -1,6 +1,7 @@
 """The speed harnesses measure what they say: ``benchmarks/step_systems.py`` times each
-system's own callback and counts its calls at the rates the diagram runs them, and
-``benchmarks/campaign_throughput.py``'s condensed variant reaches every run's planner."""
+system's own callback and counts its calls at the rates the diagram runs them,
+``benchmarks/campaign_throughput.py``'s condensed variant reaches every run's planner, and
+``benchmarks/neural_fly.py``'s table pairs its runs as it says."""
 
 import sys
 from pathlib import Path
@@ -10,6 +11,7 @@ import yaml
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 import campaign_throughput  # noqa: E402
+import neural_fly  # noqa: E402
 import step_systems  # noqa: E402
 
 
@@ -35,3 +37,26 @@ def test_the_condensed_campaign_variant_reaches_every_run(tmp_path):
     for run in runs:
         mpc = run_scenario(run).mpc
         assert (mpc.qp, mpc.backend, mpc.period) == ("condensed", "rti", 0.02)
+
+
+def test_the_neural_fly_table_pairs_by_seed_and_says_when_the_method_loses():
+    """benchmarks/neural_fly.py: the settled error in cm per configuration and wind speed,
+    each paired with ml-mpc's run on the same seed; the verdict is 'yes' only where every
+    other configuration's paired interval lies above 1."""
+
+    def rows(indi_scale):
+        out = []
+        for seed, (mine, noise) in enumerate(((0.010, 1.0), (0.012, 1.1), (0.011, 0.9))):
+            for config, value in (("ml-mpc", mine), ("indi", mine * indi_scale * noise)):
+                out.append({"scenario": "nf-wind8.5", "truth": "in-class", "seed": str(seed),
+                            "configuration": config, "crashed": "0",
+                            "settled_error": str(value)})
+        return out
+
+    result = neural_fly.tables(rows(2.0))
+    mean, lo, hi, ratio, rlo, rhi, runs, lost = result["in-class"]["indi"][8.5]
+    assert runs == 3 and lost == 0 and mean == pytest.approx(2 * 0.011, rel=0.05)
+    assert ratio == pytest.approx(2.0, rel=0.05) and rlo > 1.0
+    text = neural_fly.format_tables(result)
+    assert "| ml-mpc | 1.10 [" in text and "8.3" in text and text.endswith("yes")
+    assert neural_fly.format_tables(neural_fly.tables(rows(0.8))).endswith("no")

@@ -116,7 +116,8 @@ def format_summary(summary: Sequence[Mapping], reference: Optional[str] = None) 
 def format_pivot(summary: Sequence[Mapping], value: str = "rmse",
                  truths: Optional[Sequence[str]] = None) -> str:
     """One table per scenario: a row per configuration, a column per truth, each cell the
-    mean of ``value`` ("rmse", "max_error", "startup_error", "force_error" or "ratio") with
+    mean of ``value`` (a metric the summary gives a mean of, "rmse" or "settled_error", or
+    "ratio") with
     its 95 % interval; within 100 columns (truths that do not fit follow in a second block).
     Configurations are in registry order; truths in the order ``truths`` gives (default:
     the summary's). A cell of fewer than :data:`FEW_RUNS` runs (pairs, for the ratio) is

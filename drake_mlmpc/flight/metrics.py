@@ -30,6 +30,10 @@ if TYPE_CHECKING:  # annotations only: a metric's declaration needs no simulator
 #: The start-up window of ``startup_error``: the first plans predict with the prior [s].
 STARTUP = 2.0
 
+#: What ``settled_error`` leaves out: Neural-Fly's metric is the mean error after the
+#: first 10 s of a flight [s].
+SETTLE = 10.0
+
 #: What the summary makes of a metric: "mean_ci", the mean over a cell's runs with its 95 %
 #: bootstrap interval (``<name>_mean``, ``_lo``, ``_hi``); "" nothing of its own.
 SUMMARIES = ("", "mean_ci")
@@ -138,6 +142,9 @@ for _metric in (
     Metric("final_error", "m", "mean position error over the last second", label="final m"),
     Metric("startup_error", "m", "largest position error to the reference in the first 2 s: "
            "the first plans are solved with the estimator's prior", summary="mean_ci"),
+    Metric("settled_error", "m", "mean position error |p - p_r| after the first 10 s "
+           "(Neural-Fly's tracking metric; empty for a flight of 10 s or less)",
+           summary="mean_ci"),
     Metric("force_error", "N", "root-mean-square |f - phi a_hat| of the estimator's "
            "disturbance estimate against the true force, from 2 s on (empty: no estimator)",
            label="force err N", summary="mean_ci"),
@@ -219,6 +226,8 @@ def run_metrics(result: RunResult, scenario: Scenario, tube=None,
     m = {"rmse": result.rmse, "max_error": result.max_error,
          "final_error": float(np.mean(err[last])),
          "startup_error": float(err[start].max()) if start.any() else float("nan"),
+         "settled_error": (float(np.mean(err[result.times > SETTLE]))
+                           if result.times[-1] > SETTLE else float("nan")),
          "solve_time_median_ms": float(np.median(ms)) if len(ms) else float("nan"),
          "solve_time_p90_ms": float(np.percentile(ms, 90)) if len(ms) else float("nan"),
          "fallbacks": int(result.failures), "solves": int(result.solves),
