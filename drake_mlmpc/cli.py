@@ -66,7 +66,7 @@ def _add_run(p: argparse.ArgumentParser) -> None:
                    help="contraction metric (.npz from 'drake-mlmpc ccm'; default: the "
                         "shipped one)")
     p.add_argument("--json", default=None, metavar="FILE",
-                   help="write the results as JSON here (layout drake-mlmpc/run/5)")
+                   help="write the results as JSON here (layout drake-mlmpc/run/6)")
     p.add_argument("--html", default=None, metavar="FILE",
                    help="write a standalone Meshcat replay of the first scenario, every "
                         "configuration in its colour, with a legend and the time")

@@ -21,8 +21,8 @@ def test_json_schema_is_stable(tmp_path, capsys):
     assert main(["run", "landing", "--config", "nominal", "--duration", "0.6",
                  "--json", str(path), "--plots", str(tmp_path / "plots")]) == 0
     data = json.loads(path.read_text())
-    # The layout of drake-mlmpc/run/5: changing it must change JSON_SCHEMA.
-    assert JSON_SCHEMA == "drake-mlmpc/run/5"
+    # The layout of drake-mlmpc/run/6: changing it must change JSON_SCHEMA.
+    assert JSON_SCHEMA == "drake-mlmpc/run/6"
     assert set(data) == {"schema", "version", "experiment", "backend", "runs"}
     from drake_mlmpc import __version__
     assert data["version"] == __version__

@@ -22,10 +22,11 @@ from ..model.obstacles import is_contact
 from ..scenario.files import scenario_to_dict
 
 #: Identifier of the JSON layout written by :func:`results_json`; bump on any change.
-JSON_SCHEMA = "drake-mlmpc/run/5"
+JSON_SCHEMA = "drake-mlmpc/run/6"
 #: The keys every run carries in the JSON (landing and obstacle runs add their own, and
 #: a configuration whose planner claims a tube adds ``tube_violation_fraction``).
 RUN_KEYS = ("configuration", "scenario", "rmse", "max_error", "final_error", "startup_error",
+            "settled_error",
             "solve_time_median_ms", "solve_time_p90_ms", "fallbacks", "solves",
             "realtime_factor", "overruns", "saturated_samples", "skipped_estimator_updates",
             "path_length")
