@@ -110,6 +110,11 @@ ESTIMATOR = [
     {"changes": {"estimator": {"initial_covariance_scale": 4.0}}},
     {"changes": {"estimator": {"process_noise": 2.0}}}]
 
+#: The other learned configurations' estimator candidates: ESTIMATOR and the IMU path's Q
+#: the full method's own stage chose (the realistic vehicle's estimator reads the IMU
+#: since 0.11, where ``process_noise`` does not act).
+ESTIMATOR_OTHERS = ESTIMATOR + [{"changes": {"estimator": {"imu_process_noise": 50.0}}}]
+
 #: The search on the realistic vehicle, configuration by configuration, each from the
 #: library's values. The planner's weights are chosen on the full method (ml-mpc, first)
 #: and every configuration with a planner flies them; every stage's first candidate is "no
@@ -144,15 +149,18 @@ REALISTIC = {
         # 640 won at that grid's edge.
         ("position weight beyond the grid's edge", [{}] + [
             {"changes": {"mpc": {"position_weight": _weights(p)}}} for p in (1280.0, 2560.0)])],
-    "ml-cbac": [("estimator", ESTIMATOR)],
-    "ml-cbac-diff": [("estimator", ESTIMATOR)],
-    "ml-mpc-paper": [("estimator", ESTIMATOR)],
-    "offset-free": [("estimator", ESTIMATOR)],
+    "ml-cbac": [("estimator", ESTIMATOR_OTHERS)],
+    "ml-cbac-diff": [("estimator", ESTIMATOR_OTHERS)],
+    "ml-mpc-paper": [("estimator", ESTIMATOR_OTHERS)],
+    "offset-free": [("estimator", ESTIMATOR_OTHERS)],
     "nominal": [("position loop gains", [{}] + [
         {"changes": {"tracking": {"k_position": _weights(kp), "k_velocity": _weights(kv)}}}
         for kp, kv in ((9.0, 6.0), (25.0, 10.0), (36.0, 12.0), (16.0, 4.0))])],
     "nominal-pid": [("integral gain", [{}] + [
-        {"params": {"k_integral": _weights(k)}} for k in (3.0, 12.0, 24.0, 48.0)])],
+        {"params": {"k_integral": _weights(k)}} for k in (3.0, 12.0, 24.0, 48.0)]),
+                    # 48 won at the grid's edge (k_i < k_v k_p = 432 for stability).
+                    ("integral gain beyond the grid's edge", [{}] + [
+                        {"params": {"k_integral": _weights(k)}} for k in (96.0, 192.0)])],
     "indi": [("position loop gains", [{}] + _loop_gains(LOOP_GAINS)),
              ("the filter's cutoff [Hz]", [{}] + [{"params": {"cutoff": c}}
                                                   for c in (10.0, 20.0, 45.0)])],
@@ -167,9 +175,9 @@ REALISTIC = {
            # the 5 Hz filter (the law's gain m / T_s passes 4 N per 0.02 m/s of velocity
            # noise): the gains again, on the filter chosen.
            ("position loop gains, again", [{}] + _loop_gains(((64.0, 16.0),) + LOOP_GAINS)),
-           # 2 Hz won at the filter grid's lower edge: 1 Hz and 1.5 Hz beyond it.
+           # 1 Hz (the library's) won at the filter grid's lower edge: 0.5 and 0.7 Hz below.
            ("filter cutoff below the grid's edge [Hz]", [{}] + [{"params": {"cutoff": c}}
-                                                                for c in (1.0, 1.5)]),
+                                                                for c in (0.5, 0.7)]),
            ("filter cutoff [Hz], again", [{}] + [{"params": {"cutoff": c}}
                                                  for c in (1.0, 3.0)])],
 }
