@@ -4,7 +4,9 @@
 # figure-8 lap in 4-13 m/s, the figure-8 in a swinging wind and the ground landing,
 # in-class and in moderate Dryden turbulence, with the campaigns' sensor noise. Ratios are
 # paired against ml-mpc on the same seed. (vehicle-realistic-ipopt.yaml is the same grid,
-# its recorded numbers 0.10's.)
+# its recorded numbers 0.10's.) These are 0.11's values: 0.12's search chose the planner's
+# position weight on RTI (1280), where Ipopt stops at its 40-iteration cap and ml-cbac lost
+# the swinging wind (benchmarks/rti_rate.py); the weight for Ipopt is still to be chosen.
 #
 #     drake-mlmpc campaign examples/campaigns/evaluation-realistic-ipopt.yaml
 name: evaluation-realistic-ipopt
@@ -13,29 +15,30 @@ output: out/evaluation-realistic-ipopt.csv
 configurations:
   - name: nominal
     configuration: nominal
-    changes: {mpc: {position_weight: [1280.0, 1280.0, 1280.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}, tracking: {k_position: [36.0, 36.0, 36.0], k_velocity: [12.0, 12.0, 12.0]}}
+    changes: {mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}, tracking: {k_position: [36.0, 36.0, 36.0], k_velocity: [12.0, 12.0, 12.0]}}
   - name: nominal-pid
     configuration: nominal-pid
-    changes: {mpc: {position_weight: [1280.0, 1280.0, 1280.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}, tracking: {k_position: [36.0, 36.0, 36.0], k_velocity: [12.0, 12.0, 12.0]}}
-    params: {k_integral: [48.0, 48.0, 48.0]}
+    changes: {mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}, tracking: {k_position: [36.0, 36.0, 36.0], k_velocity: [12.0, 12.0, 12.0]}}
+    params: {k_integral: [24.0, 24.0, 24.0]}
   - name: offset-free
     configuration: offset-free
-    changes: {estimator: {imu_process_noise: 50.0}, mpc: {position_weight: [1280.0, 1280.0, 1280.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
+    changes: {mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
   - name: ml-cbac
     configuration: ml-cbac
-    changes: {estimator: {imu_process_noise: 50.0}, mpc: {position_weight: [1280.0, 1280.0, 1280.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
+    changes: {mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
   - name: ml-cbac-diff
     configuration: ml-cbac-diff
-    changes: {mpc: {position_weight: [1280.0, 1280.0, 1280.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
+    changes: {mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
   - name: ml-mpc-paper
     configuration: ml-mpc-paper
-    changes: {estimator: {imu_process_noise: 50.0}, mpc: {position_weight: [1280.0, 1280.0, 1280.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
+    changes: {mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
   - name: ml-mpc
     configuration: ml-mpc
-    changes: {estimator: {imu_process_noise: 50.0, rate_process_noise: 200.0, rate_time_constant: 0.25}, mpc: {position_weight: [1280.0, 1280.0, 1280.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
+    changes: {mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
   - name: indi-mpc
     configuration: indi-mpc
-    changes: {mpc: {position_weight: [1280.0, 1280.0, 1280.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
+    changes: {mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
+    params: {k_d: 10.0, k_p: 25.0}
 reference: ml-mpc
 backend: ipopt
 seeds: 2
