@@ -6,7 +6,10 @@
 # paired against ml-mpc on the same seed. (vehicle-realistic-ipopt.yaml is the same grid,
 # its recorded numbers 0.10's.) These are 0.11's values: 0.12's search chose the planner's
 # position weight on RTI (1280), where Ipopt stops at its 40-iteration cap and ml-cbac lost
-# the swinging wind (benchmarks/rti_rate.py); the weight for Ipopt is still to be chosen.
+# the swinging wind (benchmarks/rti_rate.py). On tuning seeds 1000-1001 (the tuning cells,
+# ml-mpc with 0.12's other values) Ipopt at 1280 lost the vehicle (objective 0.31 m; 0.26
+# with 100 iterations) and 80 and 320 flew 0.0114 and 0.0125 m: 80 is the weight for Ipopt
+# when this grid is flown again with 0.12's other values.
 #
 #     drake-mlmpc campaign examples/campaigns/evaluation-realistic-ipopt.yaml
 name: evaluation-realistic-ipopt
