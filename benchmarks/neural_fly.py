@@ -12,20 +12,18 @@ published (O'Connell et al. 2022, Science Robotics, table of tracking errors at 
 12.1 m/s: INDI 8.3 / 10.1 cm, L1 11.0 / 21.0 cm, Neural-Fly 5.4 / 8.9 cm). Those are real
 flights of another vehicle in a wind tunnel; ours are this library's simulation: they
 are beside each other for scale, not compared. The last line says whether ``ml-mpc`` is
-below every other configuration at every wind speed (the upper end of each paired
-interval below 1).
+below every other configuration at every wind speed (each other configuration's paired
+ratio interval above 1).
 """
 
 import argparse
 import math
 import os
 
-import numpy as np
-
 from drake_mlmpc.campaign import read_results, run_campaign
 from drake_mlmpc.campaign.execution import LocalExecutor
 from drake_mlmpc.campaign.spec import load_campaign
-from drake_mlmpc.campaign.statistics import mean_ci
+from drake_mlmpc.campaign.statistics import summarize
 from drake_mlmpc.flight.configurations import names as registered_configurations
 
 #: Neural-Fly's published real-flight mean errors [cm] at 8.5 and 12.1 m/s.
@@ -39,29 +37,16 @@ def _speed(scenario: str) -> float:
 
 
 def tables(rows, reference: str = REFERENCE):
-    """{truth: {configuration: {speed: (mean, lo, hi, ratio, ratio_lo, ratio_hi, runs)}}}
-    of ``settled_error`` [m] over the table's rows, the ratio paired with ``reference``'s
-    run on the same scenario, truth and seed."""
-    def value(r):
-        v = r.get("settled_error", "")
-        return float(v) if v not in ("", None) and not int(float(r["crashed"])) else math.nan
-    by_key = {(r["scenario"], r["truth"], r["seed"]): value(r) for r in rows
-              if r["configuration"] == reference}
-    groups = {}
-    for r in rows:
-        groups.setdefault((r["truth"], r["configuration"], _speed(r["scenario"])), []).append(r)
+    """{truth: {configuration: {speed: (mean, lo, hi, ratio, ratio_lo, ratio_hi, runs,
+    crashed)}}}: ``settled_error`` [m] over the table's rows and its paired ratio to
+    ``reference``'s run on the same scenario, truth and seed (the campaign summary's,
+    :func:`~drake_mlmpc.campaign.statistics.summarize` with ``ratio_of``)."""
     out = {}
-    for (truth, config, speed), group in groups.items():
-        values = np.array([value(r) for r in group])
-        mean, lo, hi = mean_ci(values[np.isfinite(values)])
-        logs = np.array([math.log(value(r) / by_key[(r["scenario"], r["truth"], r["seed"])])
-                         for r in group if (r["scenario"], r["truth"], r["seed"]) in by_key
-                         and np.isfinite(value(r)) and value(r) > 0
-                         and by_key[(r["scenario"], r["truth"], r["seed"])] > 0])
-        ratio = tuple(math.exp(v) if np.isfinite(v) else math.nan for v in mean_ci(logs))
-        lost = int(np.sum(~np.isfinite(values)))
-        out.setdefault(truth, {}).setdefault(config, {})[speed] = (mean, lo, hi, *ratio,
-                                                                   len(group), lost)
+    for s in summarize(rows, reference, ratio_of="settled_error"):
+        out.setdefault(s["truth"], {}).setdefault(s["configuration"], {})[
+            _speed(s["scenario"])] = (
+            s["settled_error_mean"], s["settled_error_lo"], s["settled_error_hi"],
+            s["ratio_mean"], s["ratio_lo"], s["ratio_hi"], s["runs"], s["crashes"])
     return out
 
 
@@ -78,14 +63,14 @@ def format_tables(result, reference: str = REFERENCE) -> str:
         for config in sorted(configs, key=lambda c: (order.get(c, 99), c)):
             cells = []
             for s in speeds:
-                mean, lo, hi, ratio, rlo, rhi, runs, lost = configs[config].get(
+                mean, lo, hi, ratio, rlo, rhi, runs, crashed = configs[config].get(
                     s, (math.nan,) * 6 + (0, 0))
                 cell = f"{100 * mean:.2f} [{100 * lo:.2f}, {100 * hi:.2f}]"
                 if config != reference:
                     cell += f" ({ratio:.2f} [{rlo:.2f}, {rhi:.2f}])"
                     verdict = verdict and math.isfinite(rlo) and rlo > 1.0
-                if lost:
-                    cell += f", {lost} of {runs} lost"
+                if crashed:
+                    cell += f", {crashed} of {runs} crashed"
                 cells.append(cell)
             lines.append(f"| {config} | " + " | ".join(cells) + " |")
         for name, figures in PUBLISHED.items():

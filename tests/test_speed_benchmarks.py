@@ -49,13 +49,13 @@ def test_the_neural_fly_table_pairs_by_seed_and_says_when_the_method_loses():
         for seed, (mine, noise) in enumerate(((0.010, 1.0), (0.012, 1.1), (0.011, 0.9))):
             for config, value in (("ml-mpc", mine), ("indi", mine * indi_scale * noise)):
                 out.append({"scenario": "nf-wind8.5", "truth": "in-class", "seed": str(seed),
-                            "configuration": config, "crashed": "0",
-                            "settled_error": str(value)})
+                            "wind_index": "0", "configuration": config, "crashed": "0",
+                            "obstacle_contacts": "0", "settled_error": str(value)})
         return out
 
     result = neural_fly.tables(rows(2.0))
-    mean, lo, hi, ratio, rlo, rhi, runs, lost = result["in-class"]["indi"][8.5]
-    assert runs == 3 and lost == 0 and mean == pytest.approx(2 * 0.011, rel=0.05)
+    mean, lo, hi, ratio, rlo, rhi, runs, crashed = result["in-class"]["indi"][8.5]
+    assert runs == 3 and crashed == 0 and mean == pytest.approx(2 * 0.011, rel=0.05)
     assert ratio == pytest.approx(2.0, rel=0.05) and rlo > 1.0
     text = neural_fly.format_tables(result)
     assert "| ml-mpc | 1.10 [" in text and "8.3" in text and text.endswith("yes")

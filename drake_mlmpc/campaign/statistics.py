@@ -46,7 +46,8 @@ def mean_ci(values: np.ndarray, confidence: float = 0.95,
     return mean, float(ci.low), float(ci.high)
 
 
-def summarize(rows: Iterable[Mapping], reference: Optional[str] = None) -> List[Dict[str, object]]:
+def summarize(rows: Iterable[Mapping], reference: Optional[str] = None,
+              ratio_of: str = "rmse") -> List[Dict[str, object]]:
     """Per (scenario, truth, configuration) (and back end, model and metric files, which
     are never pooled): counts, the mean RMSE and max error with 95 % bootstrap intervals,
     percentiles, clearances, fallbacks, saturation and coverage. With a ``reference``
@@ -56,7 +57,8 @@ def summarize(rows: Iterable[Mapping], reference: Optional[str] = None) -> List[
     left out because one side crashed (``ratio_crashed_pairs``; the crashes themselves
     are counted in ``crashes``). A run pairs with the reference flown with the same model;
     one flown with a model the reference never flew (a variant's own) pairs with the
-    reference's run on its seed where the reference flew one model there."""
+    reference's run on its seed where the reference flew one model there. ``ratio_of``:
+    the metric the ratio is of (default the RMSE; ``settled_error`` for Neural-Fly's)."""
     rows = list(rows)
     groups: Dict[tuple, List[Mapping]] = {}
     for row in rows:
@@ -106,8 +108,8 @@ def summarize(rows: Iterable[Mapping], reference: Optional[str] = None) -> List[
                     ref = refs[0]
                 if _number(r["crashed"]) or _number(ref["crashed"]):
                     crashed_pairs += 1
-                elif _number(ref["rmse"]) > 0 and _number(r["rmse"]) > 0:
-                    logs.append(math.log(_number(r["rmse"]) / _number(ref["rmse"])))
+                elif _number(ref.get(ratio_of)) > 0 and _number(r.get(ratio_of)) > 0:
+                    logs.append(math.log(_number(r[ratio_of]) / _number(ref[ratio_of])))
             logs = np.array(logs)
             mean, lo, hi = mean_ci(logs)
             entry["ratio_pairs"] = len(logs)

@@ -6,8 +6,8 @@ dynamics constraint x_{k+1} = f_k(x_k, u_k) (eq. ch6_p_1) evaluated by the
 batched RK4 of :mod:`drake_mlmpc.model.dynamics` with an explicit gradient sparsity
 pattern, one quadratic tracking cost J (eq. ch6_8) and bounding boxes for
 U (eq. ch6_p_3) and the tilt, and the bounds the rotors' torque sets on the plan's
-angular motion (:func:`attitude_authority_bounds`). Each solve only updates the initial-state bounds
-and the cost's linear term (the reference), and warm-starts Ipopt.
+angular motion (:func:`attitude_authority_bounds`). Each solve only updates the
+initial-state bounds and the cost's linear term (the reference), and warm-starts Ipopt.
 """
 
 from __future__ import annotations
@@ -321,23 +321,18 @@ class ProblemDescription:
         -limit <= D U.ravel() <= limit, for each step k = 0..N-2 the rows d roll_dot +
         d pitch_dot, d roll_dot - d pitch_dot and d yaw_dot (those bounded); None where no
         row is bounded (or N = 1)."""
-        combos = ((1, 1), (1, -1), (0, 0))  # (roll, pitch) signs; yaw alone last
+        # Each row's signs on the input's columns [f_u, roll_dot, pitch_dot, yaw_dot].
+        signs = np.array([[0, 1, 1, 0], [0, 1, -1, 0], [0, 0, 0, 1]], dtype=float)
         kinds = np.flatnonzero(np.isfinite(self.rate_change_limit))
         N = self.horizon
         if not len(kinds) or N < 2:
             return None
-        D = np.zeros(((N - 1) * len(kinds), N * NU))
-        limit = np.zeros(len(D))
-        r = 0
+        D = np.zeros((N - 1, len(kinds), N, NU))
         for k in range(N - 1):
-            for kind in kinds:
-                signs = {1: combos[kind][0], 2: combos[kind][1]} if kind < 2 else {3: 1}
-                for column, sign in signs.items():
-                    D[r, (k + 1) * NU + column] = sign
-                    D[r, k * NU + column] = -sign
-                limit[r] = self.rate_change_limit[kind]
-                r += 1
-        return D, limit
+            D[k, :, k + 1] = signs[kinds]
+            D[k, :, k] = -signs[kinds]
+        return (D.reshape((N - 1) * len(kinds), N * NU),
+                np.tile(self.rate_change_limit[kinds], N - 1))
 
     def add_rate_change(self, prog: MathematicalProgram, U):
         """Adds :meth:`rate_change_rows` over the input variables ``U`` (N, 4); None where
