@@ -58,9 +58,12 @@ docs: $(STAMP)
 	$(PY) docs/generate.py
 	NO_MKDOCS_2_WARNING=1 $(PY) -m mkdocs build --strict
 
-# Regenerates the disturbance model shipped in the package (D_meta + DAIML, about a minute).
+# Regenerates the disturbance model shipped in the package (D_meta, then DAIML with four
+# training seeds, keeping the phi with the lowest held-out MSE against y; about 2.5 min).
+# Deterministic: the same file to the bit on one machine (tests/test_learning.py checks
+# that today's code gives the shipped weights).
 model: $(STAMP)
-	$(PY) -m drake_mlmpc.cli train --output drake_mlmpc/data/disturbance_model.npz
+	$(PY) -m drake_mlmpc.cli train --restarts 4 --output drake_mlmpc/data/disturbance_model.npz
 
 # Regenerates the contraction metric shipped in the package (Problem 1, about 30 s).
 metric: $(STAMP)

@@ -1,6 +1,7 @@
 """The learned basis: numpy vs torch, Lipschitz bound, DAIML, the meta data set and model files."""
 
 import os
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -221,6 +222,44 @@ def test_training_reduces_loss_and_beats_the_mean_predictor(small_dataset):
     assert r.adapted_true < 0.75 * r.mean_predictor_true
     assert r.mean_predictor_true < 0.1 * r.no_learning_true
     assert r.adapted < r.mean_predictor < r.no_learning
+
+
+def test_training_is_deterministic_and_restores_torch_settings(small_dataset):
+    threads = torch.get_num_threads()
+    config = TrainingConfig(steps=60, hidden_width=16, threads=1)
+    one = train_daiml(small_dataset, config, progress=False).basis
+    two = train_daiml(small_dataset, config, progress=False).basis
+    assert one.digest() == two.digest()
+    for a, b in zip(one.weights, two.weights):
+        np.testing.assert_array_equal(a, b)
+    other = train_daiml(small_dataset, replace(config, seed=1), progress=False).basis
+    assert other.digest() != one.digest()
+    assert torch.get_num_threads() == threads
+    assert not torch.are_deterministic_algorithms_enabled()
+
+
+@pytest.mark.slow
+def test_the_shipped_model_is_what_make_model_gives_today(shipped):
+    """`make model` (D_meta, then DAIML with four training seeds, the lowest held-out MSE
+    against y kept): its record names the restarts and the one kept, and today's code,
+    run on the recorded data set and the kept seed, gives the shipped weights to 1e-6."""
+    meta = shipped.metadata
+    restarts = meta["restarts"]
+    assert len(restarts) == 4
+    kept = min(restarts, key=lambda r: r["held_out_mse_y"])
+    assert meta["training"]["seed"] == kept["seed"]
+    dataset_config = DatasetConfig(**{k: tuple(v) if isinstance(v, list) else v
+                                      for k, v in meta["dataset"].items()})
+    assert dataset_config == DatasetConfig()
+    config = TrainingConfig(**meta["training"])
+    again = train_daiml(generate_dataset(dataset_config, progress=False), config,
+                        progress=False).basis
+    for name, a, b in [("W", again.weights, shipped.weights), ("b", again.biases,
+                                                                shipped.biases)]:
+        for i, (x, y) in enumerate(zip(a, b)):
+            np.testing.assert_allclose(x, y, rtol=0, atol=1e-6, err_msg=f"{name}{i}")
+    np.testing.assert_allclose(again.a_init, shipped.a_init, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(again.p_init, shipped.p_init, rtol=0, atol=1e-6)
 
 
 # -- model files ----------------------------------------------------------------------

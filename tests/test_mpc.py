@@ -232,8 +232,11 @@ POINT = QuadrotorParams(collision_radius=0.0)
 
 @pytest.fixture(scope="module", params=list(OBSTACLES))
 def obstacle_problem(request, basis):
+    """Solved from a cold start (no plan to shift): Ipopt takes 41-60 iterations to the
+    0.3 m margin with the shipped phi (measured), past the 40 of a warm-started flight."""
     obstacle = OBSTACLES[request.param]
-    return obstacle, MpcProblem(POINT, MPC, learned(basis), [obstacle])
+    return obstacle, MpcProblem(POINT, dataclasses.replace(MPC, max_iterations=100),
+                                learned(basis), [obstacle])
 
 
 def test_plans_keep_the_inflated_clearance(obstacle_problem):

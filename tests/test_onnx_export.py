@@ -110,7 +110,7 @@ def test_interface_names_dtypes_shapes(shipped, shipped_file):
 
 def test_altered_graph_is_detected(shipped, tmp_path):
     weights = [W.copy() for W in shipped.weights]
-    weights[1][3, 7] += 0.05
+    weights[1] += 0.01  # every unit of the second layer (one entry may feed a dead unit)
     altered = DisturbanceBasis(tuple(weights), shipped.biases, shipped.h_net, shipped.gamma,
                                shipped.a_init, shipped.p_init)
     path = tmp_path / "altered.onnx"

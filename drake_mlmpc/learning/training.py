@@ -116,7 +116,23 @@ class TrainingResult:
 
 def train_daiml(dataset: MetaDataset, config: TrainingConfig = TrainingConfig(),
                 progress: bool = True) -> TrainingResult:
-    """Trains phi on the training conditions of ``dataset``; returns the exported basis."""
+    """Trains phi on the training conditions of ``dataset``; returns the exported basis.
+
+    Deterministic: torch and the batch sampling are seeded from ``config.seed``, torch
+    runs ``config.threads`` threads and only its deterministic algorithms (restored on
+    return), so the same data set and config give the same weights to the bit on one
+    machine (``tests/test_learning.py`` regenerates the shipped model's kept restart)."""
+    deterministic = torch.are_deterministic_algorithms_enabled()
+    threads = torch.get_num_threads()
+    torch.use_deterministic_algorithms(True)
+    try:
+        return _train_daiml(dataset, config, progress)
+    finally:
+        torch.use_deterministic_algorithms(deterministic)
+        torch.set_num_threads(threads)
+
+
+def _train_daiml(dataset: MetaDataset, config: TrainingConfig, progress: bool) -> TrainingResult:
     torch.manual_seed(config.seed)
     torch.set_num_threads(config.threads)
     rng = np.random.default_rng(config.seed)
