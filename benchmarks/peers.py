@@ -605,11 +605,12 @@ def time_solvers(name: str, params: QuadrotorParams, mpc: MpcParams,
                     run_project(problem, problem, instances, iterations)))
     progress(f"    {rows[-1].name}: {rows[-1].median:.1f} ms")
     rows.append(Row(f"project SQP (OSQP, up to {mpc.sqp_iterations} QPs)",
-                    run_project(SqpSolver(problem, mpc.sqp_iterations), problem, instances)))
-    progress(f"    {rows[-1].name}: {rows[-1].median:.1f} ms")
-    rows.append(Row("project RTI (one QP)",
-                    run_project(SqpSolver(problem, mpc.sqp_iterations, rti=True), problem,
+                    run_project(SqpSolver(problem, mpc.sqp_iterations, qp="osqp"), problem,
                                 instances)))
+    progress(f"    {rows[-1].name}: {rows[-1].median:.1f} ms")
+    rows.append(Row("project RTI (OSQP, one QP)",
+                    run_project(SqpSolver(problem, mpc.sqp_iterations, rti=True, qp="osqp"),
+                                problem, instances)))
     progress(f"    {rows[-1].name}: {rows[-1].median:.1f} ms")
     # The same two back ends with the QP condensed (the states eliminated, DAQP).
     rows.append(Row(f"project SQP condensed (DAQP, up to {mpc.sqp_iterations} QPs)",
@@ -767,7 +768,7 @@ def interleaved_ratio_lines(name: str, problem: MpcProblem, ocp: CasadiOcp, mpc:
     nominal: the project's SQP and RTI (OSQP and condensed) against fatrop; ML: the
     project's SQP (both QPs) against the fastest CasADi solver of the block timing."""
     project = {
-        "project SQP": SqpSolver(problem, mpc.sqp_iterations),
+        "project SQP": SqpSolver(problem, mpc.sqp_iterations, qp="osqp"),
         "project SQP condensed": SqpSolver(problem, mpc.sqp_iterations, qp="condensed")}
     if name == "ml":
         casadi = [r for r in rows if r.name.startswith("CasADi")
@@ -777,7 +778,7 @@ def interleaved_ratio_lines(name: str, problem: MpcProblem, ocp: CasadiOcp, mpc:
         peer = min(casadi, key=lambda r: r.median).name
     else:
         peer = "CasADi fatrop, exact Hessian"
-        project["project RTI"] = SqpSolver(problem, mpc.sqp_iterations, rti=True)
+        project["project RTI"] = SqpSolver(problem, mpc.sqp_iterations, rti=True, qp="osqp")
         project["project RTI condensed"] = SqpSolver(problem, mpc.sqp_iterations, rti=True,
                                                      qp="condensed")
     specs = casadi_solver_specs(mpc, ocp)

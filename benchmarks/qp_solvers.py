@@ -54,13 +54,15 @@ def flights(duration: float):
 
 def record_instances(duration: float, scenario=None):
     """The QPs (dicts of P, q, A, l, u, guess, the set-up calls, the in-loop solution, time
-    and polish status) of one ml-mpc flight (the figure-8 with RTI by default), and the
-    (description, weights) the planner's QP was built with."""
+    and polish status) of one ml-mpc flight (the figure-8 with RTI by default) flown on
+    OSQP (``qp="osqp"``, whatever the scenario's QP), and the (description, weights) the
+    planner's QP was built with."""
     from drake_mlmpc.planner import sqp
     from drake_mlmpc.flight.artefacts import load_artefacts
     from drake_mlmpc.flight.runner import fly
     if scenario is None:
         scenario = flights(duration)[0][1]
+    scenario = replace(scenario, mpc=replace(scenario.mpc, qp="osqp"))
     instances, calls, built = [], {}, []
     originals = {name: getattr(sqp.OsqpQp, name) for name in SETUP_CALLS + ("solve", "__init__")}
 

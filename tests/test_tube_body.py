@@ -291,7 +291,8 @@ def test_auto_flies_a_calibrated_tube_only_inside_its_scope(tmp_path, basis, met
     from drake_mlmpc.model.params import IDEAL_VEHICLE
     sc = replace(obstacle_pillar(8.0), vehicle=IDEAL_VEHICLE)
     rti = replace(sc, mpc=replace(sc.mpc, backend="rti", period=0.02))
-    one = scenario_scope(rti, "ml-mpc")
+    one = scenario_scope(rti, "ml-mpc", basis.digest())
+    assert one["qp"] == "condensed" and one["model"] == basis.digest()
     scope = dict(one, courses=[one["course"]], wind_kinds=["constant"], truths=["in-class"],
                  noise=[one["noise"]], wind_speed=[0.0, 12.0], vehicles=["ideal"])
     for key in ("course", "wind_kind", "truth", "vehicle"):
@@ -313,11 +314,24 @@ def test_auto_flies_a_calibrated_tube_only_inside_its_scope(tmp_path, basis, met
         "backend 'ipopt'": replace(inside, mpc=replace(inside.mpc, backend="ipopt")),
         "truth 'dryden'": replace(inside, truth=replace(inside.truth, kind="dryden")),
         "sensor noise": replace(inside, faults=replace(inside.faults, position_noise=0.01)),
+        "qp 'osqp' is not the calibration's 'condensed'": replace(
+            inside, mpc=replace(inside.mpc, qp="osqp")),
     }
+    other_phi = replace(basis, a_init=basis.a_init + 1e-9)
+    flown, _, note = planner_tubes(inside, other_phi, metric)
+    assert not isinstance(flown, CalibratedTube) and "the model phi" in note, note
     for why, scenario in outside.items():
         flown, _, note = planner_tubes(scenario, basis, metric)
         assert not isinstance(flown, CalibratedTube), why
         assert why in note and "flew the heuristic tube" in note, note
+    # A scope written before it recorded the QP and phi: OSQP and the phi shipped up to 0.12.
+    from drake_mlmpc.tube.scope import LEGACY_MODEL, LEGACY_QP, out_of_scope
+    legacy = {k: v for k, v in scope.items() if k not in ("qp", "model")}
+    run = scenario_scope(rti, "ml-mpc", basis.digest())
+    assert "qp 'condensed' is not the calibration's 'osqp'" in out_of_scope(legacy, run)
+    run = dict(run, qp=LEGACY_QP, model="f" * 16)
+    assert f"not the one the calibration flew ({LEGACY_MODEL}" in out_of_scope(legacy, run)
+    assert out_of_scope(legacy, dict(run, model=LEGACY_MODEL)) == ""
     # Asked for by name, the calibrated tube is flown outside its scope (a shift test).
     asked = outside["wind speed 14 m/s outside"]
     flown, _, _ = planner_tubes(replace(asked, mpc=replace(asked.mpc, tube="calibrated")),
@@ -371,12 +385,15 @@ def test_every_shipped_tube_spec_reads():
 
 def test_each_back_end_flies_its_own_shipped_tube_inside_its_scope(basis, metric):
     """The shipped files: 'flown' tubes for ml-mpc, each recording its back end and a
-    converged fixed point, calibrated on the ideal vehicle; a pillar flight on it with the
-    campaigns' noise flies RTI's tube on RTI and Ipopt's on Ipopt, and the noise-free one,
-    or one on the realistic vehicle, flies the heuristic tube, saying so."""
+    converged fixed point, calibrated on the ideal vehicle with OSQP and the phi shipped up
+    to 0.12 (their scopes predate the QP and model records). A pillar flight with the
+    campaigns' noise on that QP and phi lies inside the scope of RTI's tube on RTI and of
+    Ipopt's on Ipopt; the noise-free one, one on the realistic vehicle, and one with today's
+    QP or phi lie outside, and the flight says so and flies the heuristic tube."""
     from drake_mlmpc.campaign.spec import with_backend
     from drake_mlmpc.tube.calibrated import SHIPPED_TUBES, load_tube
-    from drake_mlmpc.tube.scope import planner_tubes
+    from drake_mlmpc.tube.scope import (LEGACY_MODEL, planner_tubes, out_of_scope,
+                                        scenario_scope)
     from drake_mlmpc.model.params import IDEAL_VEHICLE, FaultParams
     from drake_mlmpc.scenario.scenario import obstacle_pillar
     noise = FaultParams(position_noise=0.005, velocity_noise=0.02, attitude_noise=0.003,
@@ -384,15 +401,24 @@ def test_each_back_end_flies_its_own_shipped_tube_inside_its_scope(basis, metric
     for backend, path in SHIPPED_TUBES.items():
         tube = load_tube(path)
         assert tube.score == "flown" and tube.n >= 40 and tube.metadata["converged"]
-        assert tube.metadata["scope"]["backend"] == backend
+        scope = tube.metadata["scope"]
+        assert scope["backend"] == backend and "qp" not in scope and "model" not in scope
         assert tube.metadata["configuration"] == "ml-mpc"
         sc = replace(with_backend(obstacle_pillar(8.0), backend), faults=noise,
                      vehicle=IDEAL_VEHICLE)
+        legacy = replace(sc, mpc=replace(sc.mpc, qp="osqp"))
+        assert out_of_scope(scope, scenario_scope(legacy, "ml-mpc", LEGACY_MODEL)) == ""
+        for why, run in (("sensor noise", replace(legacy, faults=FaultParams())),
+                         ("vehicle 'realistic'", replace(legacy, vehicle=replace(
+                             sc.vehicle, kind="realistic")))):
+            assert why in out_of_scope(scope, scenario_scope(run, "ml-mpc", LEGACY_MODEL))
         flown, _, note = planner_tubes(sc, basis, metric)
-        assert isinstance(flown, CalibratedTube) and note == "", (backend, note)
-        assert flown.quantile == tube.quantile
-        flown, _, note = planner_tubes(replace(sc, faults=FaultParams()), basis, metric)
-        assert not isinstance(flown, CalibratedTube) and "sensor noise" in note
-        flown, _, note = planner_tubes(replace(sc, vehicle=replace(sc.vehicle, kind="realistic")),
-                                       basis, metric)
-        assert not isinstance(flown, CalibratedTube) and "vehicle 'realistic'" in note
+        if backend != "ipopt" or basis.digest() != LEGACY_MODEL:
+            assert not isinstance(flown, CalibratedTube) and "flew the heuristic tube" in note
+        if backend != "ipopt":
+            assert "qp 'condensed'" in note
+        if basis.digest() != LEGACY_MODEL:
+            assert "the model phi" in planner_tubes(legacy, basis, metric)[2]
+        # Asked for by name, it is flown all the same, and is the shipped margin.
+        asked = replace(sc, mpc=replace(sc.mpc, tube="calibrated"))
+        assert planner_tubes(asked, basis, metric)[0].quantile == tube.quantile

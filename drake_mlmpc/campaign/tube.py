@@ -60,14 +60,18 @@ def tube_block(spec: Mapping, where: str = "campaign") -> dict:
 def campaign_scope(runs, configuration: str) -> dict:
     """The scope a tube calibrated on ``runs`` (RunSpecs) is claimed for: the union of
     their courses, wind kinds, truths, noises and vehicle models, and the spec's wind-speed range (a
-    drawn ``speed: [lo, hi]`` counts as its whole range); see
-    :func:`~drake_mlmpc.tube.scope.out_of_scope`."""
+    drawn ``speed: [lo, hi]`` counts as its whole range), the QP and the model phi flown
+    (one each); see :func:`~drake_mlmpc.tube.scope.out_of_scope`."""
+    from ..learning.basis import load_model
     from ..tube.scope import scenario_scope
     courses, kinds, truths, noises, lo, hi = [], set(), set(), [], np.inf, -np.inf
-    vehicles = set()
+    vehicles, digests, models = set(), {}, set()
     first = None
     for run in runs:
-        one = scenario_scope(run_scenario(run), configuration)
+        if run.model not in digests:
+            digests[run.model] = load_model(run.model).digest()
+        one = scenario_scope(run_scenario(run), configuration, digests[run.model])
+        models.add(one["model"])
         first = first or one
         if one["course"] not in courses:
             courses.append(one["course"])
@@ -79,7 +83,11 @@ def campaign_scope(runs, configuration: str) -> dict:
         speed = run.wind.get("speed", one["wind_speed"])
         speeds = speed if isinstance(speed, (list, tuple)) else [one["wind_speed"]] * 2
         lo, hi = min(lo, float(speeds[0])), max(hi, float(speeds[1]))
-    return {"configuration": configuration, "backend": first["backend"],
+    if len(models) > 1:
+        raise CampaignSpecError(f"a tube is calibrated with one model phi; the runs fly "
+                                f"{sorted(map(str, digests))} (digests {sorted(models)})")
+    return {"configuration": configuration, "backend": first["backend"], "qp": first["qp"],
+            "model": first["model"],
             "period": first["period"], "body_radius": first["body_radius"],
             "courses": courses, "wind_kinds": sorted(kinds), "truths": sorted(truths),
             "noise": noises, "wind_speed": [lo, hi], "vehicles": sorted(vehicles)}

@@ -11,6 +11,7 @@ Model files are ``.npz`` archives read with ``allow_pickle=False``: weights
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass, field, replace
 from typing import Optional, Tuple
 
@@ -209,6 +210,15 @@ class DisturbanceBasis:
             G *= masks[i - 1].T[:, None, :]
         G = (G.reshape(3 * K, -1) @ self.weights[0]).reshape(K, 3, -1)
         return force, pull_back_through_features(G, dr3, slope)
+
+    def digest(self) -> str:
+        """The first 16 hex digits of a SHA-256 over the values that set phi and its
+        prior (weights, biases, a_init, P_init; not the metadata): what a calibrated tube
+        records of the model it was flown with."""
+        h = hashlib.sha256()
+        for array in (*self.weights, *self.biases, self.a_init, self.p_init):
+            h.update(np.ascontiguousarray(array, dtype="<f8").tobytes())
+        return h.hexdigest()[:16]
 
     def lipschitz_bound(self) -> float:
         """Product of the layers' spectral norms times the feature map's bound: a certified

@@ -458,12 +458,13 @@ class MpcParams:
             against that registry where the planner is built and where scenario files
             and campaign specs are read.
         sqp_iterations: QP iterations per solve of the "sqp" back end.
-        qp: how the "sqp" and "rti" back ends solve their QP: "osqp" (set up once in
-            OSQP's own form and updated in place, the default), "drake" (a
-            MathematicalProgram solved by Drake's OsqpSolver; the same QPs, slower) or
-            "condensed" (the states eliminated, a dense QP in the inputs solved by DAQP's
-            dual active set: the exact solution, in about half OSQP's time;
-            ``benchmarks/qp_solvers.py``).
+        qp: how the "sqp" and "rti" back ends solve their QP: "condensed" (the default:
+            the states eliminated, a dense QP in the inputs solved by DAQP's dual active
+            set: the exact solution, in about half OSQP's time;
+            ``benchmarks/qp_solvers.py``), "osqp" (set up once in OSQP's own form and
+            updated in place; the default up to 0.12, which polished only some QPs on the
+            obstacle courses) or "drake" (a MathematicalProgram solved by Drake's
+            OsqpSolver; OSQP's QPs, slower).
         tube: the tube that inflates obstacles (eq. ch6_p_2): "auto" (the calibrated
             tube where ``tube_file`` was calibrated for this configuration and back end,
             else the heuristic one), "heuristic" (the
@@ -497,7 +498,7 @@ class MpcParams:
     ipopt_options: tuple = ()
     backend: str = "ipopt"
     sqp_iterations: int = 5
-    qp: str = "osqp"
+    qp: str = "condensed"
     tube: str = "auto"
     tube_file: Optional[str] = None
     terminal_position_tolerance: float = math.inf

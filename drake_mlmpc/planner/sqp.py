@@ -3,14 +3,15 @@
 The problem definition is the :class:`~drake_mlmpc.planner.problem.MpcProblem`'s: its
 weights, bounds, dynamics (the batched RK4 with phi a_hat and its Jacobians) and
 obstacles. Each iteration linearizes the dynamics defects and the obstacle
-distances at the current iterate and solves the resulting QP with OSQP,
-warm-started. By default the QP is set up once in OSQP's own form
-(:class:`OsqpQp`: the constant Hessian and one constraint matrix of fixed
-sparsity whose values, bounds and linear cost are updated in place); with
-``qp="drake"`` the same QP is a MathematicalProgram built once, its constraints
-updated with ``UpdateCoefficients`` and solved by Drake's ``OsqpSolver``, which
-re-assembles OSQP's matrices from the program at every Solve (the cross-check of
-the first, and slower: ``benchmarks/peers.py`` times both).
+distances at the current iterate and solves the resulting QP. By default
+(``qp="condensed"``, :class:`CondensedQp`) the states are eliminated and the dense QP
+in the inputs is solved exactly by DAQP's dual active set; with ``qp="osqp"`` the QP
+is set up once in OSQP's own form (:class:`OsqpQp`: the constant Hessian and one
+constraint matrix of fixed sparsity whose values, bounds and linear cost are updated
+in place, warm-started); with ``qp="drake"`` that QP is a MathematicalProgram built
+once, its constraints updated with ``UpdateCoefficients`` and solved by Drake's
+``OsqpSolver``, which re-assembles OSQP's matrices from the program at every Solve
+(the cross-check of the second, and slower: ``benchmarks/peers.py`` times both).
 The tracking cost is already quadratic, so the Gauss-Newton Hessian is exact
 for it. The returned plan is the last QP's; its defect against the nonlinear model is
 reported (and bounds success).
@@ -430,17 +431,17 @@ class SqpSolver:
             linearization leaves a defect of the order of the step; the next call's
             linearization starts from the nonlinear model again).
         osqp_options: OSQP settings overriding :data:`DEFAULT_OSQP_OPTIONS`.
-        qp: one of :data:`QP_INTERFACES`: "osqp" (the QP in OSQP's own form,
-            :class:`OsqpQp`), "drake" (a MathematicalProgram solved by Drake's
-            OsqpSolver, :class:`DrakeQp`) or "condensed" (the states eliminated, a dense
-            QP in the inputs solved by DAQP, :class:`CondensedQp`; ``osqp_options`` do
-            not apply to it): the same QPs.
+        qp: one of :data:`QP_INTERFACES`: "condensed" (the default: the states
+            eliminated, a dense QP in the inputs solved by DAQP, :class:`CondensedQp`;
+            ``osqp_options`` do not apply to it), "osqp" (the QP in OSQP's own form,
+            :class:`OsqpQp`) or "drake" (a MathematicalProgram solved by Drake's
+            OsqpSolver, :class:`DrakeQp`): the same QPs.
     """
 
     def __init__(self, problem: MpcProblem, max_iterations: int = 5,
                  step_tolerance: float = 1e-3, rti: bool = False,
                  defect_tolerance: Optional[float] = None,
-                 osqp_options: Optional[dict] = None, qp: str = "osqp"):
+                 osqp_options: Optional[dict] = None, qp: str = "condensed"):
         if max_iterations < 1:
             raise ValueError(f"max_iterations must be >= 1, got {max_iterations!r}")
         if qp not in QP_INTERFACES:

@@ -11,13 +11,26 @@ from typing import Optional
 import numpy as np
 
 
-def scenario_scope(scenario, configuration: str) -> dict:
+#: What a tube file whose scope records no QP or model was calibrated with: OSQP (the
+#: default QP up to 0.12) and the phi shipped up to 0.12 (its :meth:`digest`).
+LEGACY_QP = "osqp"
+LEGACY_MODEL = "13a088f3c4fe1ccb"
+
+#: The back ends that solve a QP (:attr:`~drake_mlmpc.model.params.MpcParams.qp` applies).
+QP_BACKENDS = ("sqp", "rti")
+
+
+def scenario_scope(scenario, configuration: str, model: str = "") -> dict:
     """What a calibrated tube's guarantee is conditioned on, for one run: the
-    configuration, back end and re-planning period, the course (its obstacles), the wind's
-    kind and speed, the truth, the sensor noise, the body's collision radius and the
-    vehicle model's kind (``realistic+state_prediction`` with the state predictor)."""
+    configuration, back end, its QP (where it solves one) and re-planning period, the
+    model phi (``model``: its :meth:`~drake_mlmpc.learning.basis.DisturbanceBasis.digest`),
+    the course (its obstacles), the wind's kind and speed, the truth, the sensor noise,
+    the body's collision radius and the vehicle model's kind
+    (``realistic+state_prediction`` with the state predictor)."""
     f = scenario.faults
     return {"configuration": configuration, "backend": scenario.mpc.backend,
+            "qp": scenario.mpc.qp if scenario.mpc.backend in QP_BACKENDS else "",
+            "model": model,
             "period": float(scenario.mpc.period),
             "course": [[*o.centre, o.radius, o.kind] for o in scenario.obstacles],
             "wind_kind": scenario.wind.kind, "wind_speed": float(scenario.wind.speed),
@@ -41,6 +54,12 @@ def out_of_scope(scope: Optional[dict], run: dict) -> str:
                 and isinstance(theirs, (int, float)) else mine == theirs)
         if not same:
             return f"{key} {mine!r} is not the calibration's {theirs!r}"
+    if run.get("qp") and run["qp"] != scope.get("qp", LEGACY_QP):
+        return (f"qp {run['qp']!r} is not the calibration's {scope.get('qp', LEGACY_QP)!r} "
+                f"(MpcParams.qp)")
+    if run.get("model") and run["model"] != scope.get("model", LEGACY_MODEL):
+        return (f"the model phi {run['model']} is not the one the calibration flew "
+                f"({scope.get('model', LEGACY_MODEL)}; phi digests)")
     if not any(_same_course(run["course"], c) for c in scope.get("courses", [])):
         return "this course was not among the calibration's courses"
     # A tube calibrated before the scope recorded its vehicle was calibrated on the ideal one.
@@ -104,7 +123,8 @@ def planner_tubes(scenario, basis, metric, configuration: str = "ml-mpc"):
                              f"{made_for[1]!r}, not {configuration!r} on {mpc.backend!r}; "
                              f"calibrate one (drake-mlmpc tube calibrate) or use tube: heuristic")
         if mpc.tube == "auto" and scenario.obstacles:
-            why = out_of_scope(meta.get("scope"), scenario_scope(scenario, configuration))
+            why = out_of_scope(meta.get("scope"),
+                               scenario_scope(scenario, configuration, basis.digest()))
             if why:
                 note = f"flew the heuristic tube: {os.path.basename(path)} is out of scope ({why})"
                 calibrated = None

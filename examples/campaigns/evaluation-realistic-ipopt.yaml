@@ -1,15 +1,14 @@
 # The evaluation on the realistic vehicle with the paper's back end, Ipopt at 5 Hz: every
-# configuration with a planner at the values the tuning search chose on this vehicle, with
-# the estimator reading the IMU (0.11); seeds 0-1 (two: the intervals say little), the
-# figure-8 lap in 4-13 m/s, the figure-8 in a swinging wind and the ground landing,
+# configuration with a planner at the values the tuning search chose on this vehicle (0.12:
+# the estimators read the IMU with its process noise 50, nominal-pid's integral gain 48,
+# ml-mpc's rate-change model), the planner's position weight 80 instead of RTI's 1280: on
+# tuning seeds 1000-1001 (the tuning cells, ml-mpc with 0.12's other values) Ipopt at 1280
+# lost the vehicle (objective 0.31 m; 0.26 with 100 iterations; it stops at its 40-iteration
+# cap) and 80 and 320 flew 0.0114 and 0.0125 m. Seeds 0-1 (two: the intervals say little),
+# the figure-8 lap in 4-13 m/s, the figure-8 in a swinging wind and the ground landing,
 # in-class and in moderate Dryden turbulence, with the campaigns' sensor noise. Ratios are
 # paired against ml-mpc on the same seed. (vehicle-realistic-ipopt.yaml is the same grid,
-# its recorded numbers 0.10's.) These are 0.11's values: 0.12's search chose the planner's
-# position weight on RTI (1280), where Ipopt stops at its 40-iteration cap and ml-cbac lost
-# the swinging wind (benchmarks/rti_rate.py). On tuning seeds 1000-1001 (the tuning cells,
-# ml-mpc with 0.12's other values) Ipopt at 1280 lost the vehicle (objective 0.31 m; 0.26
-# with 100 iterations) and 80 and 320 flew 0.0114 and 0.0125 m: 80 is the weight for Ipopt
-# when this grid is flown again with 0.12's other values.
+# its recorded numbers 0.10's.)
 #
 #     drake-mlmpc campaign examples/campaigns/evaluation-realistic-ipopt.yaml
 name: evaluation-realistic-ipopt
@@ -22,22 +21,22 @@ configurations:
   - name: nominal-pid
     configuration: nominal-pid
     changes: {mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}, tracking: {k_position: [36.0, 36.0, 36.0], k_velocity: [12.0, 12.0, 12.0]}}
-    params: {k_integral: [24.0, 24.0, 24.0]}
+    params: {k_integral: [48.0, 48.0, 48.0]}
   - name: offset-free
     configuration: offset-free
-    changes: {mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
+    changes: {estimator: {imu_process_noise: 50.0}, mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
   - name: ml-cbac
     configuration: ml-cbac
-    changes: {mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
+    changes: {estimator: {imu_process_noise: 50.0}, mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
   - name: ml-cbac-diff
     configuration: ml-cbac-diff
     changes: {mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
   - name: ml-mpc-paper
     configuration: ml-mpc-paper
-    changes: {mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
+    changes: {estimator: {imu_process_noise: 50.0}, mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
   - name: ml-mpc
     configuration: ml-mpc
-    changes: {mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
+    changes: {estimator: {imu_process_noise: 50.0, rate_process_noise: 200.0, rate_time_constant: 0.25}, mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
   - name: indi-mpc
     configuration: indi-mpc
     changes: {mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
