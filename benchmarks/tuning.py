@@ -20,8 +20,14 @@ the position loops' gains for ``nominal``, ``nominal-pid``, ``indi``, ``indi-mpc
 configurations). ``--vehicle ideal`` is the search that chose the ideal vehicle's values
 (version 0.6: :data:`STAGES` for ml-mpc, then the PID's integral gain).
 
+``--start-from SPEC --stage TITLE ...`` flies only the named stages, each configuration
+from the values the campaign spec flies it with: a search continued on today's code
+(the last stage of every configuration, the state predictor, by default).
+
     python benchmarks/tuning.py [--vehicle realistic|ideal] [--configurations indi l1 ...]
                                 [--workers 2] [--seeds 1000 6] [--output out/tuning]
+    python benchmarks/tuning.py --start-from examples/campaigns/evaluation-realistic.yaml
+                                [--stage "the state predictor"] [--output out/tuning-from]
 """
 
 import argparse
@@ -182,6 +188,40 @@ REALISTIC = {
                                                  for c in (1.0, 3.0)])],
 }
 
+#: The stage every configuration flies last: PX4 EKF2's output predictor, which carries the
+#: vehicle's 10 ms late state forward with the IMU before the position controllers read it
+#: (``vehicle: {state_prediction: true}``), is part of the flight stack a practitioner
+#: runs, and each configuration keeps it where it flies better with it. Flown on 0.12's
+#: code, where it was off by default, every configuration kept it (objective 0.0105 ->
+#: 0.0058 for ml-mpc, 0.0148 -> 0.0109 for indi), and since 0.13 it is the default: the
+#: stage now flies the default against the late state.
+PREDICTOR_STAGE = ("the state predictor", [
+    {}, {"changes": {"vehicle": {"state_prediction": False}}}])
+for _stages in REALISTIC.values():
+    _stages.append(PREDICTOR_STAGE)
+
+#: With the predictor (every configuration kept it: docs/evaluation.md, version 0.13) the
+#: loops have the phase the late state took, so each configuration's main values are
+#: searched again on it.
+RETUNE = "with the state predictor"
+_IMU_Q = [{}] + [{"changes": {"estimator": {"imu_process_noise": q}}} for q in (5.0, 200.0)]
+_GAINS = [{}] + _loop_gains(((64.0, 16.0),) + LOOP_GAINS)
+for _name, _candidates in {
+        "ml-mpc": _IMU_Q + [
+            {"changes": {"mpc": {"position_weight": _weights(p)}}} for p in (640.0, 2560.0)]
+        + [{"changes": {"estimator": {"rate_time_constant": 0.0, "rate_process_noise": 0.0}}}],
+        "ml-cbac": _IMU_Q, "ml-mpc-paper": _IMU_Q, "offset-free": _IMU_Q,
+        "nominal": [{}] + [
+            {"changes": {"tracking": {"k_position": _weights(kp), "k_velocity": _weights(kv)}}}
+            for kp, kv in ((25.0, 10.0), (49.0, 14.0), (64.0, 16.0))],
+        "nominal-pid": [{}] + [{"params": {"k_integral": _weights(k)}} for k in (24.0, 96.0)],
+        "indi": _GAINS + [{"params": {"cutoff": c}} for c in (10.0, 45.0)],
+        "indi-mpc": _GAINS, "l1": _GAINS}.items():
+    REALISTIC[_name].append((RETUNE, _candidates))
+# 2560 won at that grid's edge.
+REALISTIC["ml-mpc"].append((RETUNE + ": position weight beyond the grid's edge", [
+    {}, {"changes": {"mpc": {"position_weight": _weights(5120.0)}}}]))
+
 #: What the realistic search gives each configuration that it does not tune itself: the
 #: nominal position loop's gains, which the PID's integral gain is tuned on.
 INHERITS = {"nominal-pid": "nominal"}
@@ -333,6 +373,37 @@ def search_realistic(args):
     return chosen
 
 
+def search_from(args):
+    """The stages named ``args.stage`` of each configuration of ``args.configurations``
+    (default: every one of :data:`REALISTIC` the spec flies), each from the values the
+    campaign spec ``args.start_from`` flies it with (a search continued from values chosen
+    before, on today's code); writes OUTPUT/chosen-from.json."""
+    from drake_mlmpc.campaign.spec import load_campaign
+    spec = load_campaign(args.start_from)
+    values = {v["name"]: {"changes": v.get("changes") or {}, "params": v.get("params") or {}}
+              for v in spec["configurations"] if isinstance(v, dict)}
+    chosen = {}
+    for configuration in args.configurations or [c for c in REALISTIC if c in values]:
+        if configuration not in values:
+            raise SystemExit(f"{args.start_from} does not fly {configuration!r}")
+        best = values[configuration]
+        index = 500 + 10 * list(REALISTIC).index(configuration)
+        stages = [(t, c) for t, c in REALISTIC[configuration] if t in args.stage]
+        if not stages:
+            print(f"\n{configuration}: no stage named {args.stage}; its values as the spec "
+                  f"flies them", flush=True)
+        for title, candidates in stages:
+            best = _stage(title, index, configuration, candidates, best, args,
+                          vehicle="realistic")
+            index += 1
+        chosen[configuration] = best
+        print(f"{configuration}'s values: {_describe(best)}", flush=True)
+    with open(os.path.join(args.output, "chosen-from.json"), "w") as f:
+        json.dump(chosen, f, indent=1, sort_keys=True)
+    print(f"wrote {os.path.join(args.output, 'chosen-from.json')}")
+    return chosen
+
+
 def evaluation_variants(chosen):
     """The campaign variants that fly each configuration with its chosen values (the
     ``configurations`` of examples/campaigns/realistic.yaml)."""
@@ -381,12 +452,20 @@ def main(argv=None):
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seeds", type=int, nargs=2, default=(1000, 6), metavar=("FIRST", "COUNT"))
     parser.add_argument("--output", default="out/tuning")
+    parser.add_argument("--start-from", default=None, metavar="SPEC",
+                        help="fly only the stages named --stage, from the values this "
+                             "campaign spec flies each configuration with")
+    parser.add_argument("--stage", nargs="*", default=[PREDICTOR_STAGE[0]], metavar="TITLE",
+                        help="with --start-from: the stages flown (default: the state "
+                             "predictor)")
     parser.add_argument("--stages", type=int, nargs="*", default=None,
                         help="the ideal search's stage numbers to run (default: all, then "
                              "the PID)")
     args = parser.parse_args(argv)
     os.makedirs(args.output, exist_ok=True)
-    if args.vehicle == "ideal":
+    if args.start_from:
+        search_from(args)
+    elif args.vehicle == "ideal":
         search_ideal(args)
     else:
         unknown = set(args.configurations or ()) - set(REALISTIC)
