@@ -24,7 +24,7 @@ Names moved since 0.4 still import from their old places, with a DeprecationWarn
 names the new one (:mod:`drake_mlmpc.core.moved`).
 """
 
-__version__ = "0.12.0"
+__version__ = "0.13.0"
 
 from .core.moved import install as _install_moved
 

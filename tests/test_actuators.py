@@ -128,13 +128,21 @@ def test_a_realistic_vehicle_is_wired_in_and_ideal_is_left_as_it_was(basis, metr
     realistic = figure8(12.0, duration=2.0)
     realistic = replace(realistic, mpc=replace(realistic.mpc, backend="rti", period=0.02))
     assert realistic.vehicle == VehicleModel(kind="realistic")  # the default
+    assert realistic.vehicle.state_prediction  # the default since 0.13
     sc = replace(realistic, vehicle=VehicleModel(kind="ideal"))
     names = {s.get_name() for s in build("nominal", realistic, basis=basis,
                                          metric=metric).diagram.GetSystems()}
-    assert {"rotors", "imu", "state_delay", "applied_delay"} <= names
+    assert {"rotors", "imu", "state_delay", "state_predictor"} <= names
+    assert "applied_delay" not in names
+    late = replace(realistic, vehicle=replace(realistic.vehicle, state_prediction=False))
+    late_names = {s.get_name() for s in build("nominal", late, basis=basis,
+                                              metric=metric).diagram.GetSystems()}
+    assert {"rotors", "imu", "state_delay", "applied_delay"} <= late_names
+    assert "state_predictor" not in late_names
     ideal_names = {s.get_name() for s in build("nominal", sc, basis=basis,
                                                metric=metric).diagram.GetSystems()}
-    assert not {"rotors", "imu", "state_delay", "applied_delay"} & ideal_names
+    assert not {"rotors", "imu", "state_delay", "applied_delay",
+                "state_predictor"} & ideal_names
     ideal = fly("nominal", sc, basis, metric).metrics["rmse"]
     lagged = fly("nominal", realistic, basis, metric).metrics["rmse"]
     assert lagged != ideal and lagged < 2 * ideal  # the rotors lag; the nominal stack copes
@@ -226,14 +234,16 @@ def test_the_predictor_carries_the_late_state_through_the_samples_since_it():
 
 @pytest.mark.slow
 def test_the_predicted_state_takes_the_delay_floor_away(basis, metric):
-    """The noise-free figure-8 in calm air: with the state 10 ms late the full method and
-    INDI track to about 15 mm (measured 15.4 and 14.5); carried to now with the IMU, to
-    under a third of that (measured 1.3 and 1.5 mm), as on the ideal vehicle."""
+    """The noise-free figure-8 in calm air: with the state 10 ms late (no predictor) the
+    full method and INDI track to about 15 mm (measured 15.4 and 14.5); carried to now with
+    the IMU (the default since 0.13), to under a third of that (measured 1.3 and 1.5 mm),
+    as on the ideal vehicle."""
     from drake_mlmpc.flight.runner import build, fly
     from drake_mlmpc.scenario.scenario import figure8
-    base = figure8(0.0, duration=4.0)
-    base = replace(base, mpc=replace(base.mpc, backend="rti", period=0.2))
-    predicted = replace(base, vehicle=replace(base.vehicle, state_prediction=True))
+    predicted = figure8(0.0, duration=4.0)
+    predicted = replace(predicted, mpc=replace(predicted.mpc, backend="rti", period=0.2))
+    assert predicted.vehicle.state_prediction
+    base = replace(predicted, vehicle=replace(predicted.vehicle, state_prediction=False))
     names = {s.get_name() for s in build("ml-mpc", predicted, basis=basis,
                                          metric=metric).diagram.GetSystems()}
     assert "state_predictor" in names and "applied_delay" not in names

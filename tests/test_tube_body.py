@@ -309,7 +309,7 @@ def test_auto_flies_a_calibrated_tube_only_inside_its_scope(tmp_path, basis, met
         "wind speed 14 m/s outside": replace(inside, wind=replace(inside.wind, speed=14.0)),
         "course was not among": replace(obstacle_passage(8.0), mpc=inside.mpc,
                                         vehicle=IDEAL_VEHICLE),
-        "vehicle 'realistic' is not among": replace(inside, vehicle=replace(
+        "vehicle 'realistic+state_prediction' is not among": replace(inside, vehicle=replace(
             inside.vehicle, kind="realistic")),
         "backend 'ipopt'": replace(inside, mpc=replace(inside.mpc, backend="ipopt")),
         "truth 'dryden'": replace(inside, truth=replace(inside.truth, kind="dryden")),
@@ -409,7 +409,7 @@ def test_each_back_end_flies_its_own_shipped_tube_inside_its_scope(basis, metric
         legacy = replace(sc, mpc=replace(sc.mpc, qp="osqp"))
         assert out_of_scope(scope, scenario_scope(legacy, "ml-mpc", LEGACY_MODEL)) == ""
         for why, run in (("sensor noise", replace(legacy, faults=FaultParams())),
-                         ("vehicle 'realistic'", replace(legacy, vehicle=replace(
+                         ("vehicle 'realistic+state_prediction'", replace(legacy, vehicle=replace(
                              sc.vehicle, kind="realistic")))):
             assert why in out_of_scope(scope, scenario_scope(run, "ml-mpc", LEGACY_MODEL))
         flown, _, note = planner_tubes(sc, basis, metric)

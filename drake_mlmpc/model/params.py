@@ -915,14 +915,16 @@ class VehicleModel:
             present with the IMU before the position controllers read it (PX4 EKF2's
             output predictor; :class:`~drake_mlmpc.systems.actuators.StatePredictor`),
             for every configuration alike; the applied thrust they read is then the
-            rotors' of now. False (the default): they read the late state.
+            rotors' of now. True, the default since 0.13: PX4 runs it, and every
+            configuration tracked better with it on the tuning seeds (docs/evaluation.md).
+            False: they read the late state (0.10-0.12's realistic vehicle).
     """
 
     kind: str = "realistic"
     rotors: RotorParams = field(default_factory=RotorParams)
     imu: ImuParams = field(default_factory=ImuParams)
     state_delay: float = 0.01
-    state_prediction: bool = False
+    state_prediction: bool = True
 
     def __post_init__(self):
         if self.kind not in VEHICLE_KINDS:

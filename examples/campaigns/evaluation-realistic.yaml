@@ -16,32 +16,32 @@ output: out/evaluation-realistic.csv
 configurations:
   - name: nominal
     configuration: nominal
-    changes: {mpc: {position_weight: [1280.0, 1280.0, 1280.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}, tracking: {k_position: [36.0, 36.0, 36.0], k_velocity: [12.0, 12.0, 12.0]}}
+    changes: {mpc: {position_weight: [2560.0, 2560.0, 2560.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}, tracking: {k_position: [36.0, 36.0, 36.0], k_velocity: [12.0, 12.0, 12.0]}}
   - name: nominal-pid
     configuration: nominal-pid
-    changes: {mpc: {position_weight: [1280.0, 1280.0, 1280.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}, tracking: {k_position: [36.0, 36.0, 36.0], k_velocity: [12.0, 12.0, 12.0]}}
+    changes: {mpc: {position_weight: [2560.0, 2560.0, 2560.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}, tracking: {k_position: [36.0, 36.0, 36.0], k_velocity: [12.0, 12.0, 12.0]}}
     params: {k_integral: [48.0, 48.0, 48.0]}
   - name: offset-free
     configuration: offset-free
-    changes: {estimator: {imu_process_noise: 50.0}, mpc: {position_weight: [1280.0, 1280.0, 1280.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
+    changes: {estimator: {imu_process_noise: 200.0}, mpc: {position_weight: [2560.0, 2560.0, 2560.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
   - name: ml-cbac
     configuration: ml-cbac
-    changes: {estimator: {imu_process_noise: 50.0}, mpc: {position_weight: [1280.0, 1280.0, 1280.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
+    changes: {estimator: {imu_process_noise: 50.0}, mpc: {position_weight: [2560.0, 2560.0, 2560.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
   - name: ml-cbac-diff
     configuration: ml-cbac-diff
-    changes: {mpc: {position_weight: [1280.0, 1280.0, 1280.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
+    changes: {mpc: {position_weight: [2560.0, 2560.0, 2560.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
   - name: ml-mpc-paper
     configuration: ml-mpc-paper
-    changes: {estimator: {imu_process_noise: 50.0}, mpc: {position_weight: [1280.0, 1280.0, 1280.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
+    changes: {estimator: {imu_process_noise: 200.0}, mpc: {position_weight: [2560.0, 2560.0, 2560.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
   - name: ml-mpc
     configuration: ml-mpc
-    changes: {estimator: {imu_process_noise: 50.0, rate_process_noise: 200.0, rate_time_constant: 0.25}, mpc: {position_weight: [1280.0, 1280.0, 1280.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
+    changes: {estimator: {imu_process_noise: 50.0, rate_process_noise: 200.0, rate_time_constant: 0.25}, mpc: {position_weight: [2560.0, 2560.0, 2560.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
   - name: indi
     configuration: indi
     params: {k_d: 14.0, k_p: 49.0}
   - name: indi-mpc
     configuration: indi-mpc
-    changes: {mpc: {position_weight: [1280.0, 1280.0, 1280.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
+    changes: {mpc: {position_weight: [2560.0, 2560.0, 2560.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
   - name: l1
     configuration: l1
     params: {cutoff: 0.7}
