@@ -28,6 +28,7 @@ from the values the campaign spec flies it with: a search continued on today's c
                                 [--workers 2] [--seeds 1000 6] [--output out/tuning]
     python benchmarks/tuning.py --start-from examples/campaigns/evaluation-realistic.yaml
                                 [--stage "the state predictor"] [--output out/tuning-from]
+                                [--backend ipopt --seeds 1000 2]
 """
 
 import argparse
@@ -221,6 +222,10 @@ for _name, _candidates in {
 # 2560 won at that grid's edge.
 REALISTIC["ml-mpc"].append((RETUNE + ": position weight beyond the grid's edge", [
     {}, {"changes": {"mpc": {"position_weight": _weights(5120.0)}}}]))
+#: Ipopt's own position weight (--backend ipopt --seeds 1000 2, from the Ipopt spec's 80):
+#: at RTI's weights Ipopt stops at its iteration cap and loses the vehicle.
+REALISTIC["ml-mpc"].append(("the position weight on Ipopt at 5 Hz", [{}] + [
+    {"changes": {"mpc": {"position_weight": _weights(p)}}} for p in (320.0, 1280.0)]))
 
 #: What the realistic search gives each configuration that it does not tune itself: the
 #: nominal position loop's gains, which the PID's integral gain is tuned on.
@@ -394,7 +399,7 @@ def search_from(args):
                   f"flies them", flush=True)
         for title, candidates in stages:
             best = _stage(title, index, configuration, candidates, best, args,
-                          vehicle="realistic")
+                          backend=args.backend, vehicle="realistic")
             index += 1
         chosen[configuration] = best
         print(f"{configuration}'s values: {_describe(best)}", flush=True)
@@ -458,6 +463,9 @@ def main(argv=None):
     parser.add_argument("--stage", nargs="*", default=[PREDICTOR_STAGE[0]], metavar="TITLE",
                         help="with --start-from: the stages flown (default: the state "
                              "predictor)")
+    parser.add_argument("--backend", default="rti",
+                        help="with --start-from: the back end the stages fly (default rti, "
+                             "at its default period; ipopt at 5 Hz)")
     parser.add_argument("--stages", type=int, nargs="*", default=None,
                         help="the ideal search's stage numbers to run (default: all, then "
                              "the PID)")

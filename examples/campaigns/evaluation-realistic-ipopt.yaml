@@ -1,7 +1,8 @@
-# The evaluation on the realistic vehicle with the paper's back end, Ipopt at 5 Hz: every
-# configuration with a planner at the values the tuning search chose on this vehicle (0.12:
-# the estimators read the IMU with its process noise 50, nominal-pid's integral gain 48,
-# ml-mpc's rate-change model), the planner's position weight 80 instead of RTI's 1280: on
+# The evaluation on the realistic vehicle (with its state predictor, the default since
+# 0.13) with the paper's back end, Ipopt at 5 Hz: every configuration with a planner at the
+# values the tuning search chose on this vehicle (the estimators read the IMU with its
+# process noise 50, 200 for offset-free and ml-mpc-paper, nominal-pid's integral gain 48,
+# ml-mpc's rate-change model), the planner's position weight 80 instead of RTI's 2560: on
 # tuning seeds 1000-1001 (the tuning cells, ml-mpc with 0.12's other values) Ipopt at 1280
 # lost the vehicle (objective 0.31 m; 0.26 with 100 iterations; it stops at its 40-iteration
 # cap) and 80 and 320 flew 0.0114 and 0.0125 m. Seeds 0-1 (two: the intervals say little),
@@ -24,7 +25,7 @@ configurations:
     params: {k_integral: [48.0, 48.0, 48.0]}
   - name: offset-free
     configuration: offset-free
-    changes: {estimator: {imu_process_noise: 50.0}, mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
+    changes: {estimator: {imu_process_noise: 200.0}, mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
   - name: ml-cbac
     configuration: ml-cbac
     changes: {estimator: {imu_process_noise: 50.0}, mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
@@ -33,7 +34,7 @@ configurations:
     changes: {mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
   - name: ml-mpc-paper
     configuration: ml-mpc-paper
-    changes: {estimator: {imu_process_noise: 50.0}, mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
+    changes: {estimator: {imu_process_noise: 200.0}, mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
   - name: ml-mpc
     configuration: ml-mpc
     changes: {estimator: {imu_process_noise: 50.0, rate_process_noise: 200.0, rate_time_constant: 0.25}, mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}

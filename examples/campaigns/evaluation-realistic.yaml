@@ -1,13 +1,12 @@
 # The evaluation on the realistic vehicle (the default since 0.10: rotors with their lag
-# and limits through the mixer, an IMU, the state 10 ms late): every configuration at the
-# values the tuning search chose on this vehicle (benchmarks/tuning.py, tuning seeds
-# 1000-1005), on fresh seeds 0-5, under the law that generated D_meta (in-class) and the
-# four truths it never saw; the figure-8 lap in 4-13 m/s, the figure-8 in a swinging wind
-# and the ground landing, with the campaigns' sensor noise; RTI at 50 Hz (at 5 Hz, where
-# it tracks like Ipopt on the noise-free figure-8 and better on the tuning seeds, these
-# seeds' strong swinging winds lost the vehicle: docs/evaluation.md). The full method's
-# estimator reads the IMU (y = m a_IMU - f). Ratios are paired against ml-mpc on the same
-# seed.
+# and limits through the mixer, an IMU, the state 10 ms late, carried to now with the IMU
+# by the state predictor, the default since 0.13): every configuration at the values the
+# tuning search chose on this vehicle (benchmarks/tuning.py, tuning seeds 1000-1005; 0.13:
+# searched again with the predictor), on fresh seeds 0-5, under the law that generated
+# D_meta (in-class) and the four truths it never saw; the figure-8 lap in 4-13 m/s, the
+# figure-8 in a swinging wind and the ground landing, with the campaigns' sensor noise;
+# RTI at 50 Hz. The full method's estimator reads the IMU (y = m a_IMU - f). Ratios are
+# paired against ml-mpc on the same seed.
 #
 #     drake-mlmpc campaign examples/campaigns/evaluation-realistic.yaml
 #     drake-mlmpc summary out/evaluation-realistic.csv --pivot rmse ratio
