@@ -363,18 +363,30 @@ def search_realistic(args):
         best = {"changes": dict(planner), "params": {}}
         if configuration in INHERITS and INHERITS[configuration] in chosen:
             best = _combine(best, chosen[INHERITS[configuration]])
-        for title, candidates in REALISTIC[configuration]:
-            best = _stage(title, index, configuration, candidates, best, args,
-                          vehicle="realistic")
-            index += 1
+        best = _fly_stages(configuration, REALISTIC[configuration], best, index, args)
         if configuration == "ml-mpc":
             planner = {"mpc": best["changes"].get("mpc", {})} if best["changes"].get("mpc") \
                 else {}
         chosen[configuration] = best
-        print(f"{configuration}'s values: {_describe(best)}", flush=True)
-    with open(os.path.join(args.output, "chosen-realistic.json"), "w") as f:
+    return _write_chosen(chosen, args, "chosen-realistic.json")
+
+
+def _fly_stages(configuration, stages, best, index, args, backend="rti"):
+    """``stages`` of ``configuration`` in turn from ``best`` (stage numbers from ``index``);
+    returns the values chosen."""
+    for title, candidates in stages:
+        best = _stage(title, index, configuration, candidates, best, args, backend=backend,
+                      vehicle="realistic")
+        index += 1
+    print(f"{configuration}'s values: {_describe(best)}", flush=True)
+    return best
+
+
+def _write_chosen(chosen, args, name):
+    path = os.path.join(args.output, name)
+    with open(path, "w") as f:
         json.dump(chosen, f, indent=1, sort_keys=True)
-    print(f"wrote {os.path.join(args.output, 'chosen-realistic.json')}")
+    print(f"wrote {path}")
     return chosen
 
 
@@ -397,16 +409,9 @@ def search_from(args):
         if not stages:
             print(f"\n{configuration}: no stage named {args.stage}; its values as the spec "
                   f"flies them", flush=True)
-        for title, candidates in stages:
-            best = _stage(title, index, configuration, candidates, best, args,
-                          backend=args.backend, vehicle="realistic")
-            index += 1
-        chosen[configuration] = best
-        print(f"{configuration}'s values: {_describe(best)}", flush=True)
-    with open(os.path.join(args.output, "chosen-from.json"), "w") as f:
-        json.dump(chosen, f, indent=1, sort_keys=True)
-    print(f"wrote {os.path.join(args.output, 'chosen-from.json')}")
-    return chosen
+        chosen[configuration] = _fly_stages(configuration, stages, best, index, args,
+                                            args.backend)
+    return _write_chosen(chosen, args, "chosen-from.json")
 
 
 def evaluation_variants(chosen):
