@@ -2,8 +2,9 @@
 # which cancels the whole estimate) with y from the differenced velocity (the paper's
 # eq. D_i_dataset on the state, 10 ms late on this vehicle) and from the IMU and the rotors
 # (y = m a_IMU - f, the default where the vehicle has an IMU), on the realistic vehicle
-# under the five truths; fresh seeds 0-5, RTI at 50 Hz. force_error is the estimate's
-# miss of the true force from 2 s on.
+# under the five truths; fresh seeds 0-5, RTI at 50 Hz, each at the evaluation's values
+# (0.13: the state predictor on; the velocity variants keep the rest). force_error is the
+# estimate's miss of the true force from 2 s on.
 #
 #     drake-mlmpc campaign examples/campaigns/estimator-measurement.yaml
 #     drake-mlmpc summary out/estimator-measurement.csv --reference ml-mpc --pivot force_error rmse ratio
@@ -12,18 +13,16 @@ output: out/estimator-measurement.csv
 configurations:
   - name: ml-mpc
     configuration: ml-mpc
-    changes: {mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
+    changes: {estimator: {imu_process_noise: 50.0, rate_process_noise: 200.0, rate_time_constant: 0.25}, mpc: {position_weight: [2560.0, 2560.0, 2560.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
   - name: ml-mpc-velocity
     configuration: ml-mpc
-    changes: {mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]},
-              estimator: {measurement: velocity}}
+    changes: {estimator: {measurement: velocity, rate_process_noise: 200.0, rate_time_constant: 0.25}, mpc: {position_weight: [2560.0, 2560.0, 2560.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
   - name: ml-cbac
     configuration: ml-cbac
-    changes: {mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
+    changes: {estimator: {imu_process_noise: 50.0}, mpc: {position_weight: [2560.0, 2560.0, 2560.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
   - name: ml-cbac-velocity
     configuration: ml-cbac
-    changes: {mpc: {position_weight: [80.0, 80.0, 80.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]},
-              estimator: {measurement: velocity}}
+    changes: {estimator: {measurement: velocity}, mpc: {position_weight: [2560.0, 2560.0, 2560.0], rate_weight: 0.05, velocity_weight: [1.0, 1.0, 1.0]}}
 reference: ml-mpc
 backend: rti
 seeds: 6
