@@ -104,6 +104,22 @@ def _loop_gains(pairs):
     return [{"params": {"k_p": kp, "k_d": kd}} for kp, kd in pairs]
 
 
+def _tracking_gains(pairs):
+    """The nominal position loop's (k_position, k_velocity) candidates."""
+    return [{"changes": {"tracking": {"k_position": _weights(kp), "k_velocity": _weights(kv)}}}
+            for kp, kv in pairs]
+
+
+def _integral_gains(gains):
+    """The PID's integral-gain candidates."""
+    return [{"params": {"k_integral": _weights(k)}} for k in gains]
+
+
+def _position_weights(weights):
+    """The planner's position-weight candidates (the velocity weight as before)."""
+    return [{"changes": {"mpc": {"position_weight": _weights(p)}}} for p in weights]
+
+
 #: The position loops' (k_p [1/s^2], k_d [1/s]) tried: the textbook 64 and 16 (a double pole
 #: at 8 rad/s) is the start; double poles at 5, 6, 7 and 10 rad/s, and 8 rad/s less and more
 #: damped.
@@ -154,20 +170,17 @@ REALISTIC = {
         ("the IMU filter's process noise", [{}] + [
             {"changes": {"estimator": {"imu_process_noise": q}}} for q in (1.0, 50.0)]),
         # 640 won at that grid's edge.
-        ("position weight beyond the grid's edge", [{}] + [
-            {"changes": {"mpc": {"position_weight": _weights(p)}}} for p in (1280.0, 2560.0)])],
+        ("position weight beyond the grid's edge", [{}] + _position_weights((1280.0, 2560.0)))],
     "ml-cbac": [("estimator", ESTIMATOR_OTHERS)],
     "ml-cbac-diff": [("estimator", ESTIMATOR_OTHERS)],
     "ml-mpc-paper": [("estimator", ESTIMATOR_OTHERS)],
     "offset-free": [("estimator", ESTIMATOR_OTHERS)],
-    "nominal": [("position loop gains", [{}] + [
-        {"changes": {"tracking": {"k_position": _weights(kp), "k_velocity": _weights(kv)}}}
-        for kp, kv in ((9.0, 6.0), (25.0, 10.0), (36.0, 12.0), (16.0, 4.0))])],
-    "nominal-pid": [("integral gain", [{}] + [
-        {"params": {"k_integral": _weights(k)}} for k in (3.0, 12.0, 24.0, 48.0)]),
+    "nominal": [("position loop gains", [{}] + _tracking_gains(
+        ((9.0, 6.0), (25.0, 10.0), (36.0, 12.0), (16.0, 4.0))))],
+    "nominal-pid": [("integral gain", [{}] + _integral_gains((3.0, 12.0, 24.0, 48.0))),
                     # 48 won at the grid's edge (k_i < k_v k_p = 432 for stability).
-                    ("integral gain beyond the grid's edge", [{}] + [
-                        {"params": {"k_integral": _weights(k)}} for k in (96.0, 192.0)])],
+                    ("integral gain beyond the grid's edge",
+                     [{}] + _integral_gains((96.0, 192.0)))],
     "indi": [("position loop gains", [{}] + _loop_gains(LOOP_GAINS)),
              ("the filter's cutoff [Hz]", [{}] + [{"params": {"cutoff": c}}
                                                   for c in (10.0, 20.0, 45.0)])],
@@ -198,8 +211,6 @@ REALISTIC = {
 #: stage now flies the default against the late state.
 PREDICTOR_STAGE = ("the state predictor", [
     {}, {"changes": {"vehicle": {"state_prediction": False}}}])
-for _stages in REALISTIC.values():
-    _stages.append(PREDICTOR_STAGE)
 
 #: With the predictor (every configuration kept it: docs/evaluation.md, version 0.13) the
 #: loops have the phase the late state took, so each configuration's main values are
@@ -207,25 +218,27 @@ for _stages in REALISTIC.values():
 RETUNE = "with the state predictor"
 _IMU_Q = [{}] + [{"changes": {"estimator": {"imu_process_noise": q}}} for q in (5.0, 200.0)]
 _GAINS = [{}] + _loop_gains(((64.0, 16.0),) + LOOP_GAINS)
-for _name, _candidates in {
-        "ml-mpc": _IMU_Q + [
-            {"changes": {"mpc": {"position_weight": _weights(p)}}} for p in (640.0, 2560.0)]
-        + [{"changes": {"estimator": {"rate_time_constant": 0.0, "rate_process_noise": 0.0}}}],
-        "ml-cbac": _IMU_Q, "ml-mpc-paper": _IMU_Q, "offset-free": _IMU_Q,
-        "nominal": [{}] + [
-            {"changes": {"tracking": {"k_position": _weights(kp), "k_velocity": _weights(kv)}}}
-            for kp, kv in ((25.0, 10.0), (49.0, 14.0), (64.0, 16.0))],
-        "nominal-pid": [{}] + [{"params": {"k_integral": _weights(k)}} for k in (24.0, 96.0)],
-        "indi": _GAINS + [{"params": {"cutoff": c}} for c in (10.0, 45.0)],
-        "indi-mpc": _GAINS, "l1": _GAINS}.items():
-    REALISTIC[_name].append((RETUNE, _candidates))
+RETUNED = {
+    "ml-mpc": _IMU_Q + _position_weights((640.0, 2560.0))
+    + [{"changes": {"estimator": {"rate_time_constant": 0.0, "rate_process_noise": 0.0}}}],
+    "ml-cbac": _IMU_Q, "ml-mpc-paper": _IMU_Q, "offset-free": _IMU_Q,
+    "nominal": [{}] + _tracking_gains(((25.0, 10.0), (49.0, 14.0), (64.0, 16.0))),
+    "nominal-pid": [{}] + _integral_gains((24.0, 96.0)),
+    "indi": _GAINS + [{"params": {"cutoff": c}} for c in (10.0, 45.0)],
+    "indi-mpc": _GAINS, "l1": _GAINS}
+for _name, _stages in REALISTIC.items():
+    _stages.append(PREDICTOR_STAGE)
+    if _name in RETUNED:
+        _stages.append((RETUNE, RETUNED[_name]))
 # 2560 won at that grid's edge.
-REALISTIC["ml-mpc"].append((RETUNE + ": position weight beyond the grid's edge", [
-    {}, {"changes": {"mpc": {"position_weight": _weights(5120.0)}}}]))
-#: Ipopt's own position weight (--backend ipopt --seeds 1000 2, from the Ipopt spec's 80):
-#: at RTI's weights Ipopt stops at its iteration cap and loses the vehicle.
-REALISTIC["ml-mpc"].append(("the position weight on Ipopt at 5 Hz", [{}] + [
-    {"changes": {"mpc": {"position_weight": _weights(p)}}} for p in (320.0, 1280.0)]))
+REALISTIC["ml-mpc"].append((RETUNE + ": position weight beyond the grid's edge",
+                            [{}] + _position_weights((5120.0,))))
+
+#: The stages ``--start-from SPEC --backend ipopt`` flies (Ipopt at 5 Hz; never part of the
+#: RTI search): Ipopt's own position weight, from the Ipopt spec's 80. At RTI's weights
+#: Ipopt stops at its iteration cap and loses the vehicle.
+IPOPT = {"ml-mpc": [("the position weight on Ipopt at 5 Hz",
+                     [{}] + _position_weights((320.0, 1280.0)))]}
 
 #: What the realistic search gives each configuration that it does not tune itself: the
 #: nominal position loop's gains, which the PID's integral gain is tuned on.
@@ -392,7 +405,8 @@ def _write_chosen(chosen, args, name):
 
 def search_from(args):
     """The stages named ``args.stage`` of each configuration of ``args.configurations``
-    (default: every one of :data:`REALISTIC` the spec flies), each from the values the
+    (default: every one of :data:`REALISTIC` the spec flies; with ``--backend ipopt`` the
+    stages of :data:`IPOPT`), each from the values the
     campaign spec ``args.start_from`` flies it with (a search continued from values chosen
     before, on today's code); writes OUTPUT/chosen-from.json."""
     from drake_mlmpc.campaign.spec import load_campaign
@@ -405,7 +419,9 @@ def search_from(args):
             raise SystemExit(f"{args.start_from} does not fly {configuration!r}")
         best = values[configuration]
         index = 500 + 10 * list(REALISTIC).index(configuration)
-        stages = [(t, c) for t, c in REALISTIC[configuration] if t in args.stage]
+        searched = IPOPT.get(configuration, []) if args.backend == "ipopt" \
+            else REALISTIC[configuration]
+        stages = [(t, c) for t, c in searched if t in args.stage]
         if not stages:
             print(f"\n{configuration}: no stage named {args.stage}; its values as the spec "
                   f"flies them", flush=True)
@@ -468,7 +484,7 @@ def main(argv=None):
     parser.add_argument("--stage", nargs="*", default=[PREDICTOR_STAGE[0]], metavar="TITLE",
                         help="with --start-from: the stages flown (default: the state "
                              "predictor)")
-    parser.add_argument("--backend", default="rti",
+    parser.add_argument("--backend", default="rti", choices=("rti", "ipopt"),
                         help="with --start-from: the back end the stages fly (default rti, "
                              "at its default period; ipopt at 5 Hz)")
     parser.add_argument("--stages", type=int, nargs="*", default=None,

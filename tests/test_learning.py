@@ -226,6 +226,7 @@ def test_training_reduces_loss_and_beats_the_mean_predictor(small_dataset):
 
 def test_training_is_deterministic_and_restores_torch_settings(small_dataset):
     threads = torch.get_num_threads()
+    deterministic = torch.are_deterministic_algorithms_enabled()
     config = TrainingConfig(steps=60, hidden_width=16, threads=1)
     one = train_daiml(small_dataset, config, progress=False).basis
     two = train_daiml(small_dataset, config, progress=False).basis
@@ -235,7 +236,7 @@ def test_training_is_deterministic_and_restores_torch_settings(small_dataset):
     other = train_daiml(small_dataset, replace(config, seed=1), progress=False).basis
     assert other.digest() != one.digest()
     assert torch.get_num_threads() == threads
-    assert not torch.are_deterministic_algorithms_enabled()
+    assert torch.are_deterministic_algorithms_enabled() == deterministic
 
 
 @pytest.mark.slow
